@@ -1,0 +1,338 @@
+"""Elastic-band repeatable inverse kinematics (Algorithms 1 and 2 of the paper).
+
+The band is a list of nodes (s_k, q_k), starting as the one-point loop
+((0, q0), (s_max, q0)). Its continuous form L_cont(s) interpolates the nodes linearly
+(``pin.interpolate``). Each band step finds the loop point x(s*) worst tracked by
+k(L_cont(s)), starts Newton (eq. 5) from L_cont(s*) = interpolate(q_j, q_j+1, lambda)
+with lambda = (s* - s_j) / (s_j+1 - s_j) (the band's own interpolation; the paper's eq. 6
+writes the weights the other way round), minimises f(q) = ||q - q_j|| + ||q - q_j+1|| in
+the null space, and inserts (s*, q) between its neighbours. It stops once the tracking
+error is within tolerance. The result is closed by construction: the first and last nodes
+are both q0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from enum import Enum
+from typing import NamedTuple
+
+import numpy as np
+
+from .errors import DimensionError, OffLoopConfigurationError, UnknownChoiceError
+from .loops import XLoop
+from .newton import NewtonOptions, newton_solve
+from .robot import Arm
+
+CRITERIA = ("integral", "max")
+
+
+class StopReason(str, Enum):
+    """Why the band stopped."""
+
+    CONVERGED = "converged"
+    NODE_CAP = "node_cap"
+    NEWTON_FAILED = "newton_failed"
+    STALLED = "stalled"
+
+
+@dataclass(frozen=True)
+class BandOptions:
+    """Options of the elastic-band solver.
+
+    The default Newton step is capped at ``newton.max_step`` = 0.25 rad per iteration.
+    Plain Newton (xi = 1, no cap, the paper's eq. 5) sometimes jumps across the self-motion
+    manifold from a poor start and returns a closed loop thousands of degrees long; the cap
+    keeps each inserted node on the branch of its neighbours at the cost of a few extra
+    iterations. :meth:`faithful` gives the uncapped variant.
+
+    Attributes:
+        tolerance: stop when the tracking error is below this: [m] for ``criterion='max'``
+            (largest pointwise ||x(s) - k(L_cont(s))||), [m^2] for ``'integral'`` (eq. 4).
+        criterion: ``'max'`` (default, bounds the integral too: integral <= max * s_max)
+            or ``'integral'`` (the paper's Step 4).
+        newton: options of each Newton run (eq. 5); its tolerance is the paper's delta [m].
+        max_nodes: give up when the band has this many nodes.
+        points_per_segment: tracking error is evaluated at this many equal steps inside each
+            band segment (at least); the error of a segment is smooth between nodes.
+        resolution: the whole loop is evaluated on at least this many points.
+        min_segment: a segment shorter than this [m] in s is not split again (stalled).
+        entry_tolerance: an entry configuration with ||k(q0) - x(0)|| above this [m] is
+            rejected; below it, q0 is first polished by Newton to ``newton.tolerance``.
+    """
+
+    tolerance: float = 1e-3
+    criterion: str = "max"
+    newton: NewtonOptions = field(default_factory=NewtonOptions)
+    max_nodes: int = 2000
+    points_per_segment: int = 16
+    resolution: int = 256
+    min_segment: float = 1e-7
+    entry_tolerance: float = 1e-3
+
+    def __post_init__(self):
+        if self.criterion not in CRITERIA:
+            raise UnknownChoiceError("stopping criterion", self.criterion, CRITERIA)
+        if self.tolerance <= 0:
+            raise ValueError(f"tolerance must be positive, got {self.tolerance}")
+
+    @classmethod
+    def faithful(cls, **overrides) -> BandOptions:
+        """The paper's plain Newton: xi = 1 and no cap on the step norm."""
+        newton = replace(NewtonOptions(), max_step=None, xi=1.0)
+        return cls(newton=newton, **overrides)
+
+    def to_dict(self) -> dict:
+        """JSON-ready copy of the options."""
+        return {
+            "tolerance": self.tolerance,
+            "criterion": self.criterion,
+            "newton": vars(self.newton).copy(),
+            "max_nodes": self.max_nodes,
+            "points_per_segment": self.points_per_segment,
+            "resolution": self.resolution,
+            "min_segment": self.min_segment,
+            "entry_tolerance": self.entry_tolerance,
+        }
+
+
+class TrackingError(NamedTuple):
+    """Tracking error of a band: largest pointwise [m], where [m of s], and integral [m^2]."""
+
+    max_error: float
+    s_at_max: float
+    integral_error: float
+
+
+@dataclass(frozen=True)
+class QLoop:
+    """A solved (or abandoned) Q-loop.
+
+    Attributes:
+        s: node parameters s_k [m], increasing from 0 to s_max.
+        q: node configurations q_k, shape (K, nq); q[0] and q[-1] are both q0.
+        x: node targets x(s_k) [m], shape (K, m).
+        length_rad: L = sum ||difference(q_k, q_k+1)|| [rad].
+        max_error: largest ||x(s) - k(L_cont(s))|| on the evaluation grid [m].
+        integral_error: integral of that error over s (eq. 4) [m^2].
+        newton_iterations: Newton iterations over all band steps.
+        band_steps: Newton runs (one per inserted node, plus a failed one if any).
+        status: why the band stopped.
+        message: a sentence on the stop.
+        q_m: configuration of the first band step (the Newton point for the loop point
+            farthest from x(0)); NaN where that first step failed.
+    """
+
+    s: np.ndarray
+    q: np.ndarray
+    x: np.ndarray
+    length_rad: float
+    max_error: float
+    integral_error: float
+    newton_iterations: int
+    band_steps: int
+    status: StopReason
+    message: str
+    q_m: np.ndarray
+
+    @property
+    def length_deg(self) -> float:
+        """L in degrees."""
+        return float(np.degrees(self.length_rad))
+
+    @property
+    def node_count(self) -> int:
+        """Number of nodes K."""
+        return len(self.s)
+
+    @property
+    def converged(self) -> bool:
+        """Whether the loop tracks the X-loop within tolerance."""
+        return self.status is StopReason.CONVERGED
+
+    @property
+    def q0(self) -> np.ndarray:
+        """Entry configuration."""
+        return self.q[0]
+
+    def to_dict(self) -> dict:
+        """JSON-ready copy."""
+        return {
+            "q0": self.q0.tolist(),
+            "status": self.status.value,
+            "message": self.message,
+            "length_rad": self.length_rad,
+            "length_deg": self.length_deg,
+            "max_error": self.max_error,
+            "integral_error": self.integral_error,
+            "newton_iterations": self.newton_iterations,
+            "band_steps": self.band_steps,
+            "node_count": self.node_count,
+            "q_m": [None if not np.isfinite(v) else float(v) for v in self.q_m],
+            "nodes": {"s": self.s.tolist(), "q": self.q.tolist(), "x": self.x.tolist()},
+        }
+
+
+def _segment_error(
+    arm: Arm, loop: XLoop, s_a: float, q_a: np.ndarray, s_b: float, q_b: np.ndarray, points: int
+) -> tuple[float, float, float]:
+    """Max error, its s, and the trapezoid integral of the error over one segment."""
+    ts = np.linspace(0.0, 1.0, points + 1)
+    s = s_a + ts * (s_b - s_a)
+    configurations = arm.interpolate_batch(q_a, q_b, ts)
+    errors = np.linalg.norm(loop.point(s) - arm.fk_batch(configurations), axis=1)
+    k = int(np.argmax(errors[1:-1])) + 1
+    integral = float(np.sum(0.5 * (errors[1:] + errors[:-1])) * (s_b - s_a) / points)
+    return float(errors[k]), float(s[k]), integral
+
+
+def _points_for(options: BandOptions, length: float, s_max: float) -> int:
+    return max(options.points_per_segment, int(np.ceil(options.resolution * length / s_max)))
+
+
+def tracking_error(
+    arm: Arm, loop: XLoop, s: np.ndarray, q: np.ndarray, points_per_segment: int = 64
+) -> TrackingError:
+    """Tracking error of the band with nodes (s, q), each segment at ``points_per_segment``."""
+    best = (0.0, 0.0)
+    integral = 0.0
+    for k in range(len(s) - 1):
+        e, at, part = _segment_error(arm, loop, s[k], q[k], s[k + 1], q[k + 1], points_per_segment)
+        integral += part
+        if e > best[0]:
+            best = (e, at)
+    return TrackingError(best[0], best[1], integral)
+
+
+def check_entry(arm: Arm, loop: XLoop, q0: np.ndarray, options: BandOptions = BandOptions()) -> np.ndarray:  # noqa: B008
+    """Check k(q0) = x(0) within ``entry_tolerance`` and polish q0 to the Newton tolerance.
+
+    Raises:
+        OffLoopConfigurationError: ||k(q0) - x(0)|| > ``entry_tolerance``.
+    """
+    q0 = arm.check_configuration(q0)
+    x0 = loop.start
+    offset = float(np.linalg.norm(arm.fk(q0) - x0))
+    if offset > options.entry_tolerance:
+        raise OffLoopConfigurationError(
+            f"entry configuration q0 = {np.round(q0, 6).tolist()} puts the tip at "
+            f"{np.round(arm.fk(q0), 6).tolist()}, {offset:.3g} m from the loop start "
+            f"x(0) = {np.round(x0, 6).tolist()} (tolerance {options.entry_tolerance:g} m)"
+        )
+    if offset < options.newton.tolerance:
+        return q0
+    polished = newton_solve(arm, q0, x0, options.newton, anchors=(q0,))
+    if not polished.converged:
+        raise OffLoopConfigurationError(
+            f"entry configuration q0 = {np.round(q0, 6).tolist()} could not be brought onto "
+            f"x(0) = {np.round(x0, 6).tolist()} (error {polished.error:.3g} m)"
+        )
+    return polished.q
+
+
+def first_band_step(
+    arm: Arm, loop: XLoop, q0: np.ndarray, options: BandOptions = BandOptions()  # noqa: B008
+) -> np.ndarray:
+    """q_m: the Newton point from q0 for the loop point farthest from x(0).
+
+    Returns NaNs where Newton fails.
+    """
+    s_m = loop.farthest_s
+    result = newton_solve(arm, q0, loop.point(np.array([s_m]))[0], options.newton, anchors=(q0, q0))
+    return result.q if result.converged else np.full(arm.nq, np.nan)
+
+
+def solve(
+    arm: Arm,
+    loop: XLoop,
+    q0: np.ndarray,
+    options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
+) -> QLoop:
+    """Solve the repeatable IK task for ``loop`` from the entry configuration ``q0``.
+
+    Args:
+        arm: the arm.
+        loop: the X-loop, of the arm's task dimension.
+        q0: entry configuration with k(q0) = x(0) (within ``options.entry_tolerance``).
+        options: solver options.
+
+    Returns:
+        QLoop; a loop that does not converge carries its reason in ``status``.
+
+    Raises:
+        OffLoopConfigurationError: q0 is not on the loop's start.
+        DimensionError: q0 or the loop does not match the arm.
+    """
+    if loop.dim != arm.m:
+        raise DimensionError(
+            f"the loop is {loop.dim}-dimensional but the task map {arm.task!r} has m = {arm.m}"
+        )
+    q0 = check_entry(arm, loop, q0, options)
+    s_max = loop.s_max
+    s_nodes = [0.0, s_max]
+    q_nodes = [q0, q0.copy()]
+    first = _segment_error(arm, loop, 0.0, q0, s_max, q0, _points_for(options, s_max, s_max))
+    seg_max, seg_at, seg_int = [first[0]], [first[1]], [first[2]]
+    iterations = 0
+    steps = 0
+    q_m = np.full(arm.nq, np.nan)
+    status, message = StopReason.CONVERGED, ""
+    use_max = options.criterion == "max"
+    while True:
+        worst = max(range(len(seg_max)), key=seg_max.__getitem__)
+        measure = seg_max[worst] if use_max else sum(seg_int)
+        if measure <= options.tolerance:
+            message = f"tracking error {measure:.3g} within tolerance {options.tolerance:g}"
+            break
+        if len(s_nodes) >= options.max_nodes:
+            status = StopReason.NODE_CAP
+            message = f"reached {options.max_nodes} nodes with tracking error {measure:.3g}"
+            break
+        s_a, s_b = s_nodes[worst], s_nodes[worst + 1]
+        s_star = seg_at[worst]
+        if min(s_star - s_a, s_b - s_star) < options.min_segment:
+            status = StopReason.STALLED
+            message = f"segment [{s_a:.6g}, {s_b:.6g}] cannot be split further"
+            break
+        q_a, q_b = q_nodes[worst], q_nodes[worst + 1]
+        lam = (s_star - s_a) / (s_b - s_a)
+        start = arm.interpolate(q_a, q_b, lam)
+        target = loop.point(np.array([s_star]))[0]
+        result = newton_solve(arm, start, target, options.newton, anchors=(q_a, q_b))
+        iterations += result.iterations
+        steps += 1
+        if not result.converged:
+            status = StopReason.NEWTON_FAILED
+            message = (
+                f"Newton did not reach x(s*={s_star:.6g}) within {options.newton.max_iterations} "
+                f"iterations (error {result.error:.3g} m)"
+            )
+            break
+        if steps == 1:
+            q_m = result.q.copy()
+        s_nodes.insert(worst + 1, s_star)
+        q_nodes.insert(worst + 1, result.q)
+        left = _segment_error(
+            arm, loop, s_a, q_a, s_star, result.q, _points_for(options, s_star - s_a, s_max)
+        )
+        right = _segment_error(
+            arm, loop, s_star, result.q, s_b, q_b, _points_for(options, s_b - s_star, s_max)
+        )
+        seg_max[worst : worst + 1] = [left[0], right[0]]
+        seg_at[worst : worst + 1] = [left[1], right[1]]
+        seg_int[worst : worst + 1] = [left[2], right[2]]
+    s_arr = np.array(s_nodes)
+    q_arr = np.array(q_nodes)
+    return QLoop(
+        s=s_arr,
+        q=q_arr,
+        x=loop.point(s_arr),
+        length_rad=arm.path_length(q_arr),
+        max_error=float(max(seg_max)),
+        integral_error=float(sum(seg_int)),
+        newton_iterations=iterations,
+        band_steps=steps,
+        status=status,
+        message=message,
+        q_m=q_m,
+    )

@@ -1,0 +1,121 @@
+"""Newton's method for k(q) = x with optimisation in the null space of J (eq. 5 of the paper).
+
+One iteration is
+
+    dq = xi J#(q) (x - k(q)) - eta_i (I - J# J) grad f(q),    q <- integrate(q, dq)
+
+with J# = J^T (J J^T + lambda^2 I)^-1 (lambda = ``damping``; 0 gives the paper's
+pseudo-inverse), f(q) = ||q - q1|| + ||q - q2|| for two anchor configurations (the band's
+neighbours), and eta_i = eta * eta_decay**i. The step norm can be capped (``max_step``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from .robot import Arm
+
+
+@dataclass(frozen=True)
+class NewtonOptions:
+    """Options of one Newton run.
+
+    Attributes:
+        tolerance: stop when ||x - k(q)|| drops below this [m] (the paper's delta).
+        max_iterations: give up after this many iterations.
+        xi: gain of the task-space step [-]; 1 is the plain Newton step.
+        eta: initial gain of the null-space step [rad per unit gradient]; f's gradient has
+            norm <= 2, so one null-space step moves at most 2 eta [rad].
+        eta_decay: eta_i = eta * eta_decay**i, so the null-space term fades and the task
+            error can reach ``tolerance`` [-].
+        max_step: cap on ||dq|| per iteration [rad]; ``None`` for no cap (the paper's step).
+        damping: lambda of the damped pseudo-inverse [m]; keeps J# finite at singularities.
+    """
+
+    tolerance: float = 1e-10
+    max_iterations: int = 100
+    xi: float = 1.0
+    eta: float = 0.1
+    eta_decay: float = 0.5
+    max_step: float | None = 0.25
+    damping: float = 1e-9
+
+
+class NewtonResult(NamedTuple):
+    """Outcome of one Newton run: final configuration, success, iterations and error [m]."""
+
+    q: np.ndarray
+    converged: bool
+    iterations: int
+    error: float
+
+
+def pseudo_inverse(J: np.ndarray, damping: float = 0.0) -> np.ndarray:
+    """J# = J^T (J J^T + damping^2 I)^-1, shape (nv, m)."""
+    JJt = J @ J.T
+    if damping:
+        JJt = JJt + (damping * damping) * np.eye(len(JJt))
+    return np.linalg.solve(JJt, J).T
+
+
+def _anchor_gradient(arm: Arm, q: np.ndarray, anchors: Sequence[np.ndarray]) -> np.ndarray:
+    """Gradient of f(q) = sum ||q - a|| in the tangent space; terms at q = a are dropped."""
+    grad = np.zeros(arm.nv)
+    for anchor in anchors:
+        v = arm.difference(anchor, q)
+        norm = np.linalg.norm(v)
+        if norm > 1e-12:
+            grad += v / norm
+    return grad
+
+
+def newton_solve(
+    arm: Arm,
+    q_start: np.ndarray,
+    x_target: np.ndarray,
+    options: NewtonOptions = NewtonOptions(),  # noqa: B008 - frozen, immutable
+    anchors: Sequence[np.ndarray] = (),
+) -> NewtonResult:
+    """Run eq. (5) from ``q_start`` towards k(q) = ``x_target``.
+
+    Args:
+        arm: the arm.
+        q_start: initial configuration (nq,).
+        x_target: task-space target (m,) [m].
+        options: Newton options.
+        anchors: configurations q1, q2 of f(q) = sum ||q - a||; empty for no null-space term.
+
+    Returns:
+        NewtonResult; ``converged`` is False when the iteration cap was hit or the step
+        became non-finite.
+    """
+    q = np.array(q_start, dtype=float)
+    x_target = np.asarray(x_target, dtype=float)
+    eta = options.eta
+    error_norm = np.inf
+    for iteration in range(options.max_iterations + 1):
+        x, J = arm.fk_jacobian(q)
+        error = x_target - x
+        error_norm = float(np.sqrt(error @ error))
+        if error_norm < options.tolerance:
+            return NewtonResult(q, True, iteration, error_norm)
+        if iteration == options.max_iterations:
+            break
+        J_pinv = pseudo_inverse(J, options.damping)
+        dq = options.xi * (J_pinv @ error)
+        if anchors and eta > 0.0:
+            grad = _anchor_gradient(arm, q, anchors)
+            dq -= eta * (grad - J_pinv @ (J @ grad))
+            eta *= options.eta_decay
+        if options.max_step is not None:
+            step = float(np.sqrt(dq @ dq))
+            if step > options.max_step:
+                dq *= options.max_step / step
+        if not np.all(np.isfinite(dq)):
+            break
+        q = arm.integrate(q, dq)
+    return NewtonResult(q, False, options.max_iterations, error_norm)
