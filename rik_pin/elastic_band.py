@@ -18,8 +18,9 @@ from enum import Enum
 from typing import NamedTuple
 
 import numpy as np
+from tqdm.auto import tqdm
 
-from .errors import DimensionError, OffLoopConfigurationError, UnknownChoiceError
+from .errors import DimensionError, OffLoopConfigurationError, RikError, UnknownChoiceError
 from .loops import XLoop
 from .newton import NewtonOptions, newton_solve
 from .robot import Arm
@@ -34,6 +35,7 @@ class StopReason(str, Enum):
     NODE_CAP = "node_cap"
     NEWTON_FAILED = "newton_failed"
     STALLED = "stalled"
+    REJECTED = "rejected"
 
 
 @dataclass(frozen=True)
@@ -155,22 +157,67 @@ class QLoop:
         """Entry configuration."""
         return self.q[0]
 
+    @classmethod
+    def rejected(cls, arm: Arm, loop: XLoop, q0: np.ndarray, reason: str) -> QLoop:
+        """A loop that was never solved because its entry was rejected (reason given)."""
+        q0 = np.asarray(q0, dtype=float)
+        s = np.array([0.0, loop.s_max])
+        return cls(
+            s=s,
+            q=np.array([q0, q0]),
+            x=loop.point(s),
+            length_rad=float("nan"),
+            max_error=float("nan"),
+            integral_error=float("nan"),
+            newton_iterations=0,
+            band_steps=0,
+            status=StopReason.REJECTED,
+            message=reason,
+            q_m=np.full(len(q0), np.nan),
+        )
+
+    @classmethod
+    def from_dict(cls, record: dict) -> QLoop:
+        """Rebuild a QLoop from :meth:`to_dict` output (a results file entry)."""
+        nodes = record["nodes"]
+        return cls(
+            s=np.asarray(nodes["s"], dtype=float),
+            q=np.asarray(nodes["q"], dtype=float),
+            x=np.asarray(nodes["x"], dtype=float),
+            length_rad=_float(record["length_rad"]),
+            max_error=_float(record["max_error"]),
+            integral_error=_float(record["integral_error"]),
+            newton_iterations=int(record.get("newton_iterations", 0)),
+            band_steps=int(record.get("band_steps", 0)),
+            status=StopReason(record["status"]),
+            message=record.get("message", ""),
+            q_m=np.array([np.nan if v is None else v for v in record["q_m"]], dtype=float),
+        )
+
     def to_dict(self) -> dict:
-        """JSON-ready copy."""
+        """JSON-ready copy (NaN becomes null)."""
         return {
             "q0": self.q0.tolist(),
             "status": self.status.value,
             "message": self.message,
-            "length_rad": self.length_rad,
-            "length_deg": self.length_deg,
-            "max_error": self.max_error,
-            "integral_error": self.integral_error,
+            "length_rad": _json_float(self.length_rad),
+            "length_deg": _json_float(self.length_deg),
+            "max_error": _json_float(self.max_error),
+            "integral_error": _json_float(self.integral_error),
             "newton_iterations": self.newton_iterations,
             "band_steps": self.band_steps,
             "node_count": self.node_count,
-            "q_m": [None if not np.isfinite(v) else float(v) for v in self.q_m],
+            "q_m": [_json_float(v) for v in self.q_m],
             "nodes": {"s": self.s.tolist(), "q": self.q.tolist(), "x": self.x.tolist()},
         }
+
+
+def _json_float(value: float) -> float | None:
+    return float(value) if np.isfinite(value) else None
+
+
+def _float(value: float | None) -> float:
+    return float("nan") if value is None else float(value)
 
 
 def _segment_error(
@@ -336,3 +383,24 @@ def solve(
         message=message,
         q_m=q_m,
     )
+
+
+def solve_all(
+    arm: Arm,
+    loop: XLoop,
+    entry_configurations: np.ndarray,
+    options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
+    progress: bool = False,
+) -> list[QLoop]:
+    """Solve the loop from every entry configuration, in order.
+
+    A candidate whose entry is rejected (a :class:`~rik_pin.errors.RikError`) is recorded as
+    a :attr:`StopReason.REJECTED` loop with the reason, and the sweep goes on.
+    """
+    results = []
+    for q0 in tqdm(entry_configurations, desc="solving loops", unit="loop", disable=not progress):
+        try:
+            results.append(solve(arm, loop, q0, options))
+        except RikError as exc:
+            results.append(QLoop.rejected(arm, loop, q0, str(exc)))
+    return results

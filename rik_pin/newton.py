@@ -55,19 +55,33 @@ class NewtonResult(NamedTuple):
 
 
 def pseudo_inverse(J: np.ndarray, damping: float = 0.0) -> np.ndarray:
-    """J# = J^T (J J^T + damping^2 I)^-1, shape (nv, m)."""
+    """J# = J^T (J J^T + damping^2 I)^-1, shape (nv, m).
+
+    For m <= 3 the symmetric m x m inverse is taken in closed form (adjugate over
+    determinant), which is several times faster than a LAPACK call at this size.
+    """
     JJt = J @ J.T
+    m = len(JJt)
     if damping:
-        JJt = JJt + (damping * damping) * np.eye(len(JJt))
-    return np.linalg.solve(JJt, J).T
+        JJt = JJt + (damping * damping) * np.eye(m)
+    if m == 2:
+        a, b, d = JJt[0, 0], JJt[0, 1], JJt[1, 1]
+        inverse = np.array([[d, -b], [-b, a]]) / (a * d - b * b)
+    elif m == 3:
+        r0, r1, r2 = JJt
+        adjugate = np.array([np.cross(r1, r2), np.cross(r2, r0), np.cross(r0, r1)])
+        inverse = adjugate / (r0 @ adjugate[0])
+    else:
+        return np.linalg.solve(JJt, J).T
+    return J.T @ inverse
 
 
 def _anchor_gradient(arm: Arm, q: np.ndarray, anchors: Sequence[np.ndarray]) -> np.ndarray:
     """Gradient of f(q) = sum ||q - a|| in the tangent space; terms at q = a are dropped."""
     grad = np.zeros(arm.nv)
     for anchor in anchors:
-        v = arm.difference(anchor, q)
-        norm = np.linalg.norm(v)
+        v = q - anchor if arm.is_vector_space else arm.difference(anchor, q)
+        norm = np.sqrt(v @ v)
         if norm > 1e-12:
             grad += v / norm
     return grad

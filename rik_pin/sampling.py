@@ -1,0 +1,194 @@
+"""Entry configurations: points of the self-motion manifold {q : k(q) = x(0)}.
+
+Two ways to get them, both reproducible:
+
+* :func:`sample_entry_configurations`: random configurations inside the joint limits,
+  drawn from an explicit ``numpy.random.Generator`` and projected onto the manifold by
+  Newton's method (minimum-norm steps); near-duplicates are dropped.
+* :func:`pendulum_grid`: for planar pendula, a uniform grid on the first n - 2 joints over
+  their full range, with the last two joints in closed form (both elbow branches).
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import RikError, UnreachableTargetError
+from .newton import NewtonOptions, newton_solve
+from .robot import Arm
+
+
+@dataclass(frozen=True)
+class SamplingOptions:
+    """Options of random sampling on the self-motion manifold.
+
+    Attributes:
+        max_attempts_factor: give up after ``count * max_attempts_factor`` random starts.
+        min_distance: a sample closer than this [rad] to a kept one is a near-duplicate.
+        within_limits: reject projected configurations outside the joint limits.
+        newton: options of the projection (no null-space term is used).
+    """
+
+    max_attempts_factor: int = 20
+    min_distance: float = 1e-3
+    within_limits: bool = True
+    newton: NewtonOptions = NewtonOptions(tolerance=1e-11, max_iterations=60, max_step=0.5)
+
+
+class EntrySet(NamedTuple):
+    """Entry configurations (N, nq) and how many starts were tried, failed and duplicated."""
+
+    configurations: np.ndarray
+    attempts: int
+    failed: int
+    duplicates: int
+
+
+def _wrap(angles: np.ndarray) -> np.ndarray:
+    """Angles wrapped into [-pi, pi) [rad]."""
+    return (np.asarray(angles) + np.pi) % (2 * np.pi) - np.pi
+
+
+def _is_duplicate(arm: Arm, q: np.ndarray, kept: list[np.ndarray], min_distance: float) -> bool:
+    return any(arm.distance(q, other) < min_distance for other in kept)
+
+
+def sample_entry_configurations(
+    arm: Arm,
+    x0: np.ndarray,
+    count: int,
+    rng: np.random.Generator,
+    options: SamplingOptions = SamplingOptions(),  # noqa: B008 - frozen, immutable
+) -> EntrySet:
+    """Draw ``count`` entry configurations with k(q) = x0.
+
+    Args:
+        arm: the arm.
+        x0: the loop start x(0) [m].
+        count: how many distinct configurations to return.
+        rng: random generator (the seed makes the run reproducible).
+        options: sampling options.
+
+    Returns:
+        EntrySet with up to ``count`` configurations (fewer if the attempts ran out).
+
+    Raises:
+        UnreachableTargetError: not one start reached x0.
+    """
+    x0 = np.asarray(x0, dtype=float)
+    kept: list[np.ndarray] = []
+    failed = duplicates = attempts = 0
+    max_attempts = max(count * options.max_attempts_factor, 50)
+    while len(kept) < count and attempts < max_attempts:
+        attempts += 1
+        result = newton_solve(arm, arm.random_configuration(rng), x0, options.newton)
+        q = result.q
+        if result.converged and arm.is_vector_space:
+            q = _wrap_revolute(arm, q)
+        if not result.converged or (options.within_limits and not arm.within_limits(q)):
+            failed += 1
+            continue
+        if _is_duplicate(arm, q, kept, options.min_distance):
+            duplicates += 1
+            continue
+        kept.append(q)
+    if not kept:
+        raise UnreachableTargetError(
+            f"no configuration of the arm reaches x(0) = {np.round(x0, 6).tolist()} "
+            f"({attempts} random starts projected by Newton, none converged inside the limits)"
+        )
+    return EntrySet(np.array(kept), attempts, failed, duplicates)
+
+
+def _wrap_revolute(arm: Arm, q: np.ndarray) -> np.ndarray:
+    """Wrap revolute joints whose limits span 2 pi back into their range (same pose)."""
+    span = arm.upper - arm.lower
+    full = span >= 2 * np.pi - 1e-9
+    out = q.copy()
+    out[full] = arm.lower[full] + (q[full] - arm.lower[full]) % (2 * np.pi)
+    return out
+
+
+def _planar_pendulum_lengths(arm: Arm) -> np.ndarray:
+    """Link lengths a_1..a_n [m] of a planar pendulum (joints about z, links along x)."""
+    model = arm.model
+    kinds = [j.shortname() for j in model.joints[1:]]
+    if arm.task != "xy" or any(k != "JointModelRZ" for k in kinds):
+        raise RikError(
+            "pendulum_grid needs a planar pendulum (every joint revolute about z, task map "
+            f"'xy'); this arm has joints {kinds} and task map {arm.task!r}"
+        )
+    offsets = [model.jointPlacements[j] for j in range(2, model.njoints)]
+    offsets.append(model.frames[arm.frame_id].placement)
+    if model.frames[arm.frame_id].parentJoint != model.njoints - 1:
+        raise RikError("pendulum_grid needs the tip frame on the last joint")
+    lengths = []
+    for placement in offsets:
+        t = placement.translation
+        if abs(t[1]) > 1e-12 or abs(t[2]) > 1e-12 or not np.allclose(placement.rotation, np.eye(3)):
+            raise RikError("pendulum_grid needs links along x with no twist")
+        lengths.append(t[0])
+    return np.array(lengths)
+
+
+def pendulum_grid(
+    arm: Arm,
+    x0: np.ndarray,
+    step_deg: float = 22.5,
+    newton: NewtonOptions = NewtonOptions(tolerance=1e-11),  # noqa: B008
+) -> np.ndarray:
+    """Entry configurations of a planar pendulum on a grid.
+
+    The first n - 2 joints take every value of a uniform grid of ``step_deg`` [deg] over
+    [-180, 180); for each, the position p and heading phi of joint n-1 come from Pinocchio and
+    the last two joints solve the two-link problem |x0 - p| in closed form,
+    q_n = +-acos((d^2 - a^2 - b^2) / (2 a b)),
+    q_n-1 = atan2(d_y, d_x) - atan2(b sin q_n, a + b cos q_n) - phi,
+    both elbow branches. Each result is checked with Pinocchio's k(q) and polished by Newton.
+
+    Returns:
+        Configurations (N, n), wrapped into [-pi, pi), near-duplicates dropped.
+    """
+    lengths = _planar_pendulum_lengths(arm)
+    n = len(lengths)
+    if n < 3:
+        raise RikError(f"pendulum_grid needs at least 3 joints, this pendulum has {n}")
+    a, b = lengths[-2], lengths[-1]
+    x0 = np.asarray(x0, dtype=float)
+    grid = np.radians(np.arange(-180.0, 180.0, step_deg))
+    model, data = arm.model, arm.data
+    elbow_joint = model.njoints - 2  # Pinocchio index of joint n-1
+    out: list[np.ndarray] = []
+    for head in itertools.product(grid, repeat=n - 2):
+        q = np.concatenate([head, [0.0, 0.0]])
+        pin.forwardKinematics(model, data, q)
+        placement = data.oMi[elbow_joint]
+        p = placement.translation[:2]
+        phi = np.arctan2(placement.rotation[1, 0], placement.rotation[0, 0])
+        d = x0 - p
+        r2 = float(d @ d)
+        cos_elbow = (r2 - a * a - b * b) / (2 * a * b)
+        if abs(cos_elbow) > 1.0:
+            continue
+        for sign in (1.0, -1.0):
+            qn = sign * np.arccos(cos_elbow)
+            qn1 = np.arctan2(d[1], d[0]) - np.arctan2(b * np.sin(qn), a + b * np.cos(qn)) - phi
+            candidate = _wrap(np.concatenate([head, [qn1, qn]]))
+            polished = newton_solve(arm, candidate, x0, newton)
+            if not polished.converged or np.linalg.norm(polished.q - candidate) > 1e-6:
+                continue
+            candidate = _wrap(polished.q)
+            if sign < 0 and out and arm.distance(candidate, out[-1]) < 1e-9:
+                continue  # the two branches coincide at a stretched elbow
+            out.append(candidate)
+    if not out:
+        raise UnreachableTargetError(
+            f"no grid configuration of the pendulum reaches x(0) = {np.round(x0, 6).tolist()} "
+            f"(reach {lengths.sum():g} m)"
+        )
+    return np.array(out)

@@ -1,0 +1,191 @@
+"""Solve a repeatable-IK loop from many entry configurations and rank them by Q-loop length.
+
+With only ``--urdf``, a bundled arm runs its default task: pend3 the paper's Task 1 line
+from (2, 0.1) to (2, 0.6); pend5 a Task 3 line from (3.5, 0.1) to (3.5, 1.1); arm22 the
+Task 4 line from (1, 0, 0.5) shifted by (0.5, 0.5, 0.5). Any other URDF gets a 0.2 m
+out-and-back line along the second task axis from the tip position at mid-range joints.
+
+Examples:
+    python scripts/solve.py --urdf urdf/pend5.urdf
+    python scripts/solve.py --urdf urdf/pend3.urdf --loop rectangle --x0 1.5 0.1 \\
+        --width 0.5 --height 1.0 --samples 50 --seed 3 --out results.json
+    python scripts/solve.py --urdf urdf/pend5.urdf --q0 0.3 -0.2 0.1 -0.5 0.2
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+import rik_pin as rk
+
+LOOP_PARAMETERS = {
+    "line": ("--delta",),
+    "rectangle": ("--width", "--height"),
+    "parallelogram": ("--side1", "--side2"),
+    "circle": ("--radius",),
+    "csv": ("--csv",),
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Command-line options, each with its unit."""
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    arm = parser.add_argument_group("arm")
+    arm.add_argument("--urdf", default="urdf/pend5.urdf", help="URDF file of the arm (default: %(default)s)")
+    arm.add_argument("--frame", default=None, help="tip frame name (default: the model's last frame)")
+    arm.add_argument(
+        "--task-space",
+        default=None,
+        choices=sorted(rk.TASK_MAPS),
+        help="task map: xy = planar position [m], xyz = 3-D position [m] "
+        "(default: the bundled arm's, else xyz)",
+    )
+    loop = parser.add_argument_group("X-loop (default: the arm's default task)")
+    loop.add_argument("--loop", choices=rk.LOOP_KINDS, default=None, help="loop kind")
+    loop.add_argument("--x0", type=float, nargs="+", metavar="X",
+                      help="loop start x(0) [m]: line start, rectangle lower-left corner, "
+                      "parallelogram corner, point of the circle (csv: ignored)")
+    loop.add_argument("--delta", type=float, nargs="+", metavar="D",
+                      help="line: displacement to the far end [m]; the loop goes out and back")
+    loop.add_argument("--width", type=float, help="rectangle: side along x [m]")
+    loop.add_argument("--height", type=float, help="rectangle: side along y [m]")
+    loop.add_argument("--side1", type=float, nargs="+", metavar="D", help="parallelogram: first side [m]")
+    loop.add_argument("--side2", type=float, nargs="+", metavar="D", help="parallelogram: second side [m]")
+    loop.add_argument("--radius", type=float, help="circle: radius [m] (center at x0 - radius e_x)")
+    loop.add_argument("--csv", type=Path, help="csv: waypoint file, one point [m] per row")
+    entries = parser.add_argument_group("entry configurations")
+    entries.add_argument("--q0", type=float, nargs="+", metavar="Q",
+                         help="solve from this one entry configuration [rad] only; it must "
+                         "satisfy k(q0) = x(0) within --entry-tolerance")
+    entries.add_argument("--samples", type=int, default=100,
+                         help="random entry configurations on the self-motion manifold "
+                         "(default: %(default)s)")
+    entries.add_argument("--grid", type=float, default=None, metavar="DEG",
+                         help="planar pendula: use the grid of this step [deg] instead of "
+                         "random samples")
+    entries.add_argument("--seed", type=int, default=0, help="seed of the sampling (default: %(default)s)")
+    solver = parser.add_argument_group("solver")
+    solver.add_argument("--tolerance", type=float, default=rk.BandOptions().tolerance,
+                        help="largest tracking error [m] (default: %(default)s)")
+    solver.add_argument("--entry-tolerance", type=float, default=rk.BandOptions().entry_tolerance,
+                        help="largest ||k(q0) - x(0)|| [m] accepted for --q0 (default: %(default)s)")
+    solver.add_argument("--max-nodes", type=int, default=rk.BandOptions().max_nodes,
+                        help="node cap of one loop (default: %(default)s)")
+    solver.add_argument("--faithful", action="store_true",
+                        help="the paper's plain Newton step (no cap on the step norm)")
+    output = parser.add_argument_group("output")
+    output.add_argument("--out", type=Path, default=None, help="write every loop to this JSON file")
+    output.add_argument("--show", type=int, default=10,
+                        help="rows of the ranked table at each end (default: %(default)s)")
+    output.add_argument("--quiet", action="store_true", help="no progress bar")
+    return parser
+
+
+def _default_task_space(urdf: Path) -> str:
+    stem = urdf.stem
+    if stem in rk.DEFAULT_TASKS:
+        return rk.paper_task(rk.DEFAULT_TASKS[stem][0]).task_map
+    return "xyz"
+
+
+def build_loop(args: argparse.Namespace, arm: rk.Arm) -> rk.XLoop:
+    """The X-loop from the options (or the arm's default task)."""
+    if args.loop is None:
+        stem = Path(args.urdf).stem
+        if stem in rk.DEFAULT_TASKS and arm.task == _default_task_space(Path(args.urdf)):
+            number, R = rk.DEFAULT_TASKS[stem]
+            return rk.paper_task(number).loop(R)
+        mid = np.where(np.isfinite(arm.lower + arm.upper), 0.5 * (arm.lower + arm.upper), 0.0)
+        delta = np.zeros(arm.m)
+        delta[1] = 0.2
+        return rk.line(arm.fk(mid) + np.array([0.0] * arm.m), delta)
+    if args.loop != "csv" and args.x0 is None:
+        raise rk.InvalidLoopError(f"--loop {args.loop} needs --x0")
+    missing = [flag for flag in LOOP_PARAMETERS[args.loop] if getattr(args, flag[2:]) is None]
+    if missing:
+        raise rk.InvalidLoopError(f"--loop {args.loop} needs {' '.join(missing)}")
+    if args.loop == "line":
+        return rk.line(args.x0, args.delta)
+    if args.loop == "rectangle":
+        return rk.rectangle(args.x0, args.width, args.height)
+    if args.loop == "parallelogram":
+        return rk.parallelogram(args.x0, args.side1, args.side2)
+    if args.loop == "circle":
+        return rk.circle(args.x0, args.radius)
+    return rk.waypoints_csv(args.csv)
+
+
+def entry_configurations(args: argparse.Namespace, arm: rk.Arm, loop: rk.XLoop) -> np.ndarray:
+    """Entry configurations from --q0, --grid or random sampling."""
+    if args.q0 is not None:
+        return np.array([args.q0])
+    if args.grid is not None:
+        return rk.pendulum_grid(arm, loop.start, args.grid)
+    rng = np.random.default_rng(args.seed)
+    return rk.sample_entry_configurations(arm, loop.start, args.samples, rng).configurations
+
+
+def print_table(run: rk.SolveRun, show: int) -> None:
+    """Ranked table of the converged loops, then the others."""
+    order = run.ranking()
+    print(f"\n{'rank':>4} {'cand':>5} {'L [deg]':>9} {'max err [m]':>12} {'nodes':>6}  status")
+    rows = list(enumerate(order))
+    if len(rows) > 2 * show:
+        rows = rows[:show] + [None] + rows[-show:]
+    for row in rows:
+        if row is None:
+            print(f"{'...':>4}")
+            continue
+        rank, index = row
+        c = run.candidates[index]
+        mark = "  <- shortest" if index == run.shortest else "  <- longest" if index == run.longest else ""
+        print(f"{rank + 1:>4} {index:>5} {c.length_deg:>9.2f} {c.max_error:>12.2e} {c.node_count:>6}  "
+              f"{c.status.value}{mark}")
+    others = [i for i, c in enumerate(run.candidates) if not c.converged]
+    for index in others:
+        c = run.candidates[index]
+        print(f"{'-':>4} {index:>5} {'-':>9} {'-':>12} {c.node_count:>6}  {c.status.value}: {c.message}")
+    print(f"\n{len(order)} of {len(run.candidates)} loops converged")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the solve job; returns the process exit code."""
+    args = build_parser().parse_args(argv)
+    try:
+        task = args.task_space or _default_task_space(Path(args.urdf))
+        arm = rk.Arm.from_urdf(args.urdf, frame=args.frame, task=task)
+        loop = build_loop(args, arm)
+        options = (rk.BandOptions.faithful if args.faithful else rk.BandOptions)(
+            tolerance=args.tolerance, max_nodes=args.max_nodes, entry_tolerance=args.entry_tolerance
+        )
+        entries = entry_configurations(args, arm, loop)
+        if args.q0 is not None:
+            entries = np.array([rk.check_entry(arm, loop, entries[0], options)])
+        print(f"{arm}\nloop: {loop.kind} {loop.parameters()} (s_max = {loop.s_max:.4g} m)")
+        print(f"{len(entries)} entry configurations; tolerance {options.tolerance:g} m")
+        loops = rk.solve_all(arm, loop, entries, options, progress=not args.quiet)
+    except rk.RikError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    run = rk.SolveRun(
+        robot=arm.describe(),
+        loop=loop.describe(),
+        options=options.to_dict(),
+        candidates=tuple(loops),
+        seed=None if args.q0 is not None or args.grid is not None else args.seed,
+    )
+    print_table(run, args.show)
+    if args.out is not None:
+        run.write(args.out)
+        print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
