@@ -61,6 +61,7 @@ class BandOptions:
         min_segment: a segment shorter than this [m] in s is not split again (stalled).
         entry_tolerance: an entry configuration with ||k(q0) - x(0)|| above this [m] is
             rejected; below it, q0 is first polished by Newton to ``newton.tolerance``.
+
     """
 
     tolerance: float = 1e-3
@@ -123,6 +124,7 @@ class QLoop:
         message: a sentence on the stop.
         q_m: configuration of the first band step (the Newton point for the loop point
             farthest from x(0)); NaN where that first step failed.
+
     """
 
     s: np.ndarray
@@ -251,11 +253,14 @@ def tracking_error(
     return TrackingError(best[0], best[1], integral)
 
 
-def check_entry(arm: Arm, loop: XLoop, q0: np.ndarray, options: BandOptions = BandOptions()) -> np.ndarray:  # noqa: B008
+def check_entry(
+    arm: Arm, loop: XLoop, q0: np.ndarray, options: BandOptions = BandOptions()
+) -> np.ndarray:  # noqa: B008
     """Check k(q0) = x(0) within ``entry_tolerance`` and polish q0 to the Newton tolerance.
 
     Raises:
         OffLoopConfigurationError: ||k(q0) - x(0)|| > ``entry_tolerance``.
+
     """
     q0 = arm.check_configuration(q0)
     x0 = loop.start
@@ -278,7 +283,10 @@ def check_entry(arm: Arm, loop: XLoop, q0: np.ndarray, options: BandOptions = Ba
 
 
 def first_band_step(
-    arm: Arm, loop: XLoop, q0: np.ndarray, options: BandOptions = BandOptions()  # noqa: B008
+    arm: Arm,
+    loop: XLoop,
+    q0: np.ndarray,
+    options: BandOptions = BandOptions(),  # noqa: B008
 ) -> np.ndarray:
     """q_m: the Newton point from q0 for the loop point farthest from x(0).
 
@@ -309,6 +317,7 @@ def solve(
     Raises:
         OffLoopConfigurationError: q0 is not on the loop's start.
         DimensionError: q0 or the loop does not match the arm.
+
     """
     if loop.dim != arm.m:
         raise DimensionError(

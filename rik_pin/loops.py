@@ -121,7 +121,9 @@ class PolygonLoop(XLoop):
 
     def _edge_index(self, s: np.ndarray) -> np.ndarray:
         s = np.clip(np.asarray(s, dtype=float), 0.0, self.s_max)
-        return np.clip(np.searchsorted(self._cumulative, s, side="right") - 1, 0, len(self._lengths) - 1)
+        return np.clip(
+            np.searchsorted(self._cumulative, s, side="right") - 1, 0, len(self._lengths) - 1
+        )
 
     def point(self, s: np.ndarray) -> np.ndarray:
         """Points x(s) [m], shape (len(s), m); x(s_max) equals x(0) exactly."""
@@ -204,7 +206,9 @@ class CircleLoop(XLoop):
         """Points x(s) [m]; x(s_max) equals x(0) exactly."""
         s = np.atleast_1d(np.asarray(s, dtype=float))
         theta = np.where(s >= self.s_max, 0.0, s / self.radius)
-        return self.center + self.radius * (np.cos(theta)[:, None] * self.u + np.sin(theta)[:, None] * self.v)
+        return self.center + self.radius * (
+            np.cos(theta)[:, None] * self.u + np.sin(theta)[:, None] * self.v
+        )
 
     def tangent(self, s: np.ndarray) -> np.ndarray:
         """Unit tangents -sin(s/r) u + cos(s/r) v."""
@@ -321,9 +325,7 @@ def waypoints_csv(path: str | Path) -> PolygonLoop:
                 raise InvalidLoopError(f"{path}: row {i + 1} is not numeric: {row!r}") from None
     if len({len(r) for r in rows}) > 1:
         raise InvalidLoopError(f"{path}: rows have different numbers of coordinates")
-    return PolygonLoop(
-        vertices=np.array(rows), label="csv", params=(("path", str(path)),)
-    )
+    return PolygonLoop(vertices=np.array(rows), label="csv", params=(("path", str(path)),))
 
 
 def make_loop(kind: str, **parameters) -> XLoop:
@@ -331,6 +333,7 @@ def make_loop(kind: str, **parameters) -> XLoop:
 
     Raises:
         UnknownLoopKindError: ``kind`` is not one of :data:`LOOP_KINDS`.
+
     """
     builders = {
         "line": line,

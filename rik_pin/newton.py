@@ -34,6 +34,7 @@ class NewtonOptions:
             error can reach ``tolerance`` [-].
         max_step: cap on ||dq|| per iteration [rad]; ``None`` for no cap (the paper's step).
         damping: lambda of the damped pseudo-inverse [m]; keeps J# finite at singularities.
+
     """
 
     tolerance: float = 1e-10
@@ -106,6 +107,7 @@ def newton_solve(
     Returns:
         NewtonResult; ``converged`` is False when the iteration cap was hit or the step
         became non-finite.
+
     """
     q = np.array(q_start, dtype=float)
     x_target = np.asarray(x_target, dtype=float)

@@ -69,7 +69,9 @@ def write_csv_atomic(path: str | Path, header: Sequence[str], rows: Iterable[Seq
     writer = csv.writer(buffer)
     writer.writerow(header)
     for row in rows:
-        writer.writerow(["" if v is None or (isinstance(v, float) and not math.isfinite(v)) else v for v in row])
+        writer.writerow(
+            ["" if v is None or (isinstance(v, float) and not math.isfinite(v)) else v for v in row]
+        )
     return _atomic_write_text(path, buffer.getvalue())
 
 
@@ -83,6 +85,7 @@ class SolveRun:
         options: solver options.
         candidates: one QLoop per entry configuration, in candidate order.
         seed: seed of the entry-configuration sampling, if any.
+
     """
 
     robot: dict

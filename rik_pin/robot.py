@@ -48,6 +48,7 @@ class Arm:
         UnknownFrameError: the frame name is not in the model (the message lists the frames).
         UnknownTaskMapError: the task map is not one of :data:`TASK_MAPS`.
         RedundancyError: the arm has no redundancy for this task map.
+
     """
 
     def __init__(
@@ -95,6 +96,7 @@ class Arm:
 
         Raises:
             UrdfNotFoundError: the file does not exist or Pinocchio cannot parse it.
+
         """
         path = Path(path)
         if not path.is_file():
@@ -103,7 +105,9 @@ class Arm:
             model = pin.buildModelFromUrdf(str(path))
         except (RuntimeError, ValueError) as exc:
             raise UrdfNotFoundError(f"Pinocchio cannot parse URDF {str(path)!r}: {exc}") from exc
-        return cls(model, frame=frame, task=task, source=str(path), check_redundancy=check_redundancy)
+        return cls(
+            model, frame=frame, task=task, source=str(path), check_redundancy=check_redundancy
+        )
 
     # --- sizes -----------------------------------------------------------------------------
     @property

@@ -32,6 +32,7 @@ class SamplingOptions:
         min_distance: a sample closer than this [rad] to a kept one is a near-duplicate.
         within_limits: reject projected configurations outside the joint limits.
         newton: options of the projection (no null-space term is used).
+
     """
 
     max_attempts_factor: int = 20
@@ -79,6 +80,7 @@ def sample_entry_configurations(
 
     Raises:
         UnreachableTargetError: not one start reached x0.
+
     """
     x0 = np.asarray(x0, dtype=float)
     kept: list[np.ndarray] = []
@@ -153,6 +155,7 @@ def pendulum_grid(
 
     Returns:
         Configurations (N, n), wrapped into [-pi, pi), near-duplicates dropped.
+
     """
     lengths = _planar_pendulum_lengths(arm)
     n = len(lengths)

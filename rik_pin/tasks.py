@@ -9,8 +9,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from .errors import UnknownChoiceError
 from .loops import XLoop, line, parallelogram, rectangle
 
@@ -30,6 +28,7 @@ class PaperTask:
         family: loop family, one of ``line``, ``rectangle``, ``parallelogram``, ``table1``.
         r_values: the values of R [m] the family is swept over.
         direction_weights: whether the paper uses weighted e4 over several directions.
+
     """
 
     number: int
@@ -68,18 +67,56 @@ def _steps(first: float, last: float, step: float) -> tuple[float, ...]:
 
 #: The paper's five tasks and Table 1 (number 0), by number.
 PAPER_TASKS: dict[int, PaperTask] = {
-    1: PaperTask(1, "pend3, out-and-back line from (2, 0.1) along +y", "pend3.urdf", "xy",
-                 "line", _steps(0.1, 1.5, 0.1)),
-    2: PaperTask(2, "pend3, rectangle from (2 - R, 0.1), sides R and 2R", "pend3.urdf", "xy",
-                 "rectangle", _steps(0.1, 0.8, 0.05), direction_weights=True),
-    3: PaperTask(3, "pend5, out-and-back line from (3.5, 0.1) along +y", "pend5.urdf", "xy",
-                 "line", _steps(0.1, 2.5, 0.1)),
-    4: PaperTask(4, "arm22, line from (1, 0, 0.5) shifted by (R, R, R)", "arm22.urdf", "xyz",
-                 "line", _steps(0.1, 1.1, 0.1)),
-    5: PaperTask(5, "arm22, parallelogram spanned by (R, R, R) and (0, R, 0)", "arm22.urdf",
-                 "xyz", "parallelogram", _steps(0.1, 0.9, 0.1), direction_weights=True),
-    0: PaperTask(0, "Table 1: pend5, line of length 2 along +y from (R, 0.1)", "pend5.urdf",
-                 "xy", "table1", (2.5, 3.0, 3.5, 4.0)),
+    1: PaperTask(
+        1,
+        "pend3, out-and-back line from (2, 0.1) along +y",
+        "pend3.urdf",
+        "xy",
+        "line",
+        _steps(0.1, 1.5, 0.1),
+    ),
+    2: PaperTask(
+        2,
+        "pend3, rectangle from (2 - R, 0.1), sides R and 2R",
+        "pend3.urdf",
+        "xy",
+        "rectangle",
+        _steps(0.1, 0.8, 0.05),
+        direction_weights=True,
+    ),
+    3: PaperTask(
+        3,
+        "pend5, out-and-back line from (3.5, 0.1) along +y",
+        "pend5.urdf",
+        "xy",
+        "line",
+        _steps(0.1, 2.5, 0.1),
+    ),
+    4: PaperTask(
+        4,
+        "arm22, line from (1, 0, 0.5) shifted by (R, R, R)",
+        "arm22.urdf",
+        "xyz",
+        "line",
+        _steps(0.1, 1.1, 0.1),
+    ),
+    5: PaperTask(
+        5,
+        "arm22, parallelogram spanned by (R, R, R) and (0, R, 0)",
+        "arm22.urdf",
+        "xyz",
+        "parallelogram",
+        _steps(0.1, 0.9, 0.1),
+        direction_weights=True,
+    ),
+    0: PaperTask(
+        0,
+        "Table 1: pend5, line of length 2 along +y from (R, 0.1)",
+        "pend5.urdf",
+        "xy",
+        "table1",
+        (2.5, 3.0, 3.5, 4.0),
+    ),
 }
 
 #: The paper's Table 1: R [m] -> (entry configurations, min, max, mean, std of L [deg]).

@@ -82,7 +82,9 @@ def _tip(parent: str, xyz) -> tuple[ud.Link, ud.Joint]:
             )
         ],
     )
-    joint = ud.Joint(name="tip_joint", type="fixed", parent=parent, child=TIP_FRAME, origin=_origin(xyz))
+    joint = ud.Joint(
+        name="tip_joint", type="fixed", parent=parent, child=TIP_FRAME, origin=_origin(xyz)
+    )
     return tip_link, joint
 
 
@@ -104,7 +106,9 @@ def planar_pendulum(n: int, lengths: Sequence[float] | None = None) -> ud.URDF:
     tip_link, tip_joint = _tip(parent, (offset, 0, 0))
     links.append(tip_link)
     joints.append(tip_joint)
-    robot = ud.Robot(name=f"pend{n}", links=links, joints=joints, materials=[_LINK_COLOR, _JOINT_COLOR])
+    robot = ud.Robot(
+        name=f"pend{n}", links=links, joints=joints, materials=[_LINK_COLOR, _JOINT_COLOR]
+    )
     return ud.URDF(robot=robot, load_meshes=False)
 
 
@@ -126,7 +130,9 @@ def arm22(lengths: Sequence[float] = (1.0, 1.0, 1.0, 1.0)) -> ud.URDF:
     tip_link, tip_joint = _tip("link4", (0, a4, 0))
     links.append(tip_link)
     joints.append(tip_joint)
-    robot = ud.Robot(name="arm22", links=links, joints=joints, materials=[_LINK_COLOR, _JOINT_COLOR])
+    robot = ud.Robot(
+        name="arm22", links=links, joints=joints, materials=[_LINK_COLOR, _JOINT_COLOR]
+    )
     return ud.URDF(robot=robot, load_meshes=False)
 
 
@@ -135,7 +141,11 @@ def write_paper_urdfs(directory: str | Path) -> list[Path]:
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     written = []
-    for name, model in (("pend3", planar_pendulum(3)), ("pend5", planar_pendulum(5)), ("arm22", arm22())):
+    for name, model in (
+        ("pend3", planar_pendulum(3)),
+        ("pend5", planar_pendulum(5)),
+        ("arm22", arm22()),
+    ):
         path = directory / f"{name}.urdf"
         model.write_xml_file(str(path))
         written.append(path)

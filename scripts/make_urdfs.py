@@ -2,6 +2,7 @@
 
 Example:
     python scripts/make_urdfs.py --out urdf
+
 """
 
 from __future__ import annotations
@@ -13,7 +14,9 @@ from rik_pin.urdf_models import write_paper_urdfs
 
 def main(argv: list[str] | None = None) -> None:
     """Write the URDF files and print their paths."""
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--out", default="urdf", help="output folder (default: urdf)")
     args = parser.parse_args(argv)
     for path in write_paper_urdfs(args.out):

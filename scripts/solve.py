@@ -1,4 +1,4 @@
-"""Solve a repeatable-IK loop from many entry configurations and rank them by Q-loop length.
+r"""Solve a repeatable-IK loop from many entry configurations and rank them by Q-loop length.
 
 With only ``--urdf``, a bundled arm runs its default task: pend3 the paper's Task 1 line
 from (2, 0.1) to (2, 0.6); pend5 a Task 3 line from (3.5, 0.1) to (3.5, 1.1); arm22 the
@@ -10,6 +10,7 @@ Examples:
     python scripts/solve.py --urdf urdf/pend3.urdf --loop rectangle --x0 1.5 0.1 \\
         --width 0.5 --height 1.0 --samples 50 --seed 3 --out results.json
     python scripts/solve.py --urdf urdf/pend5.urdf --q0 0.3 -0.2 0.1 -0.5 0.2
+
 """
 
 from __future__ import annotations
@@ -37,8 +38,12 @@ def build_parser() -> argparse.ArgumentParser:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     arm = parser.add_argument_group("arm")
-    arm.add_argument("--urdf", default="urdf/pend5.urdf", help="URDF file of the arm (default: %(default)s)")
-    arm.add_argument("--frame", default=None, help="tip frame name (default: the model's last frame)")
+    arm.add_argument(
+        "--urdf", default="urdf/pend5.urdf", help="URDF file of the arm (default: %(default)s)"
+    )
+    arm.add_argument(
+        "--frame", default=None, help="tip frame name (default: the model's last frame)"
+    )
     arm.add_argument(
         "--task-space",
         default=None,
@@ -48,41 +53,88 @@ def build_parser() -> argparse.ArgumentParser:
     )
     loop = parser.add_argument_group("X-loop (default: the arm's default task)")
     loop.add_argument("--loop", choices=rk.LOOP_KINDS, default=None, help="loop kind")
-    loop.add_argument("--x0", type=float, nargs="+", metavar="X",
-                      help="loop start x(0) [m]: line start, rectangle lower-left corner, "
-                      "parallelogram corner, point of the circle (csv: ignored)")
-    loop.add_argument("--delta", type=float, nargs="+", metavar="D",
-                      help="line: displacement to the far end [m]; the loop goes out and back")
+    loop.add_argument(
+        "--x0",
+        type=float,
+        nargs="+",
+        metavar="X",
+        help="loop start x(0) [m]: line start, rectangle lower-left corner, "
+        "parallelogram corner, point of the circle (csv: ignored)",
+    )
+    loop.add_argument(
+        "--delta",
+        type=float,
+        nargs="+",
+        metavar="D",
+        help="line: displacement to the far end [m]; the loop goes out and back",
+    )
     loop.add_argument("--width", type=float, help="rectangle: side along x [m]")
     loop.add_argument("--height", type=float, help="rectangle: side along y [m]")
-    loop.add_argument("--side1", type=float, nargs="+", metavar="D", help="parallelogram: first side [m]")
-    loop.add_argument("--side2", type=float, nargs="+", metavar="D", help="parallelogram: second side [m]")
+    loop.add_argument(
+        "--side1", type=float, nargs="+", metavar="D", help="parallelogram: first side [m]"
+    )
+    loop.add_argument(
+        "--side2", type=float, nargs="+", metavar="D", help="parallelogram: second side [m]"
+    )
     loop.add_argument("--radius", type=float, help="circle: radius [m] (center at x0 - radius e_x)")
     loop.add_argument("--csv", type=Path, help="csv: waypoint file, one point [m] per row")
     entries = parser.add_argument_group("entry configurations")
-    entries.add_argument("--q0", type=float, nargs="+", metavar="Q",
-                         help="solve from this one entry configuration [rad] only; it must "
-                         "satisfy k(q0) = x(0) within --entry-tolerance")
-    entries.add_argument("--samples", type=int, default=100,
-                         help="random entry configurations on the self-motion manifold "
-                         "(default: %(default)s)")
-    entries.add_argument("--grid", type=float, default=None, metavar="DEG",
-                         help="planar pendula: use the grid of this step [deg] instead of "
-                         "random samples")
-    entries.add_argument("--seed", type=int, default=0, help="seed of the sampling (default: %(default)s)")
+    entries.add_argument(
+        "--q0",
+        type=float,
+        nargs="+",
+        metavar="Q",
+        help="solve from this one entry configuration [rad] only; it must "
+        "satisfy k(q0) = x(0) within --entry-tolerance",
+    )
+    entries.add_argument(
+        "--samples",
+        type=int,
+        default=100,
+        help="random entry configurations on the self-motion manifold (default: %(default)s)",
+    )
+    entries.add_argument(
+        "--grid",
+        type=float,
+        default=None,
+        metavar="DEG",
+        help="planar pendula: use the grid of this step [deg] instead of random samples",
+    )
+    entries.add_argument(
+        "--seed", type=int, default=0, help="seed of the sampling (default: %(default)s)"
+    )
     solver = parser.add_argument_group("solver")
-    solver.add_argument("--tolerance", type=float, default=rk.BandOptions().tolerance,
-                        help="largest tracking error [m] (default: %(default)s)")
-    solver.add_argument("--entry-tolerance", type=float, default=rk.BandOptions().entry_tolerance,
-                        help="largest ||k(q0) - x(0)|| [m] accepted for --q0 (default: %(default)s)")
-    solver.add_argument("--max-nodes", type=int, default=rk.BandOptions().max_nodes,
-                        help="node cap of one loop (default: %(default)s)")
-    solver.add_argument("--faithful", action="store_true",
-                        help="the paper's plain Newton step (no cap on the step norm)")
+    solver.add_argument(
+        "--tolerance",
+        type=float,
+        default=rk.BandOptions().tolerance,
+        help="largest tracking error [m] (default: %(default)s)",
+    )
+    solver.add_argument(
+        "--entry-tolerance",
+        type=float,
+        default=rk.BandOptions().entry_tolerance,
+        help="largest ||k(q0) - x(0)|| [m] accepted for --q0 (default: %(default)s)",
+    )
+    solver.add_argument(
+        "--max-nodes",
+        type=int,
+        default=rk.BandOptions().max_nodes,
+        help="node cap of one loop (default: %(default)s)",
+    )
+    solver.add_argument(
+        "--faithful",
+        action="store_true",
+        help="the paper's plain Newton step (no cap on the step norm)",
+    )
     output = parser.add_argument_group("output")
     output.add_argument("--out", type=Path, default=None, help="write every loop to this JSON file")
-    output.add_argument("--show", type=int, default=10,
-                        help="rows of the ranked table at each end (default: %(default)s)")
+    output.add_argument(
+        "--show",
+        type=int,
+        default=10,
+        help="rows of the ranked table at each end (default: %(default)s)",
+    )
     output.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
 
@@ -144,13 +196,25 @@ def print_table(run: rk.SolveRun, show: int) -> None:
             continue
         rank, index = row
         c = run.candidates[index]
-        mark = "  <- shortest" if index == run.shortest else "  <- longest" if index == run.longest else ""
-        print(f"{rank + 1:>4} {index:>5} {c.length_deg:>9.2f} {c.max_error:>12.2e} {c.node_count:>6}  "
-              f"{c.status.value}{mark}")
+        mark = (
+            "  <- shortest"
+            if index == run.shortest
+            else "  <- longest"
+            if index == run.longest
+            else ""
+        )
+        print(
+            f"{rank + 1:>4} {index:>5} {c.length_deg:>9.2f} {c.max_error:>12.2e} "
+            f"{c.node_count:>6}  "
+            f"{c.status.value}{mark}"
+        )
     others = [i for i, c in enumerate(run.candidates) if not c.converged]
     for index in others:
         c = run.candidates[index]
-        print(f"{'-':>4} {index:>5} {'-':>9} {'-':>12} {c.node_count:>6}  {c.status.value}: {c.message}")
+        print(
+            f"{'-':>4} {index:>5} {'-':>9} {'-':>12} {c.node_count:>6}  "
+            f"{c.status.value}: {c.message}"
+        )
     print(f"\n{len(order)} of {len(run.candidates)} loops converged")
 
 

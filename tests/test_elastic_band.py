@@ -28,7 +28,10 @@ CASES = {
     "pend3-circle": ("pend3", lambda: circle([2.0, 0.1], 0.3)),
     "pend5-line": ("pend5", lambda: line([2.5, 0.1], [0.0, 2.0])),
     "arm22-line": ("arm22", lambda: line([1.0, 0.0, 0.5], [0.5, 0.5, 0.5])),
-    "arm22-parallelogram": ("arm22", lambda: parallelogram([1.0, 0.0, 0.5], [0.3, 0.3, 0.3], [0, 0.3, 0])),
+    "arm22-parallelogram": (
+        "arm22",
+        lambda: parallelogram([1.0, 0.0, 0.5], [0.3, 0.3, 0.3], [0, 0.3, 0]),
+    ),
 }
 
 
@@ -65,7 +68,9 @@ def test_converged_loops_are_closed_and_track(case, solved):
         assert fine.integral_error <= options.tolerance * loop.s_max
         assert result.max_error <= options.tolerance
         # L is the sum of node distances
-        steps = [np.linalg.norm(result.q[k + 1] - result.q[k]) for k in range(result.node_count - 1)]
+        steps = [
+            np.linalg.norm(result.q[k + 1] - result.q[k]) for k in range(result.node_count - 1)
+        ]
         assert result.length_rad == pytest.approx(sum(steps), rel=1e-12)
         assert result.length_deg == pytest.approx(np.degrees(sum(steps)))
         assert result.newton_iterations >= result.band_steps == result.node_count - 2
@@ -93,7 +98,9 @@ def test_shorter_loop_for_the_stretched_first_joint(pend3):
     # the paper's Fig. 3: an entry where mainly q1 moves gives a short loop; q3 near 0
     # (last links stretched) forces all joints to move a lot
     loop = line([2.0, 0.1], [0.0, 0.2])
-    entries = sample_entry_configurations(pend3, loop.start, 60, np.random.default_rng(2)).configurations
+    entries = sample_entry_configurations(
+        pend3, loop.start, 60, np.random.default_rng(2)
+    ).configurations
     loops = [solve(pend3, loop, q) for q in entries]
     lengths = np.array([r.length_rad for r in loops])
     longest = entries[np.argmax(lengths)]
@@ -111,7 +118,9 @@ def test_entry_off_the_loop_start_is_an_error(pend5):
 
 def test_entry_slightly_off_is_polished(pend5):
     loop = line([3.5, 0.1], [0.0, 1.0])
-    q0 = sample_entry_configurations(pend5, loop.start, 1, np.random.default_rng(1)).configurations[0]
+    q0 = sample_entry_configurations(pend5, loop.start, 1, np.random.default_rng(1)).configurations[
+        0
+    ]
     result = solve(pend5, loop, q0 + 1e-5)
     assert result.converged
     assert np.linalg.norm(pend5.fk(result.q0) - loop.start) < 1e-10
@@ -124,7 +133,9 @@ def test_loop_of_wrong_dimension_is_an_error(pend5):
 
 def test_node_cap_is_a_result_not_an_exception(pend5):
     loop = line([2.5, 0.1], [0.0, 2.0])
-    q0 = sample_entry_configurations(pend5, loop.start, 1, np.random.default_rng(1)).configurations[0]
+    q0 = sample_entry_configurations(pend5, loop.start, 1, np.random.default_rng(1)).configurations[
+        0
+    ]
     result = solve(pend5, loop, q0, BandOptions(max_nodes=6))
     assert result.status is StopReason.NODE_CAP and not result.converged
     assert result.node_count == 6 and result.max_error > 1e-3
@@ -133,7 +144,9 @@ def test_node_cap_is_a_result_not_an_exception(pend5):
 
 def test_newton_failure_is_a_result(pend5):
     loop = line([2.5, 0.1], [0.0, 2.0])
-    q0 = sample_entry_configurations(pend5, loop.start, 1, np.random.default_rng(1)).configurations[0]
+    q0 = sample_entry_configurations(pend5, loop.start, 1, np.random.default_rng(1)).configurations[
+        0
+    ]
     options = BandOptions()
     options = replace(options, newton=replace(options.newton, max_iterations=1))
     result = solve(pend5, loop, q0, options)
@@ -143,7 +156,9 @@ def test_newton_failure_is_a_result(pend5):
 
 def test_faithful_and_integral_variants_converge(pend3):
     loop = line([2.0, 0.1], [0.0, 0.5])
-    q0 = sample_entry_configurations(pend3, loop.start, 1, np.random.default_rng(4)).configurations[0]
+    q0 = sample_entry_configurations(pend3, loop.start, 1, np.random.default_rng(4)).configurations[
+        0
+    ]
     faithful = solve(pend3, loop, q0, BandOptions.faithful())
     assert faithful.converged and faithful.max_error <= 1e-3
     integral = solve(pend3, loop, q0, BandOptions(criterion="integral", tolerance=1e-4))
@@ -154,7 +169,9 @@ def test_faithful_and_integral_variants_converge(pend3):
 
 def test_rejected_and_round_trip_through_json(pend3):
     loop = line([2.0, 0.1], [0.0, 0.5])
-    q0 = sample_entry_configurations(pend3, loop.start, 1, np.random.default_rng(4)).configurations[0]
+    q0 = sample_entry_configurations(pend3, loop.start, 1, np.random.default_rng(4)).configurations[
+        0
+    ]
     loops = solve_all(pend3, loop, np.array([q0, np.zeros(3)]))
     assert loops[0].converged
     assert loops[1].status is StopReason.REJECTED and "x(0)" in loops[1].message

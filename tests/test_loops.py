@@ -24,7 +24,9 @@ LOOPS = {
 @pytest.mark.parametrize("name", sorted(LOOPS))
 def test_loop_is_closed_and_arc_length_parametrised(name):
     loop = LOOPS[name]()
-    np.testing.assert_array_equal(loop.point(np.array([0.0]))[0], loop.point(np.array([loop.s_max]))[0])
+    np.testing.assert_array_equal(
+        loop.point(np.array([0.0]))[0], loop.point(np.array([loop.s_max]))[0]
+    )
     s = np.linspace(0, loop.s_max, 40001)
     points = loop.point(s)
     steps = np.linalg.norm(np.diff(points, axis=0), axis=1)
@@ -89,7 +91,9 @@ def test_make_loop_rebuilds_from_parameters(name):
 
 
 def test_unknown_kind_lists_choices():
-    with pytest.raises(UnknownLoopKindError, match="'spiral'.*circle, csv, line, parallelogram, rectangle"):
+    with pytest.raises(
+        UnknownLoopKindError, match="'spiral'.*circle, csv, line, parallelogram, rectangle"
+    ):
         make_loop("spiral")
 
 

@@ -10,7 +10,9 @@ from rik_pin import (
 )
 
 
-@pytest.mark.parametrize("name, x0", [("pend3", [2.0, 0.1]), ("pend5", [3.5, 0.1]), ("arm22", [1.0, 0.0, 0.5])])
+@pytest.mark.parametrize(
+    "name, x0", [("pend3", [2.0, 0.1]), ("pend5", [3.5, 0.1]), ("arm22", [1.0, 0.0, 0.5])]
+)
 def test_samples_lie_on_the_self_motion_manifold(name, x0, request):
     arm = request.getfixturevalue(name)
     entries = sample_entry_configurations(arm, x0, 40, np.random.default_rng(3))

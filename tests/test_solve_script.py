@@ -24,7 +24,9 @@ def solve_script():
 def test_main_job_writes_a_checkable_results_file(solve_script, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(ROOT)
     out = tmp_path / "results.json"
-    code = solve_script.main(["--urdf", "urdf/pend5.urdf", "--samples", "6", "--seed", "1", "--out", str(out), "--quiet"])
+    code = solve_script.main(
+        ["--urdf", "urdf/pend5.urdf", "--samples", "6", "--seed", "1", "--out", str(out), "--quiet"]
+    )
     assert code == 0
     printed = capsys.readouterr().out
     assert "<- shortest" in printed and "<- longest" in printed
@@ -49,7 +51,9 @@ def test_main_job_writes_a_checkable_results_file(solve_script, tmp_path, monkey
             pin.framesForwardKinematics(model, model_data, qk)
             np.testing.assert_allclose(model_data.oMf[frame].translation[:2], xk, atol=1e-9)
             np.testing.assert_allclose(loop.point(np.array([s]))[0], xk, atol=1e-12)
-        length = sum(np.linalg.norm(pin.difference(model, q[k], q[k + 1])) for k in range(len(q) - 1))
+        length = sum(
+            np.linalg.norm(pin.difference(model, q[k], q[k + 1])) for k in range(len(q) - 1)
+        )
         assert candidate["length_rad"] == pytest.approx(length)
         assert candidate["length_deg"] == pytest.approx(np.degrees(length))
         lengths.append(length)
@@ -61,7 +65,19 @@ def test_same_seed_same_file(solve_script, tmp_path, monkeypatch):
     monkeypatch.chdir(ROOT)
     paths = [tmp_path / "a.json", tmp_path / "b.json"]
     for path in paths:
-        solve_script.main(["--urdf", "urdf/pend3.urdf", "--samples", "4", "--seed", "9", "--out", str(path), "--quiet"])
+        solve_script.main(
+            [
+                "--urdf",
+                "urdf/pend3.urdf",
+                "--samples",
+                "4",
+                "--seed",
+                "9",
+                "--out",
+                str(path),
+                "--quiet",
+            ]
+        )
     assert paths[0].read_text() == paths[1].read_text()
 
 
@@ -71,7 +87,10 @@ def test_same_seed_same_file(solve_script, tmp_path, monkeypatch):
         (["--urdf", "urdf/missing.urdf"], "URDF file not found: 'urdf/missing.urdf'"),
         (["--frame", "hand"], "unknown frame 'hand'; frames of this model:"),
         (["--q0", "0", "0", "0", "0", "0"], "1.5 m from the loop start"),
-        (["--loop", "line", "--x0", "6", "0", "--delta", "0", "1"], "no configuration of the arm reaches x(0) = [6.0, 0.0]"),
+        (
+            ["--loop", "line", "--x0", "6", "0", "--delta", "0", "1"],
+            "no configuration of the arm reaches x(0) = [6.0, 0.0]",
+        ),
         (["--loop", "rectangle", "--x0", "3", "0"], "--loop rectangle needs --width --height"),
     ],
 )

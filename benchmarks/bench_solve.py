@@ -1,0 +1,117 @@
+"""Time the elastic-band solver per loop on the paper's arms.
+
+Cases: pend3 lines from (2, 0.1) along +y with R = 0.5 and 1.5; pend5 lines of length 2 from
+(2.5, 0.1); arm22 lines from (1, 0, 0.5) shifted by (0.5, 0.5, 0.5). Each case solves the
+loop from ``--entries`` sampled entry configurations (seed 0) at a 1e-3 m tolerance, one loop
+at a time on one core, and reports the median and 90th percentile time per loop, nodes and
+Newton iterations.
+
+Example:
+    python benchmarks/bench_solve.py --entries 100
+
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import platform  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+import rik_pin as rk  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def cases() -> list[tuple[str, str, str, rk.XLoop]]:
+    """(name, urdf, task map, loop) of every benchmark case."""
+    return [
+        ("pend3 line R=0.5", "pend3.urdf", "xy", rk.line([2.0, 0.1], [0.0, 0.5])),
+        ("pend3 line R=1.5", "pend3.urdf", "xy", rk.line([2.0, 0.1], [0.0, 1.5])),
+        (
+            "pend5 line length 2 from (2.5, 0.1)",
+            "pend5.urdf",
+            "xy",
+            rk.line([2.5, 0.1], [0.0, 2.0]),
+        ),
+        ("arm22 line R=0.5", "arm22.urdf", "xyz", rk.line([1.0, 0.0, 0.5], [0.5, 0.5, 0.5])),
+    ]
+
+
+def run_case(urdf: str, task: str, loop: rk.XLoop, entries: int, repeats: int) -> dict:
+    """Solve every entry ``repeats`` times; per-loop time is the best of the repeats."""
+    arm = rk.Arm.from_urdf(ROOT / "urdf" / urdf, task=task)
+    options = rk.BandOptions(tolerance=1e-3)
+    configurations = rk.sample_entry_configurations(
+        arm, loop.start, entries, np.random.default_rng(0)
+    ).configurations
+    times, nodes, iterations, lengths, converged = [], [], [], [], 0
+    for q0 in configurations:
+        best = np.inf
+        for _ in range(repeats):
+            start = time.perf_counter()
+            result = rk.solve(arm, loop, q0, options)
+            best = min(best, time.perf_counter() - start)
+        times.append(best)
+        nodes.append(result.node_count)
+        iterations.append(result.newton_iterations)
+        lengths.append(result.length_deg)
+        converged += result.converged
+    times_ms = np.array(times) * 1e3
+    return {
+        "loops": len(configurations),
+        "converged": converged,
+        "median_ms": float(np.median(times_ms)),
+        "p90_ms": float(np.percentile(times_ms, 90)),
+        "median_nodes": float(np.median(nodes)),
+        "median_newton_iterations": float(np.median(iterations)),
+        "median_length_deg": float(np.median(lengths)),
+    }
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Run every case, print a table and write ``benchmarks/results/solve.json``."""
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--entries", type=int, default=100, help="entry configurations per case")
+    parser.add_argument("--repeats", type=int, default=3, help="timed repeats per loop (best kept)")
+    parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "solve.json")
+    args = parser.parse_args(argv)
+    results = {}
+    print(
+        f"{'case':<40} {'median ms':>10} {'p90 ms':>8} {'nodes':>6} {'Newton it':>10} {'conv':>6}"
+    )
+    for name, urdf, task, loop in cases():
+        row = run_case(urdf, task, loop, args.entries, args.repeats)
+        results[name] = row
+        print(
+            f"{name:<40} {row['median_ms']:>10.2f} {row['p90_ms']:>8.2f} "
+            f"{row['median_nodes']:>6.0f} "
+            f"{row['median_newton_iterations']:>10.0f} {row['converged']:>3}/{row['loops']}"
+        )
+    rk.write_json_atomic(
+        args.out,
+        {
+            "benchmark": "bench_solve",
+            "tolerance_m": 1e-3,
+            "machine": {
+                "python": platform.python_version(),
+                "processor": platform.machine(),
+                "cpus": os.cpu_count(),
+            },
+            "cases": results,
+        },
+    )
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
