@@ -110,6 +110,7 @@ def directional_score(svd: JacobianSVD, b: np.ndarray) -> np.ndarray:
 
     Raises:
         InvalidBasisError: b does not have unit length or the task dimension.
+
     """
     b = _unit(b, svd.U.shape[1])
     return _inverse_map_norms(svd, b[None])[:, 0]
@@ -177,7 +178,8 @@ def _check_basis(B: np.ndarray, m: int) -> np.ndarray:
     norms = np.linalg.norm(B, axis=0)
     if np.any(np.abs(norms - 1.0) > _UNIT_TOLERANCE):
         raise InvalidBasisError(
-            f"columns of B must have unit length (the paper's remark 1), got norms {np.round(norms, 6)}"
+            "columns of B must have unit length (the paper's remark 1), "
+            f"got norms {np.round(norms, 6)}"
         )
     gram = B.T @ B
     if np.abs(gram - np.eye(j)).max() > _UNIT_TOLERANCE:
@@ -207,6 +209,7 @@ def ellipsoid_section(J: np.ndarray, B: np.ndarray) -> SubspaceManipulability:
     Raises:
         InvalidBasisError: B is not m x j with orthonormal columns, j <= m.
         SingularJacobianError: J is rank-deficient.
+
     """
     svd = _full_rank_svd(J)
     B = _check_basis(B, svd.U.shape[1])
@@ -226,6 +229,7 @@ def ellipsoid_projection(J: np.ndarray, B: np.ndarray) -> SubspaceManipulability
     Raises:
         InvalidBasisError: B is not m x j with orthonormal columns, j <= m.
         SingularJacobianError: J is rank-deficient.
+
     """
     svd = _full_rank_svd(J)
     B = _check_basis(B, svd.U.shape[1])
@@ -256,6 +260,7 @@ class EntryScores:
         q_m: their first band steps (N, nq); NaN rows where that step failed.
         at_q0: scores at q0, (N, 5), columns :data:`SCORES`.
         at_qm: scores at q_m, (N, 5); NaN where q_m is NaN.
+
     """
 
     q0: np.ndarray
@@ -269,7 +274,7 @@ class EntryScores:
         return 0.5 * (self.at_q0 + self.at_qm)
 
     def column(self, score: str, variant: str = "q0") -> np.ndarray:
-        """One score for every entry: ``score`` in :data:`SCORES`, ``variant`` in :data:`VARIANTS`."""
+        """One score of every entry (``score`` in SCORES, ``variant`` in VARIANTS)."""
         if score not in SCORES:
             raise UnknownScoreError(score, SCORES)
         if variant not in VARIANTS:
@@ -308,6 +313,7 @@ def entry_scores(
         q_m: first band steps (N, nq), e.g. from solved loops' ``q_m``; computed by
             :func:`~rik_pin.elastic_band.first_band_step` when None.
         options: :class:`~rik_pin.elastic_band.BandOptions` for computing q_m.
+
     """
     configurations = np.atleast_2d(np.asarray(configurations, dtype=float))
     if q_m is None:

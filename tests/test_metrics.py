@@ -137,7 +137,7 @@ def test_weighted_e4_of_rectangle_is_lhat_over_perimeter(pend3, rng):
     np.testing.assert_allclose(predicted_length(svd, loop), 6 * R * weighted)
 
 
-def test_lhat_of_a_line_is_2R_e4(arm22, rng):
+def test_lhat_of_a_line_is_2r_times_e4(arm22, rng):
     R = 0.4
     loop = line([1.0, 0.0, 0.5], [R, R, R])
     Q = sample_entry_configurations(arm22, loop.start, 10, rng).configurations
