@@ -22,7 +22,7 @@ from tqdm.auto import tqdm
 
 from .errors import DimensionError, OffLoopConfigurationError, RikError, UnknownChoiceError
 from .loops import XLoop
-from .newton import NewtonOptions, newton_solve
+from .newton import NewtonOptions, newton_solve, newton_solve_batch
 from .robot import Arm
 
 CRITERIA = ("integral", "max")
@@ -295,6 +295,22 @@ def first_band_step(
     s_m = loop.farthest_s
     result = newton_solve(arm, q0, loop.point(np.array([s_m]))[0], options.newton, anchors=(q0, q0))
     return result.q if result.converged else np.full(arm.nq, np.nan)
+
+
+def first_band_steps(
+    arm: Arm,
+    loop: XLoop,
+    configurations: np.ndarray,
+    options: BandOptions = BandOptions(),  # noqa: B008
+) -> np.ndarray:
+    """:func:`first_band_step` for stacked entries (N, nq), batched; NaN rows where it fails."""
+    configurations = np.atleast_2d(np.asarray(configurations, dtype=float))
+    target = loop.point(np.array([loop.farthest_s]))[0]
+    Q, converged, _ = newton_solve_batch(
+        arm, configurations, target, options.newton, anchors=(configurations, configurations)
+    )
+    Q[~converged] = np.nan
+    return Q
 
 
 def solve(

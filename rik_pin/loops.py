@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -58,7 +59,7 @@ class XLoop:
         """Fraction of arc length along each of :attr:`directions` (sums to 1)."""
         return np.zeros(0)
 
-    @property
+    @cached_property
     def farthest_s(self) -> float:
         """Arc length of the loop point farthest from x(0) (on a fine grid) [m]."""
         s = np.linspace(0.0, self.s_max, 2001)
@@ -142,14 +143,15 @@ class PolygonLoop(XLoop):
     @property
     def directions(self) -> np.ndarray:
         """Distinct edge directions up to sign, in order of first appearance."""
-        return self._merge_directions()[0]
+        return self._runs[0]
 
     @property
     def weights(self) -> np.ndarray:
         """Arc-length fraction of each of :attr:`directions`."""
-        return self._merge_directions()[1]
+        return self._runs[1]
 
-    def _merge_directions(self) -> tuple[np.ndarray, np.ndarray]:
+    @cached_property
+    def _runs(self) -> tuple[np.ndarray, np.ndarray]:
         units = self._edges / self._lengths[:, None]
         dirs: list[np.ndarray] = []
         totals: list[float] = []

@@ -22,7 +22,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .elastic_band import BandOptions, first_band_step
+from .elastic_band import BandOptions, first_band_steps
 from .errors import InvalidBasisError, SingularJacobianError, UnknownChoiceError, UnknownScoreError
 from .loops import PolygonLoop, XLoop
 from .robot import Arm
@@ -311,14 +311,14 @@ def entry_scores(
         loop: the X-loop (its directions and tangents enter e4 and L_hat).
         configurations: entry configurations (N, nq).
         q_m: first band steps (N, nq), e.g. from solved loops' ``q_m``; computed by
-            :func:`~rik_pin.elastic_band.first_band_step` when None.
+            :func:`~rik_pin.elastic_band.first_band_steps` when None.
         options: :class:`~rik_pin.elastic_band.BandOptions` for computing q_m.
 
     """
     configurations = np.atleast_2d(np.asarray(configurations, dtype=float))
     if q_m is None:
         options = options or BandOptions()
-        q_m = np.array([first_band_step(arm, loop, q, options) for q in configurations])
+        q_m = first_band_steps(arm, loop, configurations, options)
     return EntryScores(
         q0=configurations,
         q_m=np.asarray(q_m, dtype=float),

@@ -135,3 +135,87 @@ def newton_solve(
             break
         q = arm.integrate(q, dq)
     return NewtonResult(q, False, options.max_iterations, error_norm)
+
+
+def newton_solve_batch(
+    arm: Arm,
+    q_start: np.ndarray,
+    x_target: np.ndarray,
+    options: NewtonOptions = NewtonOptions(),  # noqa: B008 - frozen, immutable
+    anchors: Sequence[np.ndarray] = (),
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`newton_solve` for N starts at once, with batched linear algebra.
+
+    Each run follows exactly the iteration of :func:`newton_solve` (a run stops changing
+    once its error is below the tolerance), so the results agree with N single calls.
+
+    Args:
+        arm: the arm.
+        q_start: starts (N, nq).
+        x_target: one target (m,) for all, or one per start (N, m) [m].
+        options: Newton options.
+        anchors: anchor configurations of f, each (N, nq).
+
+    Returns:
+        Final configurations (N, nq), convergence mask (N,), final errors (N,) [m].
+
+    """
+    Q = np.array(np.atleast_2d(q_start), dtype=float)
+    n = len(Q)
+    targets = np.broadcast_to(np.asarray(x_target, dtype=float), (n, arm.m))
+    anchors = [np.asarray(a, dtype=float) for a in anchors]
+    if not arm.is_vector_space:
+        results = [
+            newton_solve(arm, Q[i], targets[i], options, [a[i] for a in anchors]) for i in range(n)
+        ]
+        return (
+            np.array([r.q for r in results]),
+            np.array([r.converged for r in results]),
+            np.array([r.error for r in results]),
+        )
+    active = np.ones(n, dtype=bool)
+    converged = np.zeros(n, dtype=bool)
+    errors = np.full(n, np.inf)
+    eta = options.eta
+    identity = np.eye(arm.m) * options.damping**2
+    for iteration in range(options.max_iterations + 1):
+        index = np.flatnonzero(active)
+        if len(index) == 0:
+            break
+        X = arm.fk_batch(Q[index])
+        J = arm.jacobian_batch(Q[index])
+        E = targets[index] - X
+        norms = np.sqrt(np.einsum("ni,ni->n", E, E))
+        errors[index] = norms
+        done = norms < options.tolerance
+        converged[index[done]] = True
+        active[index[done]] = False
+        if iteration == options.max_iterations:
+            break
+        keep = ~done
+        index, J, E = index[keep], J[keep], E[keep]
+        if len(index) == 0:
+            break
+        JJt = J @ np.transpose(J, (0, 2, 1)) + identity
+        J_pinv = np.transpose(np.linalg.solve(JJt, J), (0, 2, 1))  # (k, nv, m)
+        dq = options.xi * np.einsum("nij,nj->ni", J_pinv, E)
+        if anchors and eta > 0.0:
+            grad = np.zeros_like(dq)
+            for anchor in anchors:
+                v = Q[index] - anchor[index]
+                length = np.sqrt(np.einsum("ni,ni->n", v, v))
+                ok = length > 1e-12
+                grad[ok] += v[ok] / length[ok, None]
+            JG = np.einsum("nij,nj->ni", J, grad)
+            dq -= eta * (grad - np.einsum("nij,nj->ni", J_pinv, JG))
+            eta *= options.eta_decay
+        if options.max_step is not None:
+            step = np.sqrt(np.einsum("ni,ni->n", dq, dq))
+            scale = np.where(
+                step > options.max_step, options.max_step / np.maximum(step, 1e-300), 1.0
+            )
+            dq *= scale[:, None]
+        finite = np.all(np.isfinite(dq), axis=1)
+        active[index[~finite]] = False
+        Q[index[finite]] += dq[finite]
+    return Q, converged, errors

@@ -192,6 +192,13 @@ class Arm:
             out[i] = pin.computeFrameJacobian(model, data, q, fid, lwa)[rows]
         return out
 
+    def joint_positions(self, q: np.ndarray) -> np.ndarray:
+        """World positions [m] of every joint origin and then of the tip frame, (njoints, 3)."""
+        pin.forwardKinematics(self.model, self.data, q)
+        tip = pin.updateFramePlacement(self.model, self.data, self.frame_id).translation
+        joints = [self.data.oMi[j].translation for j in range(1, self.model.njoints)]
+        return np.array([*joints, tip])
+
     def task_error(self, q: np.ndarray, x_target: np.ndarray) -> np.ndarray:
         """Task-space error x_target - k(q) [m], shape (m,)."""
         return np.asarray(x_target) - self.fk(q)

@@ -1,0 +1,149 @@
+"""Figures of the study, in the manner of the paper's Figs. 1 to 7 (matplotlib, PNG)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .metrics import SCORES  # noqa: E402
+from .robot import Arm  # noqa: E402
+from .study import Correlation, UnitResult  # noqa: E402
+from .tasks import paper_task  # noqa: E402
+
+SCORE_LABELS = {
+    "e1": "e1 = 1/d_max",
+    "e2": "e2 = 1/d_min",
+    "e3": "e3 = 1/(d1...dm)",
+    "e4": "e4 (directional)",
+    "lhat": "L_hat (predicted length)",
+}
+SCORE_STYLES = {
+    "e1": ("tab:blue", "-"),
+    "e2": ("tab:orange", "-"),
+    "e3": ("tab:green", "-"),
+    "e4": ("tab:red", "-"),
+    "lhat": ("k", ":"),
+}
+
+
+def _save(fig, path: Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    temporary = path.with_name(f".{path.stem}.tmp.png")
+    fig.savefig(temporary, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    temporary.replace(path)
+    return path
+
+
+def plot_coefficients(
+    rows: Sequence[Correlation], task: int, path: Path, scores: Sequence[str] = SCORES
+) -> Path:
+    """Pearson and Spearman coefficients against R for each score, at q0 and 0+m (2 x 2)."""
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True, sharey=True)
+    for row_index, variant in enumerate(("q0", "0m")):
+        for col_index, kind in enumerate(("pearson", "spearman")):
+            ax = axes[row_index, col_index]
+            for score in scores:
+                points = sorted(
+                    (r.R, getattr(r, kind))
+                    for r in rows
+                    if r.task == task and r.score == score and r.variant == variant
+                )
+                if not points:
+                    continue
+                R, value = np.array(points).T
+                color, style = SCORE_STYLES[score]
+                ax.plot(R, value, style, marker="o", ms=3, color=color, label=SCORE_LABELS[score])
+            ax.axhline(0, color="0.7", lw=0.8)
+            ax.set_ylim(-1.05, 1.05)
+            ax.set_title(
+                f"{'PCC' if kind == 'pearson' else 'SRCC'} "
+                f"{'at q0' if variant == 'q0' else 'weighted at q0 and q_m'}"
+            )
+            ax.grid(alpha=0.3)
+            if row_index == 1:
+                ax.set_xlabel("R [m]")
+    axes[0, 0].legend(fontsize=8, loc="lower left")
+    fig.suptitle(f"Task {task}: {paper_task(task).title}")
+    return _save(fig, path)
+
+
+def plot_scatter(unit: UnitResult, path: Path) -> Path:
+    """L against each score at q0 for one R (the paper's Fig. 2)."""
+    fig, axes = plt.subplots(1, len(SCORES), figsize=(3.2 * len(SCORES), 3.2), sharey=True)
+    L = unit.length_deg
+    for k, (ax, score) in enumerate(zip(axes, SCORES, strict=True)):
+        for variant, marker in (("q0", "o"), ("0m", "x")):
+            values = unit.scores(variant)[:, k]
+            mask = unit.converged & np.isfinite(values)
+            ax.scatter(values[mask], L[mask], s=8, marker=marker, alpha=0.6, label=variant)
+        ax.set_xlabel(SCORE_LABELS[score])
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("L [deg]")
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"Task {unit.task}, R = {unit.R:g} m: loop length against each score")
+    return _save(fig, path)
+
+
+def plot_postures(
+    arm: Arm, unit: UnitResult, loop_points: np.ndarray, path: Path, count: int = 5
+) -> Path:
+    """Stick figures of the ``count`` shortest and longest entry postures (the paper's Fig. 3).
+
+    Spatial arms are drawn in their (x, y) projection.
+    """
+    order = np.argsort(np.where(unit.converged, unit.length_deg, np.inf))
+    converged = int(unit.converged.sum())
+    groups = (("shortest", order[:count]), ("longest", order[:converged][-count:]))
+    fig, axes = plt.subplots(1, 2, figsize=(10, 5), sharex=True, sharey=True)
+    for ax, (label, indices) in zip(axes, groups, strict=True):
+        colors = plt.cm.viridis(np.linspace(0, 0.9, len(indices)))
+        for color, index in zip(colors, indices, strict=True):
+            chain = np.vstack([np.zeros(3), arm.joint_positions(unit.q0[index])])
+            ax.plot(
+                chain[:, 0],
+                chain[:, 1],
+                "-o",
+                color=color,
+                ms=3,
+                lw=1.5,
+                label=f"L = {unit.length_deg[index]:.1f} deg",
+            )
+        ax.plot(loop_points[:, 0], loop_points[:, 1], "r-", lw=2, label="X-loop")
+        ax.set_aspect("equal")
+        ax.grid(alpha=0.3)
+        ax.set_title(f"{label} Q-loops")
+        ax.legend(fontsize=7, loc="lower left")
+    fig.suptitle(f"Task {unit.task}, R = {unit.R:g} m: entry postures q0")
+    return _save(fig, path)
+
+
+def plot_table1(rows, paper: dict, path: Path) -> Path:
+    """Min, mean and max of L against R, ours beside the paper's Table 1."""
+    fig, ax = plt.subplots(figsize=(6, 4))
+    R = np.array([r.R for r in rows])
+    for name, style in (("min", "v"), ("mean", "o"), ("max", "^")):
+        ax.plot(
+            R, [getattr(r, name) for r in rows], "-" + style, color="tab:blue", label=f"ours {name}"
+        )
+        index = {"min": 1, "max": 2, "mean": 3}[name]
+        ax.plot(
+            sorted(paper),
+            [paper[k][index] for k in sorted(paper)],
+            "--" + style,
+            color="tab:gray",
+            label=f"paper {name}",
+        )
+    ax.set_xlabel("R [m] (x(0) = (R, 0.1))")
+    ax.set_ylabel("L [deg]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    ax.set_title("Table 1: pend5, line of length 2")
+    return _save(fig, path)

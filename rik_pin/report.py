@@ -1,0 +1,387 @@
+"""Study outputs: ``candidates.csv``, ``summary.json``, PNG figures and ``report.md``.
+
+Schema of ``candidates.csv`` (one row per task, R and candidate): ``task``, ``R`` [m],
+``candidate`` (index within the unit), ``status``, ``length_deg`` (empty unless converged),
+``e1_q0`` ... ``e4_q0``, ``lhat_q0`` (scores at q0), ``e1_0m`` ... ``e4_0m``, ``lhat_0m``
+(mean of the scores at q0 and q_m), ``q0`` and ``q_m`` (space-separated joint values [rad]).
+
+``summary.json`` holds ``tasks`` (their definitions), ``correlations`` (one record per task,
+R, score and variant with ``pearson``, ``spearman`` and ``count``), ``regret`` (task, R,
+score, variant, k, regret, time_ratio), ``optimizer`` (per unit: best sampled L, the
+optimised entry's L, times), ``table1`` (ours and the paper's rows) and ``claims``.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+from scipy import stats
+
+from .metrics import SCORES
+from .results import _atomic_write_text, write_csv_atomic, write_json_atomic
+from .study import (
+    SCATTER_R,
+    Correlation,
+    Regret,
+    Table1Row,
+    UnitResult,
+    _arm,
+    correlations,
+    regrets,
+    table1_row,
+    tasks_summary,
+)
+from .tasks import PAPER_TABLE1, paper_task
+
+CORRELATION_TASKS = (1, 2, 3, 4, 5)
+
+
+def candidate_rows(units: Sequence[UnitResult]) -> tuple[list[str], list[list]]:
+    """Header and rows of ``candidates.csv``."""
+    header = ["task", "R", "candidate", "status", "length_deg"]
+    header += [f"{s}_q0" for s in SCORES] + [f"{s}_0m" for s in SCORES] + ["q0", "q_m"]
+    rows = []
+    for unit in units:
+        mean = unit.scores("0m")
+        for i in range(len(unit.q0)):
+            rows.append(
+                [unit.task, unit.R, i, unit.status[i], unit.length_deg[i]]
+                + [float(v) for v in unit.scores_q0[i]]
+                + [float(v) for v in mean[i]]
+                + [
+                    " ".join(f"{v:.12g}" for v in unit.q0[i]),
+                    " ".join(f"{v:.12g}" for v in unit.q_m[i]),
+                ]
+            )
+    return header, rows
+
+
+def _by(rows, **match):
+    return [r for r in rows if all(getattr(r, k) == v for k, v in match.items())]
+
+
+def _median(values) -> float:
+    values = np.array([v for v in values if np.isfinite(v)])
+    return float(np.median(values)) if len(values) else float("nan")
+
+
+def check_claims(rows: Sequence[Correlation]) -> list[dict]:
+    """The paper's claims, each with our numbers beside it and a verdict."""
+    claims = []
+    for task in CORRELATION_TASKS:
+        task_rows = _by(rows, task=task)
+        if not task_rows:
+            continue
+        general = {
+            s: _median(abs(r.pearson) for r in _by(task_rows, score=s, variant="q0"))
+            for s in ("e1", "e2", "e3")
+        }
+        claims.append(
+            {
+                "task": task,
+                "claim": "e1, e2, e3 at q0 correlate weakly with L (median |PCC| over R below 0.4)",
+                "numbers": {f"median |PCC| {s}": round(v, 3) for s, v in general.items()},
+                "supported": bool(all(v < 0.4 for v in general.values())),
+            }
+        )
+        e4 = sorted((r.R, r.pearson, r.spearman) for r in _by(task_rows, score="e4", variant="q0"))
+        e4m = sorted((r.R, r.pearson, r.spearman) for r in _by(task_rows, score="e4", variant="0m"))
+        R = np.array([x[0] for x in e4])
+        p0 = np.array([x[1] for x in e4])
+        pm = np.array([x[1] for x in e4m])
+        claims.append(
+            {
+                "task": task,
+                "claim": "e4 correlates strongly and positively with L "
+                "(median PCC over R at least 0.7)",
+                "numbers": {
+                    "median PCC e4 q0": round(_median(p0), 3),
+                    "median PCC e4 0+m": round(_median(pm), 3),
+                },
+                "supported": bool(_median(p0) >= 0.7),
+            }
+        )
+        trend = (
+            float(stats.spearmanr(R, p0).statistic)
+            if len(R) > 2 and np.ptp(p0) > 0
+            else float("nan")
+        )
+        claims.append(
+            {
+                "task": task,
+                "claim": "the e4 coefficient approaches +1 as R shrinks "
+                "(PCC at the smallest R at least "
+                "0.9, and falling with R)",
+                "numbers": {
+                    f"PCC e4 q0 at R = {R[0]:g}": round(float(p0[0]), 3),
+                    f"PCC e4 q0 at R = {R[-1]:g}": round(float(p0[-1]), 3),
+                    "SRCC(R, PCC)": round(trend, 3),
+                },
+                "supported": bool(p0[0] >= 0.9 and trend < 0),
+            }
+        )
+        gain = pm - p0
+        claims.append(
+            {
+                "task": task,
+                "claim": "adding q_m (0+m) strengthens the e4 correlation",
+                "numbers": {
+                    "mean PCC gain": round(float(np.nanmean(gain)), 3),
+                    "share of R where 0+m >= q0": round(float(np.mean(gain >= -1e-9)), 3),
+                },
+                "supported": bool(np.nanmean(gain) > 0 and np.mean(gain >= -1e-9) >= 0.5),
+            }
+        )
+    return claims
+
+
+def regret_summary(rows: Sequence[Regret]) -> list[dict]:
+    """Per rule (score, variant, k): worst regret and worst time ratio per task and overall."""
+    grouped = defaultdict(list)
+    for r in rows:
+        grouped[(r.score, r.variant, r.k)].append(r)
+    out = []
+    for (score, variant, k), items in sorted(grouped.items()):
+        per_task = {}
+        for task in sorted({r.task for r in items}):
+            mine = [r for r in items if r.task == task]
+            per_task[task] = {
+                "max_regret": max(r.regret for r in mine),
+                "median_regret": float(np.median([r.regret for r in mine])),
+                "max_time_ratio": max(r.time_ratio for r in mine),
+            }
+        out.append(
+            {
+                "score": score,
+                "variant": variant,
+                "k": k,
+                "per_task": per_task,
+                "max_regret": max(r.regret for r in items),
+                "max_time_ratio": max(r.time_ratio for r in items),
+                "median_time_ratio": float(np.median([r.time_ratio for r in items])),
+            }
+        )
+    return out
+
+
+def optimizer_rows(units: Sequence[UnitResult]) -> list[dict]:
+    """Optimised entry against the best sampled one, per unit."""
+    rows = []
+    for unit in units:
+        best = float(np.nanmin(np.where(unit.converged, unit.length_deg, np.nan)))
+        rows.append(
+            {
+                "task": unit.task,
+                "R": unit.R,
+                "best_sampled_deg": best,
+                "optimized_deg": unit.optimized_length_deg,
+                "ratio": unit.optimized_length_deg / best,
+                "optimize_seconds": unit.optimize_seconds,
+                "solve_all_seconds": float(np.sum(unit.solve_seconds)),
+            }
+        )
+    return rows
+
+
+def _fmt(value: float, digits: int = 3) -> str:
+    return "n/a" if value is None or not np.isfinite(value) else f"{value:.{digits}f}"
+
+
+def write_outputs(
+    units: Sequence[UnitResult],
+    out_dir: str | Path,
+    command: str = "",
+    top_k: Sequence[int] = (1, 5),
+) -> Path:
+    """Write every output of the study into ``out_dir``; returns the report's path."""
+    from . import plots
+
+    out_dir = Path(out_dir)
+    figures = out_dir / "figures"
+    header, rows = candidate_rows(units)
+    write_csv_atomic(out_dir / "candidates.csv", header, rows)
+    study_units = [u for u in units if u.task in CORRELATION_TASKS]
+    corr = [c for u in study_units for c in correlations(u)]
+    regret = [r for u in study_units for r in regrets(u, top_k)]
+    table1 = sorted((table1_row(u) for u in units if u.task == 0), key=lambda r: r.R)
+    claims = check_claims(corr)
+    regret_rules = regret_summary(regret)
+    optimizer = optimizer_rows(study_units)
+    write_json_atomic(
+        out_dir / "summary.json",
+        {
+            "tasks": tasks_summary(),
+            "correlations": [c._asdict() for c in corr],
+            "regret": [r._asdict() for r in regret],
+            "regret_rules": regret_rules,
+            "optimizer": optimizer,
+            "table1": {
+                "ours": [r._asdict() for r in table1],
+                "paper": {
+                    str(k): dict(zip(("entries", "min", "max", "mean", "std"), v, strict=True))
+                    for k, v in PAPER_TABLE1.items()
+                },
+            },
+            "claims": claims,
+        },
+    )
+    figure_names = {}
+    for task in CORRELATION_TASKS:
+        task_units = [u for u in study_units if u.task == task]
+        if not task_units:
+            continue
+        names = [plots.plot_coefficients(corr, task, figures / f"task{task}_coefficients.png").name]
+        scatter = min(task_units, key=lambda u: abs(u.R - SCATTER_R[task]))
+        names.append(plots.plot_scatter(scatter, figures / f"task{task}_scatter.png").name)
+        loop_points = (
+            paper_task(task)
+            .loop(scatter.R)
+            .point(np.linspace(0, paper_task(task).loop(scatter.R).s_max, 200))
+        )
+        names.append(
+            plots.plot_postures(
+                _arm(paper_task(task)), scatter, loop_points, figures / f"task{task}_postures.png"
+            ).name
+        )
+        figure_names[task] = names
+    if table1:
+        plots.plot_table1(table1, PAPER_TABLE1, figures / "table1.png")
+    text = _report(units, corr, table1, claims, regret_rules, optimizer, figure_names, command)
+    return _atomic_write_text(out_dir / "report.md", text)
+
+
+def _report(
+    units,
+    corr,
+    table1: list[Table1Row],
+    claims,
+    regret_rules,
+    optimizer,
+    figure_names,
+    command: str,
+) -> str:
+    lines = ["# rik_pin study: correlation of Q-loop length with fast scores", ""]
+    if command:
+        lines += [f"Produced by `{command}`.", ""]
+    total = sum(len(u.q0) for u in units)
+    converged = sum(int(u.converged.sum()) for u in units)
+    lines += [
+        f"{len(units)} units (task, R), {total} loops solved, {converged} converged. "
+        "Scores: e1 = 1/d_max, e2 = 1/d_min, e3 = 1/(d1...dm), e4 = ||J# b|| (weighted over "
+        "the loop's run directions by arc length), L_hat = integral ||J#(q) x'(s)|| ds; "
+        "'q0' at the entry, '0+m' the mean with the value at q_m (first band step). Coefficients "
+        "are over converged loops.",
+        "",
+    ]
+    if table1:
+        lines += [
+            "## Table 1: pend5, line of length 2 along +y from (R, 0.1)",
+            "",
+            "| R [m] | entries (ours / paper) | min [deg] | max [deg] | mean [deg] | std [deg] "
+            "| converged |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for row in table1:
+            paper = PAPER_TABLE1.get(row.R)
+            p = paper or (float("nan"),) * 5
+            lines.append(
+                f"| {row.R:g} | {row.entries} / {p[0]} | {row.min:.1f} / {p[1]} | "
+                f"{row.max:.1f} / {p[2]} | {row.mean:.1f} / {p[3]} | {row.std:.1f} / {p[4]} | "
+                f"{row.converged} |"
+            )
+        lines += ["", "![Table 1](figures/table1.png)", ""]
+    lines += [
+        "## The paper's claims against our numbers",
+        "",
+        "| task | claim | our numbers | verdict |",
+        "|---|---|---|---|",
+    ]
+    for c in claims:
+        numbers = "; ".join(f"{k} = {v}" for k, v in c["numbers"].items())
+        verdict = "supported" if c["supported"] else "**not supported**"
+        lines.append(f"| {c['task']} | {c['claim']} | {numbers} | {verdict} |")
+    lines.append("")
+    for task, names in sorted(figure_names.items()):
+        t = paper_task(task)
+        lines += [f"## Task {task}: {t.title}", ""]
+        rows = sorted(_by(corr, task=task, score="e4"), key=lambda r: (r.R, r.variant))
+        lines += [
+            "| R [m] | loops | PCC e4 q0 | SRCC e4 q0 | PCC e4 0+m | SRCC e4 0+m | PCC L_hat 0+m | "
+            "PCC e1 q0 | PCC e2 q0 | PCC e3 q0 |",
+            "|---|---|---|---|---|---|---|---|---|---|",
+        ]
+        for R in sorted({r.R for r in rows}):
+            get = {(r.score, r.variant): r for r in _by(corr, task=task, R=R)}
+            lines.append(
+                f"| {R:g} | {get[('e4', 'q0')].count} | {_fmt(get[('e4', 'q0')].pearson)} | "
+                f"{_fmt(get[('e4', 'q0')].spearman)} | {_fmt(get[('e4', '0m')].pearson)} | "
+                f"{_fmt(get[('e4', '0m')].spearman)} | {_fmt(get[('lhat', '0m')].pearson)} | "
+                f"{_fmt(get[('e1', 'q0')].pearson)} | {_fmt(get[('e2', 'q0')].pearson)} | "
+                f"{_fmt(get[('e3', 'q0')].pearson)} |"
+            )
+        lines.append("")
+        lines += [f"![Task {task} {name}](figures/{name})" for name in names]
+        lines.append("")
+    lines += [
+        "## Choosing the entry by score: regret",
+        "",
+        "Regret = L(shortest of the k best-scored candidates) / L(shortest of all candidates); "
+        "time ratio = (scoring every candidate + solving the k) / (solving every candidate). "
+        "Worst case over every R of each task.",
+        "",
+    ]
+    tasks = sorted({t for rule in regret_rules for t in rule["per_task"]})
+    lines += [
+        "| score | variant | k | "
+        + " | ".join(f"task {t} max regret" for t in tasks)
+        + " | worst regret | worst time ratio |",
+        "|---" * (5 + len(tasks)) + "|",
+    ]
+    for rule in regret_rules:
+        cells = " | ".join(_fmt(rule["per_task"][t]["max_regret"]) for t in tasks)
+        lines.append(
+            f"| {rule['score']} | {'0+m' if rule['variant'] == '0m' else 'q0'} | {rule['k']} | "
+            f"{cells} | {_fmt(rule['max_regret'])} | {_fmt(rule['max_time_ratio'])} |"
+        )
+    lines.append("")
+    good = [r for r in regret_rules if r["max_regret"] <= 1.02 and r["max_time_ratio"] <= 0.05]
+    if good:
+        names = ", ".join(f"{r['score']} {r['variant']} k={r['k']}" for r in good)
+        lines += [
+            f"Rules within 2% of the best on every task at no more than 1/20 of the time: {names}.",
+            "",
+        ]
+    else:
+        best = min(regret_rules, key=lambda r: r["max_regret"])
+        lines += [
+            "**No rule meets the target** (within 2% of the best on every task at 1/20 of the "
+            f"time). The rule with the smallest worst-case regret is {best['score']} "
+            f"{best['variant']} k={best['k']}: worst regret {best['max_regret']:.3f}, worst time "
+            f"ratio {best['max_time_ratio']:.3f}.",
+            "",
+        ]
+    if optimizer:
+        lines += [
+            "## Optimising the score over the self-motion manifold",
+            "",
+            "SLSQP minimises L_hat (0+m) subject to k(q) = x(0) from the 3 best-scored "
+            "candidates; the loop is then solved from the optimum.",
+            "",
+            "| task | units | optimum no longer than best sampled | worst L(opt)/L(best) | "
+            "median L(opt)/L(best) | median time opt / solve-all |",
+            "|---|---|---|---|---|---|",
+        ]
+        for task in sorted({r["task"] for r in optimizer}):
+            mine = [r for r in optimizer if r["task"] == task]
+            ratios = np.array([r["ratio"] for r in mine])
+            times = [r["optimize_seconds"] / r["solve_all_seconds"] for r in mine]
+            lines.append(
+                f"| {task} | {len(mine)} | {int(np.sum(ratios <= 1 + 1e-9))} | "
+                f"{_fmt(float(np.nanmax(ratios)))} | {_fmt(float(np.nanmedian(ratios)))} | "
+                f"{_fmt(float(np.median(times)))} |"
+            )
+        lines.append("")
+    return "\n".join(lines) + "\n"
