@@ -9,7 +9,8 @@ Examples:
     python scripts/solve.py --urdf urdf/pend5.urdf
     python scripts/solve.py --urdf urdf/pend3.urdf --loop rectangle --x0 1.5 0.1 \\
         --width 0.5 --height 1.0 --samples 50 --seed 3 --out results.json
-    python scripts/solve.py --urdf urdf/pend5.urdf --q0 0.3 -0.2 0.1 -0.5 0.2
+    python scripts/solve.py --urdf urdf/pend5.urdf --select lhat --top 3
+    python scripts/solve.py --urdf urdf/pend5.urdf --optimize lhat
 
 """
 
@@ -17,11 +18,14 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
 
 import rik_pin as rk
+from rik_pin.metrics import SCORES, VARIANTS
+from rik_pin.select import optimize_entry, rank_candidates
 
 LOOP_PARAMETERS = {
     "line": ("--delta",),
@@ -103,6 +107,31 @@ def build_parser() -> argparse.ArgumentParser:
     entries.add_argument(
         "--seed", type=int, default=0, help="seed of the sampling (default: %(default)s)"
     )
+    choose = parser.add_argument_group("choosing the entry by score (before solving)")
+    choose.add_argument(
+        "--select",
+        choices=SCORES,
+        default=None,
+        metavar="SCORE",
+        help=f"rank the entries by this score ({', '.join(SCORES)}) and solve only the best --top",
+    )
+    choose.add_argument(
+        "--top", type=int, default=5, help="entries solved with --select (default: %(default)s)"
+    )
+    choose.add_argument(
+        "--optimize",
+        choices=SCORES,
+        default=None,
+        metavar="SCORE",
+        help="minimise this score over the self-motion manifold from the 3 "
+        "best-scored entries and solve the loop from the optimum",
+    )
+    choose.add_argument(
+        "--variant",
+        choices=VARIANTS,
+        default="0m",
+        help="score at q0 alone or the mean with q_m, the first band step (default: %(default)s)",
+    )
     solver = parser.add_argument_group("solver")
     solver.add_argument(
         "--tolerance",
@@ -183,6 +212,40 @@ def entry_configurations(args: argparse.Namespace, arm: rk.Arm, loop: rk.XLoop) 
     return rk.sample_entry_configurations(arm, loop.start, args.samples, rng).configurations
 
 
+def choose_entries(
+    args: argparse.Namespace, arm: rk.Arm, loop: rk.XLoop, entries: np.ndarray, options
+) -> np.ndarray:
+    """Apply --select and --optimize to the entries.
+
+    --select keeps the --top best-scored entries; --optimize puts the optimised entry first
+    (alone, or in front of the selected ones).
+    """
+    if args.select is None and args.optimize is None:
+        return entries
+    score = args.select or args.optimize
+    start = time.perf_counter()
+    order, scores = rank_candidates(arm, loop, entries, score, args.variant, options)
+    print(
+        f"scored {len(entries)} entries by {score} ({args.variant}) in "
+        f"{time.perf_counter() - start:.3f} s"
+    )
+    if args.select is not None:
+        kept = order[: args.top]
+        for rank, index in enumerate(kept):
+            print(f"  #{rank + 1}: entry {index}, {score} = {scores[index]:.6g}")
+        entries = entries[kept]
+    if args.optimize is not None:
+        starts = entries[:3] if args.select is not None else entries[order[:3]]
+        optimum = optimize_entry(arm, loop, starts, args.optimize, args.variant, options)
+        print(
+            f"optimised over the self-motion manifold in {optimum.seconds:.3f} s: {optimum.message}"
+        )
+        kept = entries if args.select is not None else np.zeros((0, arm.nq))
+        entries = np.vstack([optimum.q0[None], kept])
+        print("candidate 0 is the optimised entry")
+    return entries
+
+
 def print_table(run: rk.SolveRun, show: int) -> None:
     """Ranked table of the converged loops, then the others."""
     order = run.ranking()
@@ -233,6 +296,7 @@ def main(argv: list[str] | None = None) -> int:
             entries = np.array([rk.check_entry(arm, loop, entries[0], options)])
         print(f"{arm}\nloop: {loop.kind} {loop.parameters()} (s_max = {loop.s_max:.4g} m)")
         print(f"{len(entries)} entry configurations; tolerance {options.tolerance:g} m")
+        entries = choose_entries(args, arm, loop, entries, options)
         loops = rk.solve_all(arm, loop, entries, options, progress=not args.quiet)
     except rk.RikError as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -118,3 +118,21 @@ def test_q0_option_solves_one_loop(solve_script, tmp_path, monkeypatch):
     assert solve_script.main(["--q0", *map(str, q0), "--out", str(out), "--quiet"]) == 0
     data = json.loads(out.read_text())
     assert len(data["candidates"]) == 1 and data["candidates"][0]["status"] == "converged"
+
+
+def test_select_solves_only_the_top_entries(solve_script, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(ROOT)
+    out = tmp_path / "top.json"
+    argv = ["--samples", "20", "--select", "lhat", "--top", "3", "--out", str(out), "--quiet"]
+    assert solve_script.main(argv) == 0
+    assert "scored 20 entries by lhat (0m)" in capsys.readouterr().out
+    assert len(json.loads(out.read_text())["candidates"]) == 3
+
+
+def test_optimize_solves_the_optimised_entry(solve_script, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(ROOT)
+    out = tmp_path / "opt.json"
+    assert solve_script.main(["--samples", "10", "--optimize", "e4", "--out", str(out), "--quiet"]) == 0
+    data = json.loads(out.read_text())
+    assert len(data["candidates"]) == 1 and data["candidates"][0]["status"] == "converged"
+    assert "optimised over the self-motion manifold" in capsys.readouterr().out
