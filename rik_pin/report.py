@@ -82,8 +82,9 @@ def check_claims(rows: Sequence[Correlation]) -> list[dict]:
         claims.append(
             {
                 "task": task,
-                "claim": "e1, e2, e3 at q0 correlate weakly with L (median |PCC| over R below 0.4)",
-                "numbers": {f"median |PCC| {s}": round(v, 3) for s, v in general.items()},
+                "claim": "e1, e2, e3 at q0 correlate weakly with L "
+                "(median abs(PCC) over R below 0.4)",
+                "numbers": {f"median abs(PCC) {s}": round(v, 3) for s, v in general.items()},
                 "supported": bool(all(v < 0.4 for v in general.values())),
             }
         )

@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import yourdfpy as ud
 
-LINK_RADIUS = 0.02  # [m] visual cylinder radius
-JOINT_RADIUS = 0.05  # [m] visual sphere radius
+LINK_RADIUS = 0.05  # [m] visual cylinder radius
+JOINT_RADIUS = 0.09  # [m] visual sphere radius
 TIP_FRAME = "tip"
 
 _LINK_COLOR = ud.Material(name="link", color=ud.Color(rgba=np.array([0.2, 0.45, 0.85, 1.0])))

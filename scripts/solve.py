@@ -11,6 +11,7 @@ Examples:
         --width 0.5 --height 1.0 --samples 50 --seed 3 --out results.json
     python scripts/solve.py --urdf urdf/pend5.urdf --select lhat --top 3
     python scripts/solve.py --urdf urdf/pend5.urdf --optimize lhat
+    python scripts/solve.py --urdf urdf/pend5.urdf --view --html playback.html
 
 """
 
@@ -25,6 +26,7 @@ import numpy as np
 
 import rik_pin as rk
 from rik_pin.metrics import SCORES, VARIANTS
+from rik_pin.playback import play_live, playback_entries, write_html
 from rik_pin.select import optimize_entry, rank_candidates
 
 LOOP_PARAMETERS = {
@@ -165,6 +167,17 @@ def build_parser() -> argparse.ArgumentParser:
         help="rows of the ranked table at each end (default: %(default)s)",
     )
     output.add_argument("--quiet", action="store_true", help="no progress bar")
+    output.add_argument(
+        "--view",
+        action="store_true",
+        help="play the shortest and longest Q-loops in a meshcat viewer on 127.0.0.1 until Ctrl-C",
+    )
+    output.add_argument(
+        "--html",
+        type=Path,
+        default=None,
+        help="write the same playback as one self-contained HTML file",
+    )
     return parser
 
 
@@ -312,6 +325,16 @@ def main(argv: list[str] | None = None) -> int:
     if args.out is not None:
         run.write(args.out)
         print(f"wrote {args.out}")
+    if (args.view or args.html) and run.shortest is not None:
+        entries = playback_entries(run.candidates)
+        if args.html is not None:
+            write_html(args.html, arm, loop, entries)
+            print(f"wrote {args.html}")
+        if args.view:
+            play_live(arm, loop, entries)
+    elif args.view or args.html:
+        print("error: no loop converged, nothing to play back", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -132,7 +132,10 @@ def test_select_solves_only_the_top_entries(solve_script, tmp_path, monkeypatch,
 def test_optimize_solves_the_optimised_entry(solve_script, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(ROOT)
     out = tmp_path / "opt.json"
-    assert solve_script.main(["--samples", "10", "--optimize", "e4", "--out", str(out), "--quiet"]) == 0
+    assert (
+        solve_script.main(["--samples", "10", "--optimize", "e4", "--out", str(out), "--quiet"])
+        == 0
+    )
     data = json.loads(out.read_text())
     assert len(data["candidates"]) == 1 and data["candidates"][0]["status"] == "converged"
     assert "optimised over the self-motion manifold" in capsys.readouterr().out

@@ -9,7 +9,7 @@
     </inertial>
     <visual name="link1_body">
       <geometry>
-        <cylinder radius="0.02" length="1.0"/>
+        <cylinder radius="0.05" length="1.0"/>
       </geometry>
       <origin xyz="0.5 0.0 0.0" rpy="-0.0 1.5707963267948966 0.0"/>
       <material name="link">
@@ -18,7 +18,7 @@
     </visual>
     <visual name="link1_joint">
       <geometry>
-        <sphere radius="0.05"/>
+        <sphere radius="0.09"/>
       </geometry>
       <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="joint">
@@ -34,7 +34,7 @@
     </inertial>
     <visual name="link2_body">
       <geometry>
-        <cylinder radius="0.02" length="1.0"/>
+        <cylinder radius="0.05" length="1.0"/>
       </geometry>
       <origin xyz="0.5 0.0 0.0" rpy="-0.0 1.5707963267948966 0.0"/>
       <material name="link">
@@ -43,7 +43,7 @@
     </visual>
     <visual name="link2_joint">
       <geometry>
-        <sphere radius="0.05"/>
+        <sphere radius="0.09"/>
       </geometry>
       <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="joint">
@@ -59,7 +59,7 @@
     </inertial>
     <visual name="link3_body">
       <geometry>
-        <cylinder radius="0.02" length="1.0"/>
+        <cylinder radius="0.05" length="1.0"/>
       </geometry>
       <origin xyz="0.0 0.5 0.0" rpy="-1.5707963267948966 -0.0 0.0"/>
       <material name="link">
@@ -68,7 +68,7 @@
     </visual>
     <visual name="link3_joint">
       <geometry>
-        <sphere radius="0.05"/>
+        <sphere radius="0.09"/>
       </geometry>
       <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="joint">
@@ -84,7 +84,7 @@
     </inertial>
     <visual name="link4_body">
       <geometry>
-        <cylinder radius="0.02" length="1.0"/>
+        <cylinder radius="0.05" length="1.0"/>
       </geometry>
       <origin xyz="0.0 0.5 0.0" rpy="-1.5707963267948966 -0.0 0.0"/>
       <material name="link">
@@ -93,7 +93,7 @@
     </visual>
     <visual name="link4_joint">
       <geometry>
-        <sphere radius="0.05"/>
+        <sphere radius="0.09"/>
       </geometry>
       <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="joint">
@@ -104,7 +104,7 @@
   <link name="tip">
     <visual name="tip_marker">
       <geometry>
-        <sphere radius="0.03"/>
+        <sphere radius="0.054"/>
       </geometry>
       <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
       <material name="joint">

@@ -1,0 +1,110 @@
+"""Scores per second for batches of configurations, and the time of the full study.
+
+For pend5 (xy) and arm22 (xyz), batches of 10^3, 10^4 and 10^5 random configurations are
+scored: the Jacobians from Pinocchio, one batched SVD, then e4 alone and all five scores.
+With ``--study`` it also times ``python scripts/study.py --all`` into a scratch folder.
+
+Example:
+    python benchmarks/bench_scores.py
+    python benchmarks/bench_scores.py --study
+
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+import rik_pin as rk
+from rik_pin.metrics import directional_score, jacobian_svd, score_matrix
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def time_batch(arm: rk.Arm, loop: rk.XLoop, size: int, repeats: int) -> dict:
+    """Best-of-``repeats`` times [s] of Jacobians, e4 and all scores for ``size`` configurations."""
+    configurations = np.random.default_rng(0).uniform(-np.pi, np.pi, (size, arm.nq))
+    direction = loop.directions[0]
+    best = {
+        "jacobians_s": np.inf,
+        "e4_with_jacobians_s": np.inf,
+        "all_scores_with_jacobians_s": np.inf,
+    }
+    for _ in range(repeats):
+        start = time.perf_counter()
+        J = arm.jacobian_batch(configurations)
+        jacobians = time.perf_counter() - start
+        svd = jacobian_svd(J)
+        directional_score(svd, direction)
+        e4 = time.perf_counter() - start
+        score_matrix(svd, loop)
+        total = time.perf_counter() - start
+        best["jacobians_s"] = min(best["jacobians_s"], jacobians)
+        best["e4_with_jacobians_s"] = min(best["e4_with_jacobians_s"], e4)
+        best["all_scores_with_jacobians_s"] = min(best["all_scores_with_jacobians_s"], total)
+    best["e4_per_second"] = size / best["e4_with_jacobians_s"]
+    return best
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Run the benchmark, print a table and write ``benchmarks/results/scores.json``."""
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--study", action="store_true", help="also time scripts/study.py --all")
+    parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "scores.json")
+    args = parser.parse_args(argv)
+    arms = {
+        "pend5": (rk.Arm.from_urdf(ROOT / "urdf/pend5.urdf"), rk.line([3.5, 0.1], [0.0, 1.0])),
+        "arm22": (
+            rk.Arm.from_urdf(ROOT / "urdf/arm22.urdf", task="xyz"),
+            rk.line([1.0, 0.0, 0.5], [0.5] * 3),
+        ),
+    }
+    results: dict = {"batches": {}}
+    print(f"{'arm':<6} {'batch':>7} {'Jacobians s':>12} {'e4 s':>8} {'all 5 s':>8} {'e4 / s':>12}")
+    for name, (arm, loop) in arms.items():
+        for size in (10**3, 10**4, 10**5):
+            row = time_batch(arm, loop, size, args.repeats)
+            results["batches"][f"{name} {size}"] = row
+            print(
+                f"{name:<6} {size:>7} {row['jacobians_s']:>12.4f} "
+                f"{row['e4_with_jacobians_s']:>8.4f} "
+                f"{row['all_scores_with_jacobians_s']:>8.4f} {row['e4_per_second']:>12.0f}"
+            )
+    if args.study:
+        with tempfile.TemporaryDirectory() as scratch:
+            start = time.perf_counter()
+            subprocess.run(
+                [
+                    sys.executable,
+                    str(ROOT / "scripts/study.py"),
+                    "--all",
+                    "--out",
+                    scratch,
+                    "--quiet",
+                ],
+                check=True,
+            )
+            results["study_all_seconds"] = time.perf_counter() - start
+        print(f"study.py --all: {results['study_all_seconds']:.1f} s")
+    results["machine"] = {
+        "python": platform.python_version(),
+        "processor": platform.machine(),
+        "cpus": os.cpu_count(),
+    }
+    rk.write_json_atomic(args.out, results)
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
