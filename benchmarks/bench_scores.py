@@ -6,7 +6,7 @@ With ``--study`` it also times ``python scripts/study.py --all`` into a scratch 
 
 Example:
     python benchmarks/bench_scores.py
-    python benchmarks/bench_scores.py --study
+    python benchmarks/bench_scores.py --study --study-out docs/study
 
 """
 
@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -61,6 +62,12 @@ def main(argv: list[str] | None = None) -> None:
     )
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--study", action="store_true", help="also time scripts/study.py --all")
+    parser.add_argument(
+        "--study-out",
+        type=Path,
+        default=None,
+        help="keep the study's outputs in this folder (default: a scratch folder)",
+    )
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "scores.json")
     args = parser.parse_args(argv)
     arms = {
@@ -83,17 +90,12 @@ def main(argv: list[str] | None = None) -> None:
             )
     if args.study:
         with tempfile.TemporaryDirectory() as scratch:
+            target = args.study_out or Path(scratch)
+            shutil.rmtree(target / "units", ignore_errors=True)  # time a full run, not a resume
             start = time.perf_counter()
+            script = str(ROOT / "scripts/study.py")
             subprocess.run(
-                [
-                    sys.executable,
-                    str(ROOT / "scripts/study.py"),
-                    "--all",
-                    "--out",
-                    scratch,
-                    "--quiet",
-                ],
-                check=True,
+                [sys.executable, script, "--all", "--out", str(target), "--quiet"], check=True
             )
             results["study_all_seconds"] = time.perf_counter() - start
         print(f"study.py --all: {results['study_all_seconds']:.1f} s")

@@ -47,6 +47,21 @@ STICK_COLOR = 0x3373D9
 JOINT_COLOR = 0xE6661A
 
 
+#: Flags that make Debian's Chromium render WebGL headless (software) with no outside traffic.
+CHROMIUM_ARGS = (
+    "--headless",
+    "--no-sandbox",
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+    "--disable-quic",
+)
+
+
 @dataclass(frozen=True)
 class PlaybackOptions:
     """Options of the playback.
@@ -419,3 +434,34 @@ def play_live(
                 time.sleep(0.2)
         except KeyboardInterrupt:
             print("\nstopping the viewer")
+
+
+def screenshot_html(
+    html: str | Path,
+    png: str | Path,
+    chromium: str = "/usr/bin/chromium",
+    size: tuple[int, int] = (1000, 640),
+    wait_seconds: float = 1.5,
+) -> Path:
+    """Render a playback page to PNG in headless Chromium, every network request blocked.
+
+    Needs Playwright (the ``test`` extra) and a Chromium executable.
+    """
+    from playwright.sync_api import sync_playwright
+
+    html, png = Path(html), Path(png)
+    png.parent.mkdir(parents=True, exist_ok=True)
+    with sync_playwright() as playwright:
+        browser = playwright.chromium.launch(executable_path=chromium, args=list(CHROMIUM_ARGS))
+        try:
+            page = browser.new_page(viewport={"width": size[0], "height": size[1]})
+            page.route(
+                "**/*",
+                lambda r: r.continue_() if r.request.url.startswith("file://") else r.abort(),
+            )
+            page.goto(html.resolve().as_uri())
+            page.wait_for_timeout(int(wait_seconds * 1000))
+            page.screenshot(path=str(png))
+        finally:
+            browser.close()
+    return png

@@ -198,7 +198,7 @@ def build_loop(args: argparse.Namespace, arm: rk.Arm) -> rk.XLoop:
         mid = np.where(np.isfinite(arm.lower + arm.upper), 0.5 * (arm.lower + arm.upper), 0.0)
         delta = np.zeros(arm.m)
         delta[1] = 0.2
-        return rk.line(arm.fk(mid) + np.array([0.0] * arm.m), delta)
+        return rk.line(arm.fk(mid), delta)
     if args.loop != "csv" and args.x0 is None:
         raise rk.InvalidLoopError(f"--loop {args.loop} needs --x0")
     missing = [flag for flag in LOOP_PARAMETERS[args.loop] if getattr(args, flag[2:]) is None]

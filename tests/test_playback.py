@@ -13,6 +13,7 @@ import umsgpack
 from conftest import ROOT, URDF
 from rik_pin import Arm, line, sample_entry_configurations, solve_all
 from rik_pin.playback import (
+    CHROMIUM_ARGS,
     LiveViewer,
     PlaybackOptions,
     RecordingWindow,
@@ -23,18 +24,6 @@ from rik_pin.playback import (
 )
 
 CHROMIUM = os.environ.get("RIK_PIN_CHROMIUM", "/usr/bin/chromium")
-CHROMIUM_ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--use-angle=swiftshader",
-    "--enable-unsafe-swiftshader",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-    "--disable-quic",
-]
 
 SCENE_NODES = """() => {
   const out = [];
@@ -73,7 +62,7 @@ def browser():
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as playwright:
-        instance = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        instance = playwright.chromium.launch(executable_path=CHROMIUM, args=list(CHROMIUM_ARGS))
         yield instance
         instance.close()
 
@@ -162,7 +151,8 @@ def test_live_viewer_serves_the_scene_on_localhost_and_shuts_down(browser, pend3
         page = browser.new_page()
         page.goto(viewer.url)
         page.wait_for_function(
-            "() => { let n = 0; viewer.scene.traverse(o => { if (o.name === 'link1_0') n++; }); return n === 2; }",
+            "() => { let n = 0; viewer.scene.traverse(o => { if (o.name === 'link1_0') n++; });"
+            " return n === 2; }",
             timeout=15000,
         )
         nodes = page.evaluate(SCENE_NODES)
