@@ -35,6 +35,7 @@ class StopReason(str, Enum):
     NODE_CAP = "node_cap"
     NEWTON_FAILED = "newton_failed"
     STALLED = "stalled"
+    JOINT_LIMITS = "joint_limits"
     REJECTED = "rejected"
 
 
@@ -42,7 +43,10 @@ class StopReason(str, Enum):
 class BandOptions:
     """Options of the elastic-band solver.
 
-    The default Newton step is capped at ``newton.max_step`` = 0.25 rad per iteration.
+    The default Newton step is capped at ``newton.max_step`` = 0.25 rad per iteration and
+    keeps bounded joints inside their limits (``newton.joint_limits``; a loop that cannot
+    stay inside stops with :attr:`StopReason.JOINT_LIMITS`); :meth:`without_limits` ignores
+    them, as the paper does.
     Plain Newton (xi = 1, no cap, the paper's eq. 5) sometimes jumps across the self-motion
     manifold from a poor start and returns a closed loop thousands of degrees long; the cap
     keeps each inserted node on the branch of its neighbours at the cost of a few extra
@@ -81,9 +85,13 @@ class BandOptions:
 
     @classmethod
     def faithful(cls, **overrides) -> BandOptions:
-        """The paper's plain Newton: xi = 1 and no cap on the step norm."""
-        newton = replace(NewtonOptions(), max_step=None, xi=1.0)
+        """The paper's plain Newton: xi = 1, no cap on the step norm, joint limits ignored."""
+        newton = replace(NewtonOptions(), max_step=None, xi=1.0, joint_limits=False)
         return cls(newton=newton, **overrides)
+
+    def without_limits(self) -> BandOptions:
+        """These options with joint limits ignored, as in the paper."""
+        return replace(self, newton=replace(self.newton, joint_limits=False))
 
     def to_dict(self) -> dict:
         """JSON-ready copy of the options."""
@@ -229,7 +237,7 @@ def _segment_error(
     ts = np.linspace(0.0, 1.0, points + 1)
     s = s_a + ts * (s_b - s_a)
     configurations = arm.interpolate_batch(q_a, q_b, ts)
-    errors = np.linalg.norm(loop.point(s) - arm.fk_batch(configurations), axis=1)
+    errors = arm.tracking_errors(configurations, loop.point(s))
     k = int(np.argmax(errors[1:-1])) + 1
     integral = float(np.sum(0.5 * (errors[1:] + errors[:-1])) * (s_b - s_a) / points)
     return float(errors[k]), float(s[k]), integral
@@ -264,12 +272,12 @@ def check_entry(
     """
     q0 = arm.check_configuration(q0)
     x0 = loop.start
-    offset = float(np.linalg.norm(arm.fk(q0) - x0))
+    offset = float(np.linalg.norm(arm.residual(q0, x0)))
     if offset > options.entry_tolerance:
         raise OffLoopConfigurationError(
             f"entry configuration q0 = {np.round(q0, 6).tolist()} puts the tip at "
-            f"{np.round(arm.fk(q0), 6).tolist()}, {offset:.3g} m from the loop start "
-            f"x(0) = {np.round(x0, 6).tolist()} (tolerance {options.entry_tolerance:g} m)"
+            f"{np.round(arm.fk(q0)[:3], 6).tolist()}, {offset:.3g} m from the loop start "
+            f"x(0) = {np.round(x0[:3], 6).tolist()} (tolerance {options.entry_tolerance:g} m)"
         )
     if offset < options.newton.tolerance:
         return q0
@@ -313,6 +321,17 @@ def first_band_steps(
     return Q
 
 
+def _joints_at_limits(arm: Arm, q: np.ndarray) -> list[str]:
+    names = []
+    for joint_id, joint in enumerate(arm.model.joints):
+        if joint_id == 0 or joint.nq != 1:
+            continue
+        i = joint.idx_q
+        if q[i] <= arm.lower[i] + 1e-12 or q[i] >= arm.upper[i] - 1e-12:
+            names.append(arm.model.names[joint_id])
+    return names
+
+
 def solve(
     arm: Arm,
     loop: XLoop,
@@ -335,9 +354,10 @@ def solve(
         DimensionError: q0 or the loop does not match the arm.
 
     """
-    if loop.dim != arm.m:
+    if loop.dim != arm.target_size:
         raise DimensionError(
-            f"the loop is {loop.dim}-dimensional but the task map {arm.task!r} has m = {arm.m}"
+            f"the loop's points have {loop.dim} coordinates but the task map {arm.task!r} "
+            f"(m = {arm.m}) takes targets of {arm.target_size}"
         )
     q0 = check_entry(arm, loop, q0, options)
     s_max = loop.s_max
@@ -374,11 +394,19 @@ def solve(
         iterations += result.iterations
         steps += 1
         if not result.converged:
-            status = StopReason.NEWTON_FAILED
-            message = (
-                f"Newton did not reach x(s*={s_star:.6g}) within {options.newton.max_iterations} "
-                f"iterations (error {result.error:.3g} m)"
-            )
+            at_limit = _joints_at_limits(arm, result.q) if options.newton.joint_limits else []
+            if at_limit:
+                status = StopReason.JOINT_LIMITS
+                message = (
+                    f"x(s*={s_star:.6g}) cannot be reached inside the joint limits "
+                    f"(at a limit: {', '.join(at_limit)}; error {result.error:.3g} m)"
+                )
+            else:
+                status = StopReason.NEWTON_FAILED
+                message = (
+                    f"Newton did not reach x(s*={s_star:.6g}) within "
+                    f"{options.newton.max_iterations} iterations (error {result.error:.3g} m)"
+                )
             break
         if steps == 1:
             q_m = result.q.copy()

@@ -44,6 +44,7 @@ class NewtonOptions:
     eta_decay: float = 0.5
     max_step: float | None = 0.25
     damping: float = 1e-9
+    joint_limits: bool = True
 
 
 class NewtonResult(NamedTuple):
@@ -59,22 +60,27 @@ def pseudo_inverse(J: np.ndarray, damping: float = 0.0) -> np.ndarray:
     """J# = J^T (J J^T + damping^2 I)^-1, shape (nv, m).
 
     For m <= 3 the symmetric m x m inverse is taken in closed form (adjugate over
-    determinant), which is several times faster than a LAPACK call at this size.
+    determinant), which is several times faster than a LAPACK call at this size; a
+    (near-)singular J J^T, or m > 3, goes through the SVD-based ``numpy.linalg.pinv``.
     """
     JJt = J @ J.T
     m = len(JJt)
     if damping:
         JJt = JJt + (damping * damping) * np.eye(m)
+    scale = float(np.trace(JJt)) ** m
     if m == 2:
         a, b, d = JJt[0, 0], JJt[0, 1], JJt[1, 1]
-        inverse = np.array([[d, -b], [-b, a]]) / (a * d - b * b)
+        determinant = a * d - b * b
+        inverse = np.array([[d, -b], [-b, a]])
     elif m == 3:
         r0, r1, r2 = JJt
-        adjugate = np.array([np.cross(r1, r2), np.cross(r2, r0), np.cross(r0, r1)])
-        inverse = adjugate / (r0 @ adjugate[0])
+        inverse = np.array([np.cross(r1, r2), np.cross(r2, r0), np.cross(r0, r1)])
+        determinant = r0 @ inverse[0]
     else:
-        return np.linalg.solve(JJt, J).T
-    return J.T @ inverse
+        determinant, inverse = 0.0, None
+    if inverse is None or not determinant > 1e-13 * scale:
+        return np.linalg.pinv(J, rcond=1e-12)  # m > 3, or (near-)singular: SVD-based
+    return J.T @ (inverse / determinant)
 
 
 def _anchor_gradient(arm: Arm, q: np.ndarray, anchors: Sequence[np.ndarray]) -> np.ndarray:
@@ -86,6 +92,47 @@ def _anchor_gradient(arm: Arm, q: np.ndarray, anchors: Sequence[np.ndarray]) -> 
         if norm > 1e-12:
             grad += v / norm
     return grad
+
+
+def _step(
+    arm: Arm,
+    q: np.ndarray,
+    J: np.ndarray,
+    error: np.ndarray,
+    grad: np.ndarray | None,
+    eta: float,
+    options: NewtonOptions,
+) -> np.ndarray:
+    """One step of eq. (5), capped; with joint limits, an active set of blocked joints.
+
+    A joint at a limit whose step would push it further out is frozen (its Jacobian column
+    and gradient entry zeroed) and the step is solved again with the other joints.
+    """
+    frozen = np.zeros(arm.nv, dtype=bool)
+    blockable = arm.bounded_joint_rows if options.joint_limits else None
+    for _ in range(arm.nv + 1):
+        Jf = J if not frozen.any() else np.where(frozen[None, :], 0.0, J)
+        J_pinv = pseudo_inverse(Jf, options.damping)
+        dq = options.xi * (J_pinv @ error)
+        if grad is not None:
+            g = np.where(frozen, 0.0, grad)
+            dq -= eta * (g - J_pinv @ (Jf @ g))
+        if options.max_step is not None:
+            step = float(np.sqrt(dq @ dq))
+            if step > options.max_step:
+                dq *= options.max_step / step
+        if blockable is None:
+            return dq
+        v_index, q_index = blockable
+        value = q[q_index]
+        pushing = ((value <= arm.lower[q_index] + 1e-12) & (dq[v_index] < 0)) | (
+            (value >= arm.upper[q_index] - 1e-12) & (dq[v_index] > 0)
+        )
+        newly = v_index[pushing & ~frozen[v_index]]
+        if len(newly) == 0:
+            return dq
+        frozen[newly] = True
+    return dq
 
 
 def newton_solve(
@@ -100,7 +147,7 @@ def newton_solve(
     Args:
         arm: the arm.
         q_start: initial configuration (nq,).
-        x_target: task-space target (m,) [m].
+        x_target: target vector (``arm.target_size``,) [m].
         options: Newton options.
         anchors: configurations q1, q2 of f(q) = sum ||q - a||; empty for no null-space term.
 
@@ -114,26 +161,21 @@ def newton_solve(
     eta = options.eta
     error_norm = np.inf
     for iteration in range(options.max_iterations + 1):
-        x, J = arm.fk_jacobian(q)
-        error = x_target - x
+        error, J = arm.residual_jacobian(q, x_target)
         error_norm = float(np.sqrt(error @ error))
         if error_norm < options.tolerance:
             return NewtonResult(q, True, iteration, error_norm)
         if iteration == options.max_iterations:
             break
-        J_pinv = pseudo_inverse(J, options.damping)
-        dq = options.xi * (J_pinv @ error)
-        if anchors and eta > 0.0:
-            grad = _anchor_gradient(arm, q, anchors)
-            dq -= eta * (grad - J_pinv @ (J @ grad))
+        grad = _anchor_gradient(arm, q, anchors) if anchors and eta > 0.0 else None
+        dq = _step(arm, q, J, error, grad, eta, options)
+        if grad is not None:
             eta *= options.eta_decay
-        if options.max_step is not None:
-            step = float(np.sqrt(dq @ dq))
-            if step > options.max_step:
-                dq *= options.max_step / step
         if not np.all(np.isfinite(dq)):
             break
         q = arm.integrate(q, dq)
+        if options.joint_limits:
+            q = arm.clamp(q)
     return NewtonResult(q, False, options.max_iterations, error_norm)
 
 
@@ -147,12 +189,14 @@ def newton_solve_batch(
     """:func:`newton_solve` for N starts at once, with batched linear algebra.
 
     Each run follows exactly the iteration of :func:`newton_solve` (a run stops changing
-    once its error is below the tolerance), so the results agree with N single calls.
+    once its error is below the tolerance), so the results agree with N single calls. The
+    batched path covers Euclidean configuration spaces, position task maps and no joint
+    limits; anything else runs :func:`newton_solve` once per start.
 
     Args:
         arm: the arm.
         q_start: starts (N, nq).
-        x_target: one target (m,) for all, or one per start (N, m) [m].
+        x_target: one target vector for all, or one per start (N, target_size) [m].
         options: Newton options.
         anchors: anchor configurations of f, each (N, nq).
 
@@ -162,9 +206,9 @@ def newton_solve_batch(
     """
     Q = np.array(np.atleast_2d(q_start), dtype=float)
     n = len(Q)
-    targets = np.broadcast_to(np.asarray(x_target, dtype=float), (n, arm.m))
+    targets = np.broadcast_to(np.asarray(x_target, dtype=float), (n, arm.target_size))
     anchors = [np.asarray(a, dtype=float) for a in anchors]
-    if not arm.is_vector_space:
+    if not arm.is_vector_space or arm.task == "pose" or options.joint_limits:
         results = [
             newton_solve(arm, Q[i], targets[i], options, [a[i] for a in anchors]) for i in range(n)
         ]

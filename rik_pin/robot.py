@@ -1,14 +1,26 @@
 """The arm: a Pinocchio model, its tip frame and the task map k(q).
 
 Every solver and score of rik_pin takes one :class:`Arm`. It owns the Pinocchio
-``model`` and ``data``, the tip frame and the task map, and it is the only place where
-configurations are subtracted, interpolated or stepped, always through Pinocchio's
-configuration-space operations (``pin.difference``, ``pin.interpolate``, ``pin.integrate``)
-so that joints whose ``nq`` differs from ``nv`` stay right.
+``model`` and ``data`` (and the visual geometry, for playback), the tip frame and the task
+map, and it is the only place where configurations are subtracted, interpolated or stepped,
+always through Pinocchio's configuration-space operations (``pin.difference``,
+``pin.interpolate``, ``pin.integrate``) so that joints whose ``nq`` differs from ``nv``
+(continuous joints) stay right.
+
+Task maps:
+
+* ``xy``: the tip position's (x, y) [m]; targets are 2-vectors.
+* ``xyz``: the tip position [m]; targets are 3-vectors.
+* ``pose``: the tip placement. Targets are 12-vectors (position [m], then the rotation
+  matrix row by row). The residual is (p* - p, w log3(R* R^T)) and the Jacobian is the
+  ``LOCAL_WORLD_ALIGNED`` frame Jacobian with its angular rows scaled by w, where
+  w = ``orientation_weight`` [m/rad] says how many metres one radian of orientation error
+  counts for (default 0.1 m/rad: a 1 mm tolerance allows 0.01 rad = 0.57 deg).
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +29,7 @@ import pinocchio as pin
 from .errors import (
     DimensionError,
     RedundancyError,
+    UnknownChoiceError,
     UnknownFrameError,
     UnknownTaskMapError,
     UrdfNotFoundError,
@@ -24,31 +37,46 @@ from .errors import (
 
 #: Rows of the 6 x nv frame Jacobian (``LOCAL_WORLD_ALIGNED``) that each task map keeps.
 TASK_MAPS: dict[str, tuple[int, ...]] = {
+    "pose": (0, 1, 2, 3, 4, 5),
     "xy": (0, 1),
     "xyz": (0, 1, 2),
 }
+
+#: Size of a target vector of each task map (pose: position and a row-major rotation).
+TARGET_SIZES = {"pose": 12, "xy": 2, "xyz": 3}
+
+#: Default orientation weight of the pose task map [m/rad].
+ORIENTATION_WEIGHT = 0.1
+
+
+def pose_target(placement: pin.SE3) -> np.ndarray:
+    """The 12-vector target of a placement: translation [m], then rotation row by row."""
+    return np.concatenate([placement.translation, placement.rotation.ravel()])
+
+
+def pose_from_target(target: np.ndarray) -> pin.SE3:
+    """Inverse of :func:`pose_target`."""
+    target = np.asarray(target, dtype=float)
+    return pin.SE3(target[3:].reshape(3, 3), target[:3].copy())
 
 
 class Arm:
     """A redundant arm with a tip frame and a task map.
 
-    The task map k(q) is the chosen rows of the tip frame's position in the world frame:
-    ``xy`` gives (x, y) [m] and ``xyz`` gives (x, y, z) [m]. The task Jacobian is the matching
-    rows of the frame Jacobian expressed in ``LOCAL_WORLD_ALIGNED``, so dk = J(q) dq with dq
-    in the tangent space (size ``nv``) [rad].
-
     Args:
         model: Pinocchio model of the arm.
         frame: name of the tip frame; ``None`` takes the last frame of the model.
         task: task map name, one of :data:`TASK_MAPS`.
-        source: where the model came from (a URDF path), recorded in results files.
+        source: where the model came from (a URDF path or ``robot:NAME``), for results files.
+        visual_model: Pinocchio visual geometry, used by the playback (optional).
+        orientation_weight: w of the ``pose`` task map [m/rad].
         check_redundancy: raise :class:`RedundancyError` unless ``nv > m``.
+        locked: joints locked out of the model, name -> value [rad or m], for the record.
 
     Raises:
         UnknownFrameError: the frame name is not in the model (the message lists the frames).
         UnknownTaskMapError: the task map is not one of :data:`TASK_MAPS`.
-        RedundancyError: the arm has no redundancy for this task map.
-
+        RedundancyError: the arm has no redundancy for this task map (n <= m).
     """
 
     def __init__(
@@ -57,7 +85,10 @@ class Arm:
         frame: str | None = None,
         task: str = "xy",
         source: str | None = None,
+        visual_model: pin.GeometryModel | None = None,
+        orientation_weight: float = ORIENTATION_WEIGHT,
         check_redundancy: bool = True,
+        locked: Mapping[str, float] | None = None,
     ):
         if task not in TASK_MAPS:
             raise UnknownTaskMapError(task, TASK_MAPS)
@@ -66,22 +97,35 @@ class Arm:
             frame = frame_names[-1]
         elif frame not in frame_names:
             raise UnknownFrameError(frame, frame_names)
+        if orientation_weight <= 0:
+            raise ValueError(f"orientation_weight must be positive, got {orientation_weight}")
         self.model = model
         self.data = model.createData()
+        self.visual_model = visual_model
         self.frame_name = frame
         self.frame_id = model.getFrameId(frame)
         self.task = task
         self.rows = np.array(TASK_MAPS[task])
         self.source = source
+        self.orientation_weight = float(orientation_weight)
+        self.locked = dict(locked or {})
         self.lower = np.array(model.lowerPositionLimit, dtype=float)
         self.upper = np.array(model.upperPositionLimit, dtype=float)
-        self.is_vector_space = all(j.nq == j.nv for j in model.joints) and not any(
-            "Unbounded" in j.shortname() for j in model.joints
+        self.is_vector_space = all(j.nq == j.nv for j in model.joints)
+        one_dof = [j for j in model.joints[1:] if j.nq == 1 and j.nv == 1]
+        #: tangent and configuration indices of the joints with nq = nv = 1 (limits apply)
+        self.bounded_joint_rows = (
+            np.array([j.idx_v for j in one_dof], dtype=int),
+            np.array([j.idx_q for j in one_dof], dtype=int),
         )
+        self._row_scale = np.ones(len(self.rows))
+        if task == "pose":
+            self._row_scale[3:] = self.orientation_weight
         if check_redundancy and self.redundancy <= 0:
             raise RedundancyError(
                 f"the arm has n = {self.nv} joints and the task map {task!r} has m = {self.m} "
-                f"coordinates; repeatable IK needs redundancy n - m > 0"
+                f"coordinates; repeatable IK needs redundancy n - m > 0 (choose a smaller task "
+                f"map among {', '.join(sorted(TASK_MAPS))}, or unlock joints)"
             )
 
     @classmethod
@@ -90,13 +134,28 @@ class Arm:
         path: str | Path,
         frame: str | None = None,
         task: str = "xy",
+        package_dirs: Sequence[str | Path] = (),
+        lock: Sequence[str] | Mapping[str, float] = (),
+        orientation_weight: float = ORIENTATION_WEIGHT,
         check_redundancy: bool = True,
+        source: str | None = None,
     ) -> Arm:
         """Load an arm from a URDF file through Pinocchio.
 
+        Args:
+            path: URDF file.
+            frame: tip frame (default: the last frame).
+            task: task map.
+            package_dirs: folders that ``package://`` mesh paths are relative to.
+            lock: joints to lock out of the model (Pinocchio's reduced model), as names
+                (locked at their neutral value) or a name -> value mapping.
+            orientation_weight: w of the ``pose`` task map [m/rad].
+            check_redundancy: raise unless the arm is redundant for the task map.
+            source: what to record as the arm's source (default: the path).
+
         Raises:
             UrdfNotFoundError: the file does not exist or Pinocchio cannot parse it.
-
+            UnknownChoiceError: a joint to lock is not in the model (the message lists them).
         """
         path = Path(path)
         if not path.is_file():
@@ -105,8 +164,23 @@ class Arm:
             model = pin.buildModelFromUrdf(str(path))
         except (RuntimeError, ValueError) as exc:
             raise UrdfNotFoundError(f"Pinocchio cannot parse URDF {str(path)!r}: {exc}") from exc
+        dirs = [str(d) for d in package_dirs] or [str(path.parent)]
+        try:
+            visual_model = pin.buildGeomFromUrdf(
+                model, str(path), pin.GeometryType.VISUAL, package_dirs=dirs
+            )
+        except (RuntimeError, ValueError):
+            visual_model = None  # meshes that cannot be found: the playback draws sticks
+        model, visual_model, locked = _lock_joints(model, visual_model, lock)
         return cls(
-            model, frame=frame, task=task, source=str(path), check_redundancy=check_redundancy
+            model,
+            frame=frame,
+            task=task,
+            source=source or str(path),
+            visual_model=visual_model,
+            orientation_weight=orientation_weight,
+            check_redundancy=check_redundancy,
+            locked=locked,
         )
 
     # --- sizes -----------------------------------------------------------------------------
@@ -122,8 +196,13 @@ class Arm:
 
     @property
     def m(self) -> int:
-        """Dimension of the task space."""
+        """Dimension of the task space (rows of the task Jacobian)."""
         return len(self.rows)
+
+    @property
+    def target_size(self) -> int:
+        """Size of a target vector: m, except 12 for ``pose``."""
+        return TARGET_SIZES[self.task]
 
     @property
     def redundancy(self) -> int:
@@ -135,12 +214,20 @@ class Arm:
         """Names of every frame of the model."""
         return [f.name for f in self.model.frames]
 
+    @property
+    def joint_names(self) -> list[str]:
+        """Names of the model's joints (without the universe)."""
+        return list(self.model.names)[1:]
+
     def describe(self) -> dict:
         """JSON-ready description: source, tip frame, task map and sizes."""
         return {
             "urdf": self.source,
             "tip_frame": self.frame_name,
             "task_map": self.task,
+            "orientation_weight": self.orientation_weight,
+            "locked": self.locked,
+            "joints": self.joint_names,
             "nq": self.nq,
             "nv": self.nv,
             "m": self.m,
@@ -154,33 +241,74 @@ class Arm:
             raise DimensionError(f"configuration has shape {q.shape}; this arm needs ({self.nq},)")
         return q
 
-    def fk(self, q: np.ndarray) -> np.ndarray:
-        """Task map k(q) [m], shape (m,)."""
+    def placement(self, q: np.ndarray) -> pin.SE3:
+        """World placement of the tip frame."""
         pin.forwardKinematics(self.model, self.data, q)
-        placement = pin.updateFramePlacement(self.model, self.data, self.frame_id)
+        return pin.updateFramePlacement(self.model, self.data, self.frame_id).copy()
+
+    def _target_of(self, placement: pin.SE3) -> np.ndarray:
+        if self.task == "pose":
+            return pose_target(placement)
         return placement.translation[self.rows].copy()
 
-    def jacobian(self, q: np.ndarray) -> np.ndarray:
-        """Task Jacobian dk/dq, shape (m, nv) [m/rad]."""
-        return self.fk_jacobian(q)[1]
+    def fk(self, q: np.ndarray) -> np.ndarray:
+        """Task map k(q) as a target vector: (x, y), (x, y, z) [m] or the pose 12-vector."""
+        pin.forwardKinematics(self.model, self.data, q)
+        return self._target_of(pin.updateFramePlacement(self.model, self.data, self.frame_id))
 
-    def fk_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """k(q) [m] and J(q) [m/rad] from one kinematics pass."""
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        """Task Jacobian, shape (m, nv) [m/rad] (pose: angular rows times w)."""
         J6 = pin.computeFrameJacobian(
             self.model, self.data, q, self.frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         )
-        x = self.data.oMf[self.frame_id].translation[self.rows].copy()
-        return x, J6[self.rows]
+        return J6[self.rows] * self._row_scale[:, None]
+
+    def residual(self, q: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """Task residual e(q) of size m [m]: target - k(q); pose: (p* - p, w log3(R* R^T))."""
+        pin.forwardKinematics(self.model, self.data, q)
+        placement = pin.updateFramePlacement(self.model, self.data, self.frame_id)
+        return self._residual(placement, target)
+
+    def _residual(self, placement: pin.SE3, target: np.ndarray) -> np.ndarray:
+        if self.task != "pose":
+            return target - placement.translation[self.rows]
+        rotation = np.asarray(target[3:]).reshape(3, 3) @ placement.rotation.T
+        return np.concatenate(
+            [target[:3] - placement.translation, self.orientation_weight * pin.log3(rotation)]
+        )
+
+    def residual_jacobian(self, q: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Residual (m,) [m] and task Jacobian (m, nv) from one kinematics pass.
+
+        A Newton step dq = J# e moves k(q) towards the target.
+        """
+        J6 = pin.computeFrameJacobian(
+            self.model, self.data, q, self.frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )
+        return self._residual(self.data.oMf[self.frame_id], target), J6[
+            self.rows
+        ] * self._row_scale[:, None]
 
     def fk_batch(self, configurations: np.ndarray) -> np.ndarray:
-        """k(q) for stacked configurations (N, nq), shape (N, m) [m]."""
+        """k(q) for stacked configurations (N, nq), shape (N, target_size)."""
         configurations = np.asarray(configurations, dtype=float)
-        out = np.empty((len(configurations), self.m))
-        model, data, fid, rows = self.model, self.data, self.frame_id, self.rows
+        out = np.empty((len(configurations), self.target_size))
+        model, data, fid = self.model, self.data, self.frame_id
         for i, q in enumerate(configurations):
             pin.forwardKinematics(model, data, q)
-            out[i] = pin.updateFramePlacement(model, data, fid).translation[rows]
+            out[i] = self._target_of(pin.updateFramePlacement(model, data, fid))
         return out
+
+    def tracking_errors(self, configurations: np.ndarray, targets: np.ndarray) -> np.ndarray:
+        """||residual|| [m] of each configuration (N, nq) against its target (N, target_size)."""
+        if self.task != "pose":
+            return np.linalg.norm(targets - self.fk_batch(configurations), axis=1)
+        return np.array(
+            [
+                np.linalg.norm(self.residual(q, t))
+                for q, t in zip(configurations, targets, strict=True)
+            ]
+        )
 
     def jacobian_batch(self, configurations: np.ndarray) -> np.ndarray:
         """Task Jacobians for stacked configurations (N, nq), shape (N, m, nv)."""
@@ -190,6 +318,8 @@ class Arm:
         lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         for i, q in enumerate(configurations):
             out[i] = pin.computeFrameJacobian(model, data, q, fid, lwa)[rows]
+        if self.task == "pose":
+            out *= self._row_scale[None, :, None]
         return out
 
     def joint_positions(self, q: np.ndarray) -> np.ndarray:
@@ -199,14 +329,20 @@ class Arm:
         joints = [self.data.oMi[j].translation for j in range(1, self.model.njoints)]
         return np.array([*joints, tip])
 
-    def task_error(self, q: np.ndarray, x_target: np.ndarray) -> np.ndarray:
-        """Task-space error x_target - k(q) [m], shape (m,)."""
-        return np.asarray(x_target) - self.fk(q)
-
     # --- configuration space -----------------------------------------------------------------
     def neutral(self) -> np.ndarray:
         """Pinocchio's neutral configuration."""
         return pin.neutral(self.model)
+
+    def configuration_from_angles(self, angles: np.ndarray) -> np.ndarray:
+        """Configuration from one value per joint (nv): angles [rad] or positions [m].
+
+        A continuous joint (nq = 2) gets (cos, sin) of its angle.
+        """
+        angles = np.asarray(angles, dtype=float)
+        if angles.shape != (self.nv,):
+            raise DimensionError(f"got {angles.shape} joint values; this arm has nv = {self.nv}")
+        return self.integrate(self.neutral(), angles) if not self.is_vector_space else angles.copy()
 
     def difference(self, q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
         """Tangent vector v with q2 = integrate(q1, v), shape (nv,) [rad]."""
@@ -227,9 +363,9 @@ class Arm:
     def interpolate_batch(self, q1: np.ndarray, q2: np.ndarray, ts: np.ndarray) -> np.ndarray:
         """Configurations at fractions ``ts`` from q1 to q2, shape (len(ts), nq).
 
-        On a Euclidean configuration space (every joint has nq == nv and is bounded) this is
-        the closed form q1 + t (q2 - q1), which equals ``pin.interpolate`` there; otherwise it
-        calls ``pin.interpolate`` for each t.
+        On a Euclidean configuration space (every joint has nq == nv) this is the closed form
+        q1 + t (q2 - q1), which equals ``pin.interpolate`` there; otherwise it calls
+        ``pin.interpolate`` for each t.
         """
         ts = np.asarray(ts, dtype=float)
         if self.is_vector_space:
@@ -249,14 +385,79 @@ class Arm:
         """Whether q lies inside the joint position limits (shrunk by ``margin`` [rad])."""
         return bool(np.all(q >= self.lower + margin) and np.all(q <= self.upper - margin))
 
+    def clamp(self, q: np.ndarray) -> np.ndarray:
+        """The configuration with every bounded joint (nq == 1) clipped into its limits."""
+        out = q.copy()
+        for joint in self.model.joints[1:]:
+            if joint.nq == 1:
+                i = joint.idx_q
+                out[i] = min(max(out[i], self.lower[i]), self.upper[i])
+        return out
+
     def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
-        """A configuration drawn uniformly inside the joint limits (finite ones; else [-pi, pi])."""
-        lower = np.where(np.isfinite(self.lower), self.lower, -np.pi)
-        upper = np.where(np.isfinite(self.upper), self.upper, np.pi)
-        return rng.uniform(lower, upper)
+        """A configuration drawn uniformly inside the joint limits.
+
+        Joints with infinite limits take [-pi, pi]; continuous joints (nq = 2) a uniform angle.
+        """
+        q = np.empty(self.nq)
+        for joint in self.model.joints[1:]:
+            i = joint.idx_q
+            if joint.nq == 1:
+                low = self.lower[i] if np.isfinite(self.lower[i]) else -np.pi
+                high = self.upper[i] if np.isfinite(self.upper[i]) else np.pi
+                q[i] = rng.uniform(low, high)
+            elif joint.nq == 2 and joint.nv == 1:
+                angle = rng.uniform(-np.pi, np.pi)
+                q[i : i + 2] = np.cos(angle), np.sin(angle)
+            else:  # other joint types: Pinocchio's own sampler within the limits
+                q[i : i + joint.nq] = pin.randomConfiguration(self.model)[i : i + joint.nq]
+        return q
+
+    def wrap(self, q: np.ndarray) -> np.ndarray:
+        """Revolute angles shifted by multiples of 2 pi into [-pi, pi) where the limits allow."""
+        out = q.copy()
+        for joint in self.model.joints[1:]:
+            if joint.nq != 1 or not joint.shortname().startswith("JointModelR"):
+                continue
+            i = joint.idx_q
+            wrapped = (out[i] + np.pi) % (2 * np.pi) - np.pi
+            if self.lower[i] <= wrapped <= self.upper[i]:
+                out[i] = wrapped
+        return out
 
     def __repr__(self) -> str:
         return (
             f"Arm(source={self.source!r}, frame={self.frame_name!r}, task={self.task!r}, "
             f"nq={self.nq}, nv={self.nv}, m={self.m})"
         )
+
+
+def _lock_joints(
+    model: pin.Model,
+    visual_model: pin.GeometryModel | None,
+    lock: Sequence[str] | Mapping[str, float],
+) -> tuple[pin.Model, pin.GeometryModel | None, dict[str, float]]:
+    """Pinocchio's reduced model with the ``lock`` joints fixed (neutral or given values)."""
+    if not lock:
+        return model, visual_model, {}
+    values = dict(lock) if isinstance(lock, Mapping) else dict.fromkeys(lock)
+    names = list(model.names)[1:]
+    reference = pin.neutral(model)
+    ids = []
+    for name, value in values.items():
+        if name not in names:
+            raise UnknownChoiceError("joint to lock", name, names)
+        joint_id = model.getJointId(name)
+        joint = model.joints[joint_id]
+        if value is not None:
+            if joint.nq != 1:
+                raise UnknownChoiceError(
+                    "joint to lock at a value (one-dof joints only)", name, names
+                )
+            reference[joint.idx_q] = float(value)
+        values[name] = float(reference[joint.idx_q])
+        ids.append(joint_id)
+    if visual_model is None:
+        return pin.buildReducedModel(model, ids, reference), None, values
+    reduced, geometry = pin.buildReducedModel(model, visual_model, ids, reference)
+    return reduced, geometry, values

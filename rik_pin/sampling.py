@@ -90,8 +90,8 @@ def sample_entry_configurations(
         attempts += 1
         result = newton_solve(arm, arm.random_configuration(rng), x0, options.newton)
         q = result.q
-        if result.converged and arm.is_vector_space:
-            q = _wrap_revolute(arm, q)
+        if result.converged:
+            q = arm.wrap(q)
         if not result.converged or (options.within_limits and not arm.within_limits(q)):
             failed += 1
             continue
@@ -105,15 +105,6 @@ def sample_entry_configurations(
             f"({attempts} random starts projected by Newton, none converged inside the limits)"
         )
     return EntrySet(np.array(kept), attempts, failed, duplicates)
-
-
-def _wrap_revolute(arm: Arm, q: np.ndarray) -> np.ndarray:
-    """Wrap revolute joints whose limits span 2 pi back into their range (same pose)."""
-    span = arm.upper - arm.lower
-    full = span >= 2 * np.pi - 1e-9
-    out = q.copy()
-    out[full] = arm.lower[full] + (q[full] - arm.lower[full]) % (2 * np.pi)
-    return out
 
 
 def _planar_pendulum_lengths(arm: Arm) -> np.ndarray:

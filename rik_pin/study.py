@@ -44,7 +44,7 @@ class StudyOptions:
     """Options of the study.
 
     Attributes:
-        band: elastic-band options.
+        band: elastic-band options (default: joint limits ignored, as in the paper).
         pend3_grid_deg: grid step [deg] of pend3's first joint (Tasks 1 and 2); 2 deg gives
             152 entries at x(0) = (2, 0.1), the paper's "150".
         pend5_grid_deg: grid step [deg] of pend5's first three joints (Task 3, Table 1);
@@ -55,7 +55,7 @@ class StudyOptions:
 
     """
 
-    band: BandOptions = field(default_factory=BandOptions)
+    band: BandOptions = field(default_factory=lambda: BandOptions().without_limits())
     pend3_grid_deg: float = 2.0
     pend5_grid_deg: float = 22.5
     arm22_samples: int = 300

@@ -22,6 +22,8 @@ from rik_pin import (
     tracking_error,
 )
 
+PAPER = BandOptions().without_limits()  # the paper's pendula: joint limits ignored
+
 CASES = {
     "pend3-line": ("pend3", lambda: line([2.0, 0.1], [0.0, 0.5])),
     "pend3-rectangle": ("pend3", lambda: rectangle([1.7, 0.1], 0.3, 0.6)),
@@ -43,14 +45,14 @@ def solved(request):
         arm = request.getfixturevalue(arm_name)
         loop = make()
         entries = sample_entry_configurations(arm, loop.start, 6, np.random.default_rng(11))
-        out[case] = (arm, loop, solve_all(arm, loop, entries.configurations))
+        out[case] = (arm, loop, solve_all(arm, loop, entries.configurations, PAPER))
     return out
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_converged_loops_are_closed_and_track(case, solved):
     arm, loop, loops = solved[case]
-    options = BandOptions()
+    options = PAPER
     converged = [result for result in loops if result.converged]
     assert len(converged) >= 5, [r.message for r in loops]
     for result in converged:
@@ -79,7 +81,9 @@ def test_converged_loops_are_closed_and_track(case, solved):
 def test_q_m_is_the_first_band_step(solved):
     arm, loop, loops = solved["pend3-line"]
     for result in loops:
-        np.testing.assert_allclose(first_band_step(arm, loop, result.q0), result.q_m, atol=1e-12)
+        np.testing.assert_allclose(
+            first_band_step(arm, loop, result.q0, PAPER), result.q_m, atol=1e-12
+        )
         np.testing.assert_allclose(arm.fk(result.q_m), [2.0, 0.6], atol=1e-9)
         assert result.q_m.tolist() in result.q.tolist()
 
@@ -180,3 +184,18 @@ def test_rejected_and_round_trip_through_json(pend3):
         back = QLoop.from_dict(json.loads(text))
         np.testing.assert_array_equal(back.q, result.q)
         assert back.status is result.status
+
+
+def test_joint_limits_are_kept_or_the_loop_says_why(pend5):
+    loop = line([2.5, 0.1], [0.0, 2.0])
+    entries = sample_entry_configurations(pend5, loop.start, 30, np.random.default_rng(0))
+    loops = solve_all(pend5, loop, entries.configurations)  # default: limits [-pi, pi] kept
+    statuses = {r.status for r in loops}
+    assert statuses <= {StopReason.CONVERGED, StopReason.JOINT_LIMITS}
+    assert StopReason.CONVERGED in statuses
+    for result in loops:
+        assert np.all(result.q >= pend5.lower) and np.all(result.q <= pend5.upper)
+        if result.status is StopReason.JOINT_LIMITS:
+            assert "inside the joint limits" in result.message and "joint" in result.message
+    ignored = solve_all(pend5, loop, entries.configurations, PAPER)
+    assert all(r.converged for r in ignored)
