@@ -33,19 +33,24 @@ from .errors import (
 )
 from .loops import (
     LOOP_KINDS,
+    RELATIVE_KINDS,
     CircleLoop,
     PolygonLoop,
+    PoseLoop,
     XLoop,
     circle,
     line,
     make_loop,
     parallelogram,
+    pose_loop,
     rectangle,
+    tool_frame_loop,
     waypoints_csv,
 )
 from .newton import NewtonOptions, NewtonResult, newton_solve, pseudo_inverse
 from .results import SolveRun, write_csv_atomic, write_json_atomic
-from .robot import TASK_MAPS, Arm
+from .robot import ORIENTATION_WEIGHT, TASK_MAPS, Arm
+from .robots import ROBOT_DEFAULTS, ArmSpec, load_robot, robot_names, start_posture
 from .sampling import EntrySet, SamplingOptions, pendulum_grid, sample_entry_configurations
 from .tasks import DEFAULT_TASKS, PAPER_TABLE1, PAPER_TASKS, PaperTask, paper_task
 
@@ -53,6 +58,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "Arm",
+    "ArmSpec",
     "BandOptions",
     "CircleLoop",
     "DEFAULT_TASKS",
@@ -63,12 +69,16 @@ __all__ = [
     "LOOP_KINDS",
     "NewtonOptions",
     "NewtonResult",
+    "ORIENTATION_WEIGHT",
     "OffLoopConfigurationError",
     "PAPER_TABLE1",
     "PAPER_TASKS",
     "PaperTask",
     "PolygonLoop",
+    "PoseLoop",
     "QLoop",
+    "RELATIVE_KINDS",
+    "ROBOT_DEFAULTS",
     "RedundancyError",
     "RikError",
     "SamplingOptions",
@@ -89,16 +99,21 @@ __all__ = [
     "circle",
     "first_band_step",
     "line",
+    "load_robot",
     "make_loop",
     "newton_solve",
     "paper_task",
     "parallelogram",
     "pendulum_grid",
+    "pose_loop",
     "pseudo_inverse",
     "rectangle",
+    "robot_names",
     "sample_entry_configurations",
     "solve",
     "solve_all",
+    "start_posture",
+    "tool_frame_loop",
     "tracking_error",
     "waypoints_csv",
     "write_csv_atomic",

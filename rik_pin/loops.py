@@ -8,6 +8,7 @@ dx/ds), ``start`` = x(0) = x(s_max) and, when it is made of straight runs, the r
 from __future__ import annotations
 
 import csv
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -218,8 +219,14 @@ class CircleLoop(XLoop):
         return -np.sin(theta)[:, None] * self.u + np.cos(theta)[:, None] * self.v
 
     def parameters(self) -> dict:
-        """Start, radius and center, JSON-ready (the arguments of :func:`circle`)."""
-        return {"start": self.start.tolist(), "radius": self.radius, "center": self.center.tolist()}
+        """Start, radius, center and axes u, v, JSON-ready."""
+        return {
+            "start": self.start.tolist(),
+            "radius": self.radius,
+            "center": self.center.tolist(),
+            "u": self.u.tolist(),
+            "v": self.v.tolist(),
+        }
 
 
 def _vec(x, name: str) -> np.ndarray:
@@ -344,8 +351,241 @@ def make_loop(kind: str, **parameters) -> XLoop:
         "circle": circle,
         "csv": waypoints_csv,
     }
+    if kind.startswith("pose-") and "position" in parameters:
+        keyframes = list(
+            zip(parameters["keyframe_s"], parameters["keyframe_rotations"], strict=True)
+        )
+        position = make_loop(parameters["position_kind"], **parameters["position"])
+        return pose_loop(
+            position,
+            np.array(keyframes[0][1]),
+            parameters["orientation_weight"],
+            [(s, np.array(r)) for s, r in keyframes[1:]],
+        )
     if kind not in builders:
         raise UnknownLoopKindError(kind, LOOP_KINDS)
-    if kind in ("line", "rectangle", "parallelogram", "csv"):
-        parameters.pop("vertices", None)
+    if kind in ("line", "rectangle", "parallelogram", "csv") and "vertices" in parameters:
+        # a saved polygon is rebuilt from its vertices, whatever built it
+        vertices = parameters.pop("vertices")
+        return PolygonLoop(
+            vertices=np.array(vertices), label=kind, params=tuple(parameters.items())
+        )
+    if kind == "circle" and "u" in parameters:
+        return CircleLoop(
+            center=np.array(parameters["center"]),
+            radius=float(parameters["radius"]),
+            u=np.array(parameters["u"]),
+            v=np.array(parameters["v"]),
+        )
     return builders[kind](**parameters)
+
+
+@dataclass(frozen=True)
+class PoseLoop(XLoop):
+    """A position loop with an orientation: fixed, or following closed keyframes.
+
+    Points are 12-vectors (position [m], rotation row by row), the targets of the ``pose``
+    task map. The arc length s is the position loop's. Between keyframes (s_k, R_k) the
+    orientation turns along the geodesic R(s) = R_k exp(t log(R_k^T R_k+1)); after the last
+    keyframe it returns to the first at s_max. Tangents are (dp/ds, w omega) with omega the
+    world angular rate [rad/m] and w = ``orientation_weight`` [m/rad], which must equal the
+    arm's so that tangents live in the task Jacobian's units.
+    """
+
+    position: XLoop = field(default_factory=lambda: line([0.0, 0.0, 0.0], [0.1, 0.0, 0.0]))
+    keyframe_s: tuple[float, ...] = (0.0,)
+    keyframe_rotations: tuple[tuple[float, ...], ...] = ((1, 0, 0, 0, 1, 0, 0, 0, 1),)
+    orientation_weight: float = 0.1
+
+    def __post_init__(self):
+        if self.position.dim != 3:
+            raise InvalidLoopError(
+                f"a pose loop needs a 3-D position loop, got {self.position.dim}-D"
+            )
+        s = np.asarray(self.keyframe_s, dtype=float)
+        if len(s) != len(self.keyframe_rotations) or len(s) == 0 or s[0] != 0.0:
+            raise InvalidLoopError("pose keyframes need one rotation per s, the first at s = 0")
+        if np.any(np.diff(s) <= 0) or s[-1] >= self.position.s_max:
+            raise InvalidLoopError("pose keyframe s must increase strictly and stay below s_max")
+        rotations = np.array(self.keyframe_rotations, dtype=float).reshape(-1, 3, 3)
+        for R in rotations:
+            if np.abs(R @ R.T - np.eye(3)).max() > 1e-9 or np.linalg.det(R) < 0:
+                raise InvalidLoopError("pose keyframe rotations must be rotation matrices")
+        object.__setattr__(self, "kind", f"pose-{self.position.kind}")
+        closed_s = np.append(s, self.position.s_max)
+        closed_r = np.concatenate([rotations, rotations[:1]])
+        logs = np.array([_log3(closed_r[k].T @ closed_r[k + 1]) for k in range(len(s))])
+        object.__setattr__(self, "_s", closed_s)
+        object.__setattr__(self, "_rotations", closed_r)
+        object.__setattr__(self, "_logs", logs)
+
+    @property
+    def s_max(self) -> float:
+        """The position loop's arc length [m]."""
+        return self.position.s_max
+
+    @property
+    def fixed_orientation(self) -> bool:
+        """Whether the orientation never changes."""
+        return len(self.keyframe_s) == 1
+
+    def _segment(self, s: np.ndarray):
+        s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, self.s_max)
+        k = np.clip(np.searchsorted(self._s, s, side="right") - 1, 0, len(self._logs) - 1)
+        t = (s - self._s[k]) / (self._s[k + 1] - self._s[k])
+        return s, k, t
+
+    def rotation(self, s: np.ndarray) -> np.ndarray:
+        """Orientations R(s), shape (len(s), 3, 3)."""
+        s, k, t = self._segment(s)
+        out = np.array(
+            [self._rotations[ki] @ _exp3(ti * self._logs[ki]) for ki, ti in zip(k, t, strict=True)]
+        )
+        out[s >= self.s_max] = self._rotations[0]
+        return out
+
+    def point(self, s: np.ndarray) -> np.ndarray:
+        """Targets (len(s), 12): position, then rotation row by row; x(s_max) = x(0) exactly."""
+        positions = self.position.point(s)
+        return np.hstack([positions, self.rotation(s).reshape(len(positions), 9)])
+
+    def tangent(self, s: np.ndarray) -> np.ndarray:
+        """(dp/ds, w omega) for each s, shape (len(s), 6)."""
+        s_arr, k, _ = self._segment(s)
+        rotations = self.rotation(s_arr)
+        rates = np.array(
+            [
+                R @ self._logs[ki] / (self._s[ki + 1] - self._s[ki])
+                for R, ki in zip(rotations, k, strict=True)
+            ]
+        )
+        return np.hstack([self.position.tangent(s_arr), self.orientation_weight * rates])
+
+    @property
+    def directions(self) -> np.ndarray:
+        """Position run directions padded with zero rotation (fixed orientation only)."""
+        if not self.fixed_orientation or not len(self.position.directions):
+            return np.zeros((0, 6))
+        return np.hstack([self.position.directions, np.zeros((len(self.position.directions), 3))])
+
+    @property
+    def weights(self) -> np.ndarray:
+        """The position loop's weights (if the orientation is fixed)."""
+        return self.position.weights if len(self.directions) else np.zeros(0)
+
+    @cached_property
+    def farthest_s(self) -> float:
+        """The position loop's farthest point from x(0)."""
+        return self.position.farthest_s
+
+    def parameters(self) -> dict:
+        """The position loop's kind and parameters, and the orientation keyframes."""
+        return {
+            "position_kind": self.position.kind,
+            "position": self.position.parameters(),
+            "keyframe_s": list(self.keyframe_s),
+            "keyframe_rotations": [list(r) for r in self.keyframe_rotations],
+            "orientation_weight": self.orientation_weight,
+        }
+
+
+def _log3(R: np.ndarray) -> np.ndarray:
+    import pinocchio as pin
+
+    return np.asarray(pin.log3(R))
+
+
+def _exp3(w: np.ndarray) -> np.ndarray:
+    import pinocchio as pin
+
+    return np.asarray(pin.exp3(w))
+
+
+def pose_loop(
+    position: XLoop,
+    rotation: np.ndarray,
+    orientation_weight: float,
+    keyframes: Sequence[tuple[float, np.ndarray]] = (),
+) -> PoseLoop:
+    """A pose loop: ``position`` with the fixed ``rotation``, or with orientation keyframes.
+
+    Args:
+        position: 3-D position loop.
+        rotation: orientation at s = 0 (3 x 3).
+        orientation_weight: the arm's w [m/rad].
+        keyframes: further (s [m], rotation) pairs after s = 0; the orientation returns to
+            ``rotation`` at s_max.
+    """
+    s = [0.0] + [float(k[0]) for k in keyframes]
+    rotations = [tuple(np.asarray(rotation, dtype=float).ravel())]
+    rotations += [tuple(np.asarray(k[1], dtype=float).ravel()) for k in keyframes]
+    return PoseLoop(
+        position=position,
+        keyframe_s=tuple(s),
+        keyframe_rotations=tuple(rotations),
+        orientation_weight=float(orientation_weight),
+    )
+
+
+#: Loop kinds that :func:`tool_frame_loop` builds.
+RELATIVE_KINDS = ("circle", "line", "parallelogram", "rectangle")
+
+
+def tool_frame_loop(
+    kind: str,
+    position: np.ndarray,
+    rotation: np.ndarray,
+    task: str,
+    orientation_weight: float = 0.1,
+    **parameters,
+) -> XLoop:
+    """A loop given in the tool's frame, starting at the tool's position.
+
+    Coordinates of ``parameters`` are along the tool's x and y axes (and z for 3-D sides):
+    ``line(delta)``, ``rectangle(width, height)`` (in the tool's x-y plane),
+    ``parallelogram(side1, side2)``, ``circle(radius)`` (in the tool's x-y plane, centre at
+    -radius along tool x). For the ``xy`` task map the tool axes are those of its heading in
+    the plane; for ``pose`` the orientation is held at ``rotation``.
+
+    Raises:
+        UnknownLoopKindError: ``kind`` is not one of :data:`RELATIVE_KINDS`.
+    """
+    if kind not in RELATIVE_KINDS:
+        raise UnknownLoopKindError(kind, RELATIVE_KINDS)
+    position = np.asarray(position, dtype=float)
+    rotation = np.asarray(rotation, dtype=float)
+    if task == "xy":
+        heading = np.arctan2(rotation[1, 0], rotation[0, 0])
+        axes = np.array([[np.cos(heading), -np.sin(heading)], [np.sin(heading), np.cos(heading)]])
+        origin = position[:2]
+    else:
+        axes, origin = rotation, position[:3]
+    dim = len(origin)
+
+    def world(local) -> np.ndarray:
+        local = (
+            np.zeros(dim) + np.concatenate([np.asarray(local, dtype=float), np.zeros(dim)])[:dim]
+        )
+        return axes @ local
+
+    if kind == "line":
+        base = line(origin, world(parameters["delta"]))
+    elif kind == "rectangle":
+        a, b = float(parameters["width"]), float(parameters["height"])
+        if a <= 0 or b <= 0:
+            raise InvalidLoopError(f"rectangle sides must be positive, got {a} and {b}")
+        base = parallelogram(origin, world([a, 0.0]), world([0.0, b]))
+        base = PolygonLoop(
+            vertices=base.vertices, label="rectangle", params=(("width", a), ("height", b))
+        )
+    elif kind == "parallelogram":
+        base = parallelogram(origin, world(parameters["side1"]), world(parameters["side2"]))
+    else:
+        radius = float(parameters["radius"])
+        if radius <= 0:
+            raise InvalidLoopError(f"circle radius must be positive, got {radius}")
+        u, v = world([1.0, 0.0]), world([0.0, 1.0])
+        base = CircleLoop(center=origin - radius * u, radius=radius, u=u, v=v)
+    if task != "pose":
+        return base
+    return pose_loop(base, rotation, orientation_weight)

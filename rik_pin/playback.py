@@ -207,6 +207,7 @@ def _dots(points: np.ndarray, color: int, size: float) -> mg.Points:
 
 
 def _as_3d(points: np.ndarray) -> np.ndarray:
+    """Positions [m] of task-space points: (x, y) padded with z = 0; pose targets' first 3."""
     points = np.atleast_2d(points)
     return (
         np.hstack([points, np.zeros((len(points), 3 - points.shape[1]))])
@@ -235,8 +236,6 @@ def build_scene(
         SceneInfo with the node paths, offsets and frame count.
 
     """
-    if arm.task not in ("xy", "xyz"):
-        raise ValueError(f"playback draws position loops only, not task map {arm.task!r}")
     frames = max(2, int(round(options.frames_per_meter * loop.s_max)))
     s_frames = np.linspace(0.0, loop.s_max, frames + 1)
     motions = [band_configurations(arm, qloop, s_frames) for _, qloop in entries]
@@ -245,17 +244,15 @@ def build_scene(
     )
     low = np.minimum(extents.min(axis=0), 0.0)
     high = np.maximum(extents.max(axis=0), 0.0)
-    label_width = max(2.0, 0.6 * float(high[0] - low[0]))
+    label_width = 0.6 * max(float(high[0] - low[0]), float(high[1] - low[1]), 0.3)
     label_height = label_width / 5
     spacing = options.spacing or float(high[1] - low[1]) + label_height + 0.6
     count = len(entries)
     offsets = np.zeros((count, 3))
     offsets[:, 1] = (np.arange(count) - (count - 1) / 2) * spacing
-    visual_model = None
-    if arm.source is not None and Path(arm.source).suffix.lower() == ".urdf":
-        visual_model = pin.buildGeomFromUrdf(arm.model, str(arm.source), pin.GeometryType.VISUAL)
-        if visual_model.ngeoms == 0:
-            visual_model = None
+    visual_model = (
+        arm.visual_model if arm.visual_model is not None and arm.visual_model.ngeoms else None
+    )
     animation = Animation(default_framerate=options.fps)
     loop_points = _as_3d(loop.point(np.linspace(0.0, loop.s_max, options.path_samples)))
     groups, robot_nodes = [], []

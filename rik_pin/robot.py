@@ -72,6 +72,7 @@ class Arm:
         orientation_weight: w of the ``pose`` task map [m/rad].
         check_redundancy: raise :class:`RedundancyError` unless ``nv > m``.
         locked: joints locked out of the model, name -> value [rad or m], for the record.
+        package_dirs: folders of ``package://`` paths, for the record.
 
     Raises:
         UnknownFrameError: the frame name is not in the model (the message lists the frames).
@@ -89,6 +90,7 @@ class Arm:
         orientation_weight: float = ORIENTATION_WEIGHT,
         check_redundancy: bool = True,
         locked: Mapping[str, float] | None = None,
+        package_dirs: Sequence[str] = (),
     ):
         if task not in TASK_MAPS:
             raise UnknownTaskMapError(task, TASK_MAPS)
@@ -109,6 +111,7 @@ class Arm:
         self.source = source
         self.orientation_weight = float(orientation_weight)
         self.locked = dict(locked or {})
+        self.package_dirs = [str(d) for d in package_dirs]
         self.lower = np.array(model.lowerPositionLimit, dtype=float)
         self.upper = np.array(model.upperPositionLimit, dtype=float)
         self.is_vector_space = all(j.nq == j.nv for j in model.joints)
@@ -181,6 +184,7 @@ class Arm:
             orientation_weight=orientation_weight,
             check_redundancy=check_redundancy,
             locked=locked,
+            package_dirs=[str(d) for d in package_dirs],
         )
 
     # --- sizes -----------------------------------------------------------------------------
@@ -227,6 +231,7 @@ class Arm:
             "task_map": self.task,
             "orientation_weight": self.orientation_weight,
             "locked": self.locked,
+            "package_dirs": self.package_dirs,
             "joints": self.joint_names,
             "nq": self.nq,
             "nv": self.nv,

@@ -1,5 +1,8 @@
 r"""Solve a repeatable-IK loop from many entry configurations and rank them by Q-loop length.
 
+Any URDF arm (--urdf) or example-robot-data robot (--robot) works; for a robot the default
+loop is a 10 cm square in the tool's x-y plane at its ready posture (--relative).
+
 With only ``--urdf``, a bundled arm runs its default task: pend3 the paper's Task 1 line
 from (2, 0.1) to (2, 0.6); pend5 a Task 3 line from (3.5, 0.1) to (3.5, 1.1); arm22 the
 Task 4 line from (1, 0, 0.5) shifted by (0.5, 0.5, 0.5). Any other URDF gets a 0.2 m
@@ -12,6 +15,8 @@ Examples:
     python scripts/solve.py --urdf urdf/pend5.urdf --select lhat --top 3
     python scripts/solve.py --urdf urdf/pend5.urdf --optimize lhat
     python scripts/solve.py --urdf urdf/pend5.urdf --view --html playback.html
+    python scripts/solve.py --robot ur5 --loop circle --radius 0.05
+    python scripts/solve.py --robot panda --task-space pose --loop line --delta 0.1 0 0
 
 """
 
@@ -44,18 +49,49 @@ def build_parser() -> argparse.ArgumentParser:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     arm = parser.add_argument_group("arm")
-    arm.add_argument(
-        "--urdf", default="urdf/pend5.urdf", help="URDF file of the arm (default: %(default)s)"
+    source = arm.add_mutually_exclusive_group()
+    source.add_argument(
+        "--urdf", default=None, help="URDF file of the arm (default: urdf/pend5.urdf)"
+    )
+    source.add_argument(
+        "--robot",
+        default=None,
+        metavar="NAME",
+        help="an example-robot-data robot by name (ur5, panda, kinova, z1, ...)",
     )
     arm.add_argument(
-        "--frame", default=None, help="tip frame name (default: the model's last frame)"
+        "--package-dir",
+        action="append",
+        default=[],
+        metavar="DIR",
+        help="folder that package:// mesh paths of --urdf are relative to (repeatable)",
+    )
+    arm.add_argument(
+        "--lock",
+        nargs="+",
+        default=None,
+        metavar="JOINT[=VALUE]",
+        help="joints to lock out of the arm, at VALUE [rad or m] or neutral "
+        "(default: none; panda's fingers, z1's gripper)",
+    )
+    arm.add_argument(
+        "--frame",
+        default=None,
+        help="tip frame name (default: the robot's tool frame, else the last frame)",
     )
     arm.add_argument(
         "--task-space",
         default=None,
         choices=sorted(rk.TASK_MAPS),
-        help="task map: xy = planar position [m], xyz = 3-D position [m] "
-        "(default: the bundled arm's, else xyz)",
+        help="task map: xy = planar position [m], xyz = 3-D position [m], pose = position and "
+        "orientation (default: the bundled arm's, else xyz)",
+    )
+    arm.add_argument(
+        "--orientation-weight",
+        type=float,
+        default=rk.ORIENTATION_WEIGHT,
+        help="pose task map: metres one radian of orientation error counts for "
+        "(default: %(default)s m/rad)",
     )
     loop = parser.add_argument_group("X-loop (default: the arm's default task)")
     loop.add_argument("--loop", choices=rk.LOOP_KINDS, default=None, help="loop kind")
@@ -84,6 +120,22 @@ def build_parser() -> argparse.ArgumentParser:
     )
     loop.add_argument("--radius", type=float, help="circle: radius [m] (center at x0 - radius e_x)")
     loop.add_argument("--csv", type=Path, help="csv: waypoint file, one point [m] per row")
+    loop.add_argument(
+        "--relative",
+        action="store_true",
+        help="give the loop in the tool frame at --q-start: it starts at the tool "
+        "and --delta, --width/--height, --side1/--side2, --radius are along the "
+        "tool's axes (pose: orientation held); default for --robot",
+    )
+    loop.add_argument(
+        "--q-start",
+        type=float,
+        nargs="+",
+        default=None,
+        metavar="Q",
+        help="start posture for --relative [rad per joint] (default: the robot's "
+        "ready posture, else mid-range joints)",
+    )
     entries = parser.add_argument_group("entry configurations")
     entries.add_argument(
         "--q0",
@@ -158,6 +210,11 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="the paper's plain Newton step (no cap on the step norm)",
     )
+    solver.add_argument(
+        "--ignore-limits",
+        action="store_true",
+        help="let the loop leave the joint limits, as the paper does",
+    )
     output = parser.add_argument_group("output")
     output.add_argument("--out", type=Path, default=None, help="write every loop to this JSON file")
     output.add_argument(
@@ -188,19 +245,53 @@ def _default_task_space(urdf: Path) -> str:
     return "xyz"
 
 
+def build_arm(args: argparse.Namespace) -> rk.Arm:
+    """The arm from --urdf / --robot, --frame, --task-space, --lock and --package-dir."""
+    lock = None
+    if args.lock is not None:
+        lock = []
+        for item in args.lock:
+            name, _, value = item.partition("=")
+            lock.append((name, float(value) if value else None))
+        lock = tuple(lock)
+    if args.robot is not None:
+        spec = rk.ArmSpec(
+            robot=args.robot,
+            frame=args.frame,
+            task=args.task_space or "xyz",
+            lock=lock,
+            orientation_weight=args.orientation_weight,
+        )
+    else:
+        urdf = args.urdf or "urdf/pend5.urdf"
+        spec = rk.ArmSpec(
+            urdf=urdf,
+            frame=args.frame,
+            task=args.task_space or _default_task_space(Path(urdf)),
+            package_dirs=tuple(args.package_dir),
+            lock=lock or (),
+            orientation_weight=args.orientation_weight,
+        )
+    return spec.build()
+
+
 def build_loop(args: argparse.Namespace, arm: rk.Arm) -> rk.XLoop:
     """The X-loop from the options (or the arm's default task)."""
-    if args.loop is None:
-        stem = Path(args.urdf).stem
-        if stem in rk.DEFAULT_TASKS and arm.task == _default_task_space(Path(args.urdf)):
-            number, R = rk.DEFAULT_TASKS[stem]
-            return rk.paper_task(number).loop(R)
-        mid = np.where(np.isfinite(arm.lower + arm.upper), 0.5 * (arm.lower + arm.upper), 0.0)
-        delta = np.zeros(arm.m)
-        delta[1] = 0.2
-        return rk.line(arm.fk(mid), delta)
-    if args.loop != "csv" and args.x0 is None:
-        raise rk.InvalidLoopError(f"--loop {args.loop} needs --x0")
+    urdf = Path(args.urdf or "urdf/pend5.urdf")
+    stem = urdf.stem
+    default_paper = (
+        args.robot is None and stem in rk.DEFAULT_TASKS and arm.task == _default_task_space(urdf)
+    )
+    if args.loop is None and default_paper and not args.relative:
+        number, R = rk.DEFAULT_TASKS[stem]
+        return rk.paper_task(number).loop(R)
+    if (
+        args.relative
+        or args.loop is None
+        or arm.task == "pose"
+        or (args.x0 is None and args.loop != "csv")
+    ):
+        return relative_loop(args, arm)
     missing = [flag for flag in LOOP_PARAMETERS[args.loop] if getattr(args, flag[2:]) is None]
     if missing:
         raise rk.InvalidLoopError(f"--loop {args.loop} needs {' '.join(missing)}")
@@ -215,10 +306,39 @@ def build_loop(args: argparse.Namespace, arm: rk.Arm) -> rk.XLoop:
     return rk.waypoints_csv(args.csv)
 
 
+def relative_loop(args: argparse.Namespace, arm: rk.Arm) -> rk.XLoop:
+    """A loop in the tool frame at the start posture (default: a 10 cm square)."""
+    kind = args.loop or "rectangle"
+    if kind == "csv":
+        raise rk.InvalidLoopError(
+            "--relative takes line, rectangle, parallelogram or circle, not csv"
+        )
+    if args.loop is None:
+        args.width = args.width or 0.1
+        args.height = args.height or 0.1
+    missing = [flag for flag in LOOP_PARAMETERS[kind] if getattr(args, flag[2:]) is None]
+    if missing:
+        raise rk.InvalidLoopError(f"--loop {kind} --relative needs {' '.join(missing)}")
+    if args.q_start is not None:
+        q_start = arm.configuration_from_angles(np.array(args.q_start))
+    else:
+        q_start = rk.start_posture(arm, args.robot)
+    placement = arm.placement(q_start)
+    parameters = {flag[2:]: getattr(args, flag[2:]) for flag in LOOP_PARAMETERS[kind]}
+    return rk.tool_frame_loop(
+        kind,
+        placement.translation,
+        placement.rotation,
+        arm.task,
+        arm.orientation_weight,
+        **parameters,
+    )
+
+
 def entry_configurations(args: argparse.Namespace, arm: rk.Arm, loop: rk.XLoop) -> np.ndarray:
     """Entry configurations from --q0, --grid or random sampling."""
     if args.q0 is not None:
-        return np.array([args.q0])
+        return np.array([arm.configuration_from_angles(np.array(args.q0))])
     if args.grid is not None:
         return rk.pendulum_grid(arm, loop.start, args.grid)
     rng = np.random.default_rng(args.seed)
@@ -298,12 +418,13 @@ def main(argv: list[str] | None = None) -> int:
     """Run the solve job; returns the process exit code."""
     args = build_parser().parse_args(argv)
     try:
-        task = args.task_space or _default_task_space(Path(args.urdf))
-        arm = rk.Arm.from_urdf(args.urdf, frame=args.frame, task=task)
+        arm = build_arm(args)
         loop = build_loop(args, arm)
         options = (rk.BandOptions.faithful if args.faithful else rk.BandOptions)(
             tolerance=args.tolerance, max_nodes=args.max_nodes, entry_tolerance=args.entry_tolerance
         )
+        if args.ignore_limits:
+            options = options.without_limits()
         entries = entry_configurations(args, arm, loop)
         if args.q0 is not None:
             entries = np.array([rk.check_entry(arm, loop, entries[0], options)])
