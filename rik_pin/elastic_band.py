@@ -20,7 +20,13 @@ from typing import NamedTuple
 import numpy as np
 from tqdm.auto import tqdm
 
-from .errors import DimensionError, OffLoopConfigurationError, RikError, UnknownChoiceError
+from .errors import (
+    DimensionError,
+    OffLoopConfigurationError,
+    RikError,
+    UnknownChoiceError,
+    UnreachableTargetError,
+)
 from .loops import XLoop
 from .newton import NewtonOptions, newton_solve, newton_solve_batch
 from .robot import Arm
@@ -290,6 +296,28 @@ def check_entry(
     return polished.q
 
 
+def check_reach(arm: Arm, loop: XLoop, samples: int = 256) -> None:
+    """Raise if a loop point is farther from the arm's first joint than the arm can reach.
+
+    A necessary condition only (the sum of link offsets bounds the reach), so it never
+    rejects a loop the arm can follow.
+
+    Raises:
+        UnreachableTargetError: the loop leaves the workspace (names the point and the reach).
+    """
+    s = np.linspace(0.0, loop.s_max, samples)
+    base = arm.base_position[: min(3, arm.target_size)]
+    positions = loop.point(s)[:, : len(base)]
+    distance = np.linalg.norm(positions - base, axis=1)
+    k = int(np.argmax(distance))
+    if distance[k] > arm.reach + 1e-9:
+        raise UnreachableTargetError(
+            f"the loop leaves the workspace: x(s={s[k]:.4g}) = "
+            f"{np.round(positions[k], 4).tolist()} is {distance[k]:.4g} m from the base, "
+            f"beyond the arm's reach of {arm.reach:.4g} m"
+        )
+
+
 def first_band_step(
     arm: Arm,
     loop: XLoop,
@@ -359,6 +387,7 @@ def solve(
             f"the loop's points have {loop.dim} coordinates but the task map {arm.task!r} "
             f"(m = {arm.m}) takes targets of {arm.target_size}"
         )
+    check_reach(arm, loop)
     q0 = check_entry(arm, loop, q0, options)
     s_max = loop.s_max
     s_nodes = [0.0, s_max]

@@ -327,6 +327,27 @@ class Arm:
             out *= self._row_scale[None, :, None]
         return out
 
+    @property
+    def reach(self) -> float:
+        """Upper bound [m] on the tip's distance from the first joint: the sum of link offsets.
+
+        Prismatic joints count with their largest travel.
+        """
+        model = self.model
+        total = 0.0
+        for j in range(2, model.njoints):
+            total += float(np.linalg.norm(model.jointPlacements[j].translation))
+        for joint in model.joints[1:]:
+            if joint.shortname().startswith("JointModelP") and joint.nq == 1:
+                i = joint.idx_q
+                total += float(max(abs(self.lower[i]), abs(self.upper[i])))
+        return total + float(np.linalg.norm(model.frames[self.frame_id].placement.translation))
+
+    @property
+    def base_position(self) -> np.ndarray:
+        """World position [m] of the first joint's origin (fixed)."""
+        return np.array(self.model.jointPlacements[1].translation)
+
     def joint_positions(self, q: np.ndarray) -> np.ndarray:
         """World positions [m] of every joint origin and then of the tip frame, (njoints, 3)."""
         pin.forwardKinematics(self.model, self.data, q)

@@ -56,9 +56,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: results file not found: {str(args.results)!r}", file=sys.stderr)
         return 2
     run = rk.SolveRun.read(args.results)
-    robot = run.robot
     try:
-        arm = rk.Arm.from_urdf(robot["urdf"], frame=robot["tip_frame"], task=robot["task_map"])
+        arm = rk.ArmSpec.from_description(run.robot).build()
         loop = rk.make_loop(run.loop["kind"], **run.loop["parameters"])
         entries = playback_entries(run.candidates, args.candidates)
     except (rk.RikError, IndexError, ValueError) as exc:
