@@ -14,7 +14,6 @@ import numpy as np  # noqa: E402
 from .metrics import SCORES  # noqa: E402
 from .robot import Arm  # noqa: E402
 from .study import Correlation, UnitResult  # noqa: E402
-from .tasks import paper_task  # noqa: E402
 
 SCORE_LABELS = {
     "e1": "e1 = 1/d_max",
@@ -43,7 +42,11 @@ def _save(fig, path: Path) -> Path:
 
 
 def plot_coefficients(
-    rows: Sequence[Correlation], task: int, path: Path, scores: Sequence[str] = SCORES
+    rows: Sequence[Correlation],
+    task: int,
+    path: Path,
+    scores: Sequence[str] = SCORES,
+    title: str | None = None,
 ) -> Path:
     """Pearson and Spearman coefficients against R for each score, at q0 and 0+m (2 x 2)."""
     fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True, sharey=True)
@@ -71,7 +74,7 @@ def plot_coefficients(
             if row_index == 1:
                 ax.set_xlabel("R [m]")
     axes[0, 0].legend(fontsize=8, loc="lower left")
-    fig.suptitle(f"Task {task}: {paper_task(task).title}")
+    fig.suptitle(title or f"Task {task}")
     return _save(fig, path)
 
 

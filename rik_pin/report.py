@@ -14,7 +14,7 @@ optimised entry's L, times), ``table1`` (ours and the paper's rows) and ``claims
 from __future__ import annotations
 
 from collections import defaultdict
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -26,17 +26,21 @@ from .study import (
     SCATTER_R,
     Correlation,
     Regret,
+    StudyTask,
     Table1Row,
     UnitResult,
     _arm,
     correlations,
     regrets,
     table1_row,
-    tasks_summary,
 )
-from .tasks import PAPER_TABLE1, paper_task
+from .tasks import PAPER_TABLE1, PAPER_TASKS
 
-CORRELATION_TASKS = (1, 2, 3, 4, 5)
+PAPER_CORRELATION_TASKS = (1, 2, 3, 4, 5)
+
+
+def _is_correlation_task(number: int) -> bool:
+    return number in PAPER_CORRELATION_TASKS or number >= 100
 
 
 def candidate_rows(units: Sequence[UnitResult]) -> tuple[list[str], list[list]]:
@@ -71,7 +75,7 @@ def _median(values) -> float:
 def check_claims(rows: Sequence[Correlation]) -> list[dict]:
     """The paper's claims, each with our numbers beside it and a verdict."""
     claims = []
-    for task in CORRELATION_TASKS:
+    for task in sorted({r.task for r in rows if _is_correlation_task(r.task)}):
         task_rows = _by(rows, task=task)
         if not task_rows:
             continue
@@ -196,15 +200,21 @@ def write_outputs(
     out_dir: str | Path,
     command: str = "",
     top_k: Sequence[int] = (1, 5),
+    tasks: Mapping[int, StudyTask] | None = None,
 ) -> Path:
-    """Write every output of the study into ``out_dir``; returns the report's path."""
+    """Write every output of the study into ``out_dir``; returns the report's path.
+
+    ``tasks`` maps the numbers of custom tasks (from 100 on) to their :class:`CustomTask`;
+    the paper's tasks are known already.
+    """
     from . import plots
 
+    tasks = {**PAPER_TASKS, **(tasks or {})}
     out_dir = Path(out_dir)
     figures = out_dir / "figures"
     header, rows = candidate_rows(units)
     write_csv_atomic(out_dir / "candidates.csv", header, rows)
-    study_units = [u for u in units if u.task in CORRELATION_TASKS]
+    study_units = [u for u in units if _is_correlation_task(u.task)]
     corr = [c for u in study_units for c in correlations(u)]
     regret = [r for u in study_units for r in regrets(u, top_k)]
     table1 = sorted((table1_row(u) for u in units if u.task == 0), key=lambda r: r.R)
@@ -214,7 +224,11 @@ def write_outputs(
     write_json_atomic(
         out_dir / "summary.json",
         {
-            "tasks": tasks_summary(),
+            "tasks": {
+                str(n): {"title": t.title, "R": list(t.r_values)}
+                for n, t in sorted(tasks.items())
+                if any(u.task == n for u in units)
+            },
             "correlations": [c._asdict() for c in corr],
             "regret": [r._asdict() for r in regret],
             "regret_rules": regret_rules,
@@ -230,27 +244,30 @@ def write_outputs(
         },
     )
     figure_names = {}
-    for task in CORRELATION_TASKS:
+    for task in sorted({u.task for u in study_units}):
         task_units = [u for u in study_units if u.task == task]
-        if not task_units:
-            continue
-        names = [plots.plot_coefficients(corr, task, figures / f"task{task}_coefficients.png").name]
-        scatter = min(task_units, key=lambda u: abs(u.R - SCATTER_R[task]))
+        title = f"Task {task}: {tasks[task].title}"
+        names = [
+            plots.plot_coefficients(
+                corr, task, figures / f"task{task}_coefficients.png", title=title
+            ).name
+        ]
+        middle = float(np.median([u.R for u in task_units]))
+        scatter = min(task_units, key=lambda u: abs(u.R - SCATTER_R.get(task, middle)))
         names.append(plots.plot_scatter(scatter, figures / f"task{task}_scatter.png").name)
-        loop_points = (
-            paper_task(task)
-            .loop(scatter.R)
-            .point(np.linspace(0, paper_task(task).loop(scatter.R).s_max, 200))
-        )
+        loop = tasks[task].loop(scatter.R)
+        loop_points = loop.point(np.linspace(0, loop.s_max, 200))
         names.append(
             plots.plot_postures(
-                _arm(paper_task(task)), scatter, loop_points, figures / f"task{task}_postures.png"
+                _arm(tasks[task]), scatter, loop_points, figures / f"task{task}_postures.png"
             ).name
         )
         figure_names[task] = names
     if table1:
         plots.plot_table1(table1, PAPER_TABLE1, figures / "table1.png")
-    text = _report(units, corr, table1, claims, regret_rules, optimizer, figure_names, command)
+    text = _report(
+        units, corr, table1, claims, regret_rules, optimizer, figure_names, command, tasks
+    )
     return _atomic_write_text(out_dir / "report.md", text)
 
 
@@ -263,6 +280,7 @@ def _report(
     optimizer,
     figure_names,
     command: str,
+    tasks: Mapping[int, StudyTask],
 ) -> str:
     lines = ["# rik_pin study: correlation of Q-loop length with fast scores", ""]
     if command:
@@ -306,8 +324,7 @@ def _report(
         lines.append(f"| {c['task']} | {c['claim']} | {numbers} | {verdict} |")
     lines.append("")
     for task, names in sorted(figure_names.items()):
-        t = paper_task(task)
-        lines += [f"## Task {task}: {t.title}", ""]
+        lines += [f"## Task {task}: {tasks[task].title}", ""]
         rows = sorted(_by(corr, task=task, score="e4"), key=lambda r: (r.R, r.variant))
         lines += [
             "| R [m] | loops | PCC e4 q0 | SRCC e4 q0 | PCC e4 0+m | SRCC e4 0+m | PCC L_hat 0+m | "

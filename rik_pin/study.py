@@ -28,12 +28,14 @@ from tqdm.auto import tqdm
 
 from .elastic_band import BandOptions, first_band_steps, solve
 from .errors import RikError
+from .loops import XLoop, tool_frame_loop
 from .metrics import SCORES, VARIANTS, scores_at
 from .results import write_json_atomic
 from .robot import Arm
+from .robots import ArmSpec, start_posture
 from .sampling import pendulum_grid, sample_entry_configurations
 from .select import optimize_entry
-from .tasks import PAPER_TASKS, PaperTask, paper_task
+from .tasks import PaperTask, paper_task
 
 #: The paper's R for the scatter plot and the posture figure (Fig. 2 and 3).
 SCATTER_R = {1: 0.2, 2: 0.2, 3: 0.5, 4: 0.3, 5: 0.3, 0: 3.5}
@@ -173,19 +175,110 @@ def unit_key(task: int, R: float) -> str:
 _local = threading.local()
 
 
-def _arm(task: PaperTask) -> Arm:
+@dataclass(frozen=True)
+class CustomTask:
+    """A study of any arm: a loop in the tool frame at the start posture, scaled by R.
+
+    ``R`` is the loop's size [m]: the line's length along ``direction`` (tool axes), the
+    rectangle's width (height ``aspect`` R), the circle's radius, or the scale of the
+    parallelogram's sides ``side1``, ``side2`` (tool axes).
+
+    Attributes:
+        spec: the arm.
+        kind: loop kind, one of :data:`~rik_pin.loops.RELATIVE_KINDS`.
+        r_values: the sizes R [m] swept over.
+        samples: random entry configurations per R.
+        seed: seed of the sampling.
+        direction: line direction in tool axes (unit after normalising).
+        aspect: rectangle height over width.
+        side1, side2: parallelogram sides at R = 1, in tool axes.
+        q_start: start posture [rad per joint] (default: the robot's ready posture).
+        number: the task's number in the outputs (from 100 on, after the paper's).
+    """
+
+    spec: ArmSpec
+    kind: str = "rectangle"
+    r_values: tuple[float, ...] = (0.05, 0.1, 0.2)
+    samples: int = 200
+    seed: int = 0
+    direction: tuple[float, ...] = (1.0, 0.0, 0.0)
+    aspect: float = 1.0
+    side1: tuple[float, ...] = (1.0, 0.0, 0.0)
+    side2: tuple[float, ...] = (0.0, 1.0, 0.0)
+    q_start: tuple[float, ...] | None = None
+    number: int = 100
+
+    @property
+    def title(self) -> str:
+        """A short description."""
+        arm = self.spec.robot or Path(self.spec.urdf or "arm").stem
+        return f"{arm} ({self.spec.task}), {self.kind} of size R in the tool frame"
+
+    @property
+    def direction_weights(self) -> bool:
+        """Whether e4 weights several run directions."""
+        return self.kind in ("rectangle", "parallelogram")
+
+    def loop(self, R: float) -> XLoop:
+        """The loop of size R [m], placed at the tool of the start posture."""
+        arm = _arm(self)
+        if self.q_start is not None:
+            q = arm.configuration_from_angles(np.array(self.q_start))
+        else:
+            q = start_posture(arm, self.spec.robot)
+        placement = arm.placement(q)
+        R = float(R)
+        if self.kind == "line":
+            direction = np.asarray(self.direction, dtype=float)
+            parameters = {"delta": R * direction / np.linalg.norm(direction)}
+        elif self.kind == "rectangle":
+            parameters = {"width": R, "height": self.aspect * R}
+        elif self.kind == "circle":
+            parameters = {"radius": R}
+        else:
+            parameters = {"side1": R * np.asarray(self.side1), "side2": R * np.asarray(self.side2)}
+        return tool_frame_loop(
+            self.kind,
+            placement.translation,
+            placement.rotation,
+            arm.task,
+            arm.orientation_weight,
+            **parameters,
+        )
+
+
+StudyTask = PaperTask | CustomTask
+
+
+def resolve_task(task: int | StudyTask) -> StudyTask:
+    """The task object of a paper task number, or the task itself."""
+    return paper_task(task) if isinstance(task, int) else task
+
+
+def _number(task: int | StudyTask) -> int:
+    return task if isinstance(task, int) else task.number
+
+
+def _arm(task: StudyTask) -> Arm:
     """The task's arm, loaded once per worker thread (Pinocchio data is not shared)."""
     cache = getattr(_local, "arms", None)
     if cache is None:
         cache = _local.arms = {}
-    key = (str(task.urdf_path), task.task_map)
-    if key not in cache:
-        cache[key] = Arm.from_urdf(task.urdf_path, task=task.task_map)
-    return cache[key]
+    spec = (
+        task.spec
+        if isinstance(task, CustomTask)
+        else ArmSpec(urdf=str(task.urdf_path), task=task.task_map)
+    )
+    if spec not in cache:
+        cache[spec] = spec.build()
+    return cache[spec]
 
 
-def study_entries(task: PaperTask, arm: Arm, x0: np.ndarray, options: StudyOptions) -> np.ndarray:
-    """Entry configurations of a task: the pendulum grid, or random samples for arm22."""
+def study_entries(task: StudyTask, arm: Arm, x0: np.ndarray, options: StudyOptions) -> np.ndarray:
+    """Entry configurations of a task: the pendulum grid, or random samples (arm22, others)."""
+    if isinstance(task, CustomTask):
+        rng = np.random.default_rng([task.seed, int(round(1e6 * float(np.sum(x0[:3]))) % 2**31)])
+        return sample_entry_configurations(arm, x0, task.samples, rng).configurations
     if task.urdf == "pend3.urdf":
         return pendulum_grid(arm, x0, options.pend3_grid_deg)
     if task.urdf == "pend5.urdf":
@@ -194,9 +287,16 @@ def study_entries(task: PaperTask, arm: Arm, x0: np.ndarray, options: StudyOptio
     return sample_entry_configurations(arm, x0, options.arm22_samples, rng).configurations
 
 
-def run_unit(task_number: int, R: float, options: StudyOptions = StudyOptions()) -> UnitResult:  # noqa: B008
-    """Sample, solve and score one (task, R); picklable, so it runs in any executor."""
-    task = paper_task(task_number)
+def run_unit(
+    task: int | StudyTask,
+    R: float,
+    options: StudyOptions = StudyOptions(),  # noqa: B008
+) -> UnitResult:
+    """Sample, solve and score one (task, R); picklable, so it runs in any executor.
+
+    ``task`` is a paper task number (1..5, 0 for Table 1) or a :class:`CustomTask`.
+    """
+    task = resolve_task(task)
     arm = _arm(task)
     loop = task.loop(R)
     q0 = study_entries(task, arm, loop.start, options)
@@ -229,7 +329,7 @@ def run_unit(task_number: int, R: float, options: StudyOptions = StudyOptions())
     optimized_loop = solve(arm, loop, optimized.q0, options.band)
     optimize_seconds = time.perf_counter() - start
     return UnitResult(
-        task=task_number,
+        task=task.number,
         R=float(R),
         q0=q0,
         q_m=q_m,
@@ -248,9 +348,9 @@ def run_unit(task_number: int, R: float, options: StudyOptions = StudyOptions())
     )
 
 
-def study_units(tasks: Iterable[int]) -> list[tuple[int, float]]:
-    """Every (task, R) of the given tasks, in order."""
-    return [(number, R) for number in tasks for R in paper_task(number).r_values]
+def study_units(tasks: Iterable[int | StudyTask]) -> list[tuple[int | StudyTask, float]]:
+    """Every (task, R) of the given tasks (numbers or task objects), in order."""
+    return [(task, R) for task in tasks for R in resolve_task(task).r_values]
 
 
 def load_unit(path: Path) -> UnitResult:
@@ -276,7 +376,7 @@ def run_sweep(
     results: dict[str, UnitResult] = {}
     todo = []
     for task, R in units:
-        path = unit_dir / f"{unit_key(task, R)}.json"
+        path = unit_dir / f"{unit_key(_number(task), R)}.json"
         if path.is_file():
             results[path.stem] = load_unit(path)
         else:
@@ -295,7 +395,7 @@ def run_sweep(
         )
         for future in as_completed(futures):
             task, R = futures[future]
-            key = unit_key(task, R)
+            key = unit_key(_number(task), R)
             try:
                 unit = future.result()
             except Exception as exc:  # noqa: BLE001 - any failure of one unit is recorded
@@ -310,7 +410,8 @@ def run_sweep(
     finally:
         if own:
             executor.shutdown()
-    return [results[unit_key(t, R)] for t, R in units if unit_key(t, R) in results]
+    keys = [unit_key(_number(t), R) for t, R in units]
+    return [results[key] for key in keys if key in results]
 
 
 class Correlation(NamedTuple):
@@ -414,11 +515,3 @@ def table1_row(unit: UnitResult) -> Table1Row:
 def all_tasks() -> list[int]:
     """The five tasks and Table 1 (number 0)."""
     return [1, 2, 3, 4, 5, 0]
-
-
-def tasks_summary() -> dict:
-    """Description of every paper task, JSON-ready."""
-    return {
-        str(n): {"title": t.title, "urdf": t.urdf, "task_map": t.task_map, "R": list(t.r_values)}
-        for n, t in PAPER_TASKS.items()
-    }
