@@ -1,10 +1,11 @@
 """Time the elastic-band solver per loop on the paper's arms.
 
 Cases: pend3 lines from (2, 0.1) along +y with R = 0.5 and 1.5; pend5 lines of length 2 from
-(2.5, 0.1); arm22 lines from (1, 0, 0.5) shifted by (0.5, 0.5, 0.5). Each case solves the
-loop from ``--entries`` sampled entry configurations (seed 0) at a 1e-3 m tolerance, one loop
-at a time on one core, and reports the median and 90th percentile time per loop, nodes and
-Newton iterations.
+(2.5, 0.1); arm22 lines from (1, 0, 0.5) shifted by (0.5, 0.5, 0.5); ur5 (xyz) a 10 cm square
+and panda (pose, fingers locked) a 10 cm line, both in the tool frame at the ready posture.
+Each case solves the loop from ``--entries`` sampled entry configurations (seed 0) at a
+1e-3 m tolerance, one loop at a time on one core, and reports the median and 90th
+percentile time per loop, nodes and Newton iterations.
 
 Example:
     python benchmarks/bench_solve.py --entries 100
@@ -30,25 +31,67 @@ import rik_pin as rk  # noqa: E402
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def cases() -> list[tuple[str, str, str, rk.XLoop]]:
-    """(name, urdf, task map, loop) of every benchmark case."""
+def _tool_loop(kind: str, **parameters):
+    def build(arm: rk.Arm) -> rk.XLoop:
+        name = arm.source.removeprefix("robot:")
+        placement = arm.placement(rk.start_posture(arm, name))
+        return rk.tool_frame_loop(
+            kind,
+            placement.translation,
+            placement.rotation,
+            arm.task,
+            arm.orientation_weight,
+            **parameters,
+        )
+
+    return build
+
+
+def cases() -> list[tuple[str, rk.ArmSpec, object]]:
+    """(name, arm, loop builder) of every benchmark case."""
+    urdf = ROOT / "urdf"
     return [
-        ("pend3 line R=0.5", "pend3.urdf", "xy", rk.line([2.0, 0.1], [0.0, 0.5])),
-        ("pend3 line R=1.5", "pend3.urdf", "xy", rk.line([2.0, 0.1], [0.0, 1.5])),
+        (
+            "pend3 line R=0.5",
+            rk.ArmSpec(urdf=str(urdf / "pend3.urdf"), task="xy"),
+            lambda arm: rk.line([2.0, 0.1], [0.0, 0.5]),
+        ),
+        (
+            "pend3 line R=1.5",
+            rk.ArmSpec(urdf=str(urdf / "pend3.urdf"), task="xy"),
+            lambda arm: rk.line([2.0, 0.1], [0.0, 1.5]),
+        ),
         (
             "pend5 line length 2 from (2.5, 0.1)",
-            "pend5.urdf",
-            "xy",
-            rk.line([2.5, 0.1], [0.0, 2.0]),
+            rk.ArmSpec(urdf=str(urdf / "pend5.urdf"), task="xy"),
+            lambda arm: rk.line([2.5, 0.1], [0.0, 2.0]),
         ),
-        ("arm22 line R=0.5", "arm22.urdf", "xyz", rk.line([1.0, 0.0, 0.5], [0.5, 0.5, 0.5])),
+        (
+            "arm22 line R=0.5",
+            rk.ArmSpec(urdf=str(urdf / "arm22.urdf"), task="xyz"),
+            lambda arm: rk.line([1.0, 0.0, 0.5], [0.5, 0.5, 0.5]),
+        ),
+        (
+            "ur5 xyz 10 cm square (tool frame)",
+            rk.ArmSpec(robot="ur5", task="xyz"),
+            _tool_loop("rectangle", width=0.1, height=0.1),
+        ),
+        (
+            "panda pose 10 cm line (tool frame)",
+            rk.ArmSpec(robot="panda", task="pose"),
+            _tool_loop("line", delta=[0.1, 0.0, 0.0]),
+        ),
     ]
 
 
-def run_case(urdf: str, task: str, loop: rk.XLoop, entries: int, repeats: int) -> dict:
-    """Solve every entry ``repeats`` times; per-loop time is the best of the repeats."""
-    arm = rk.Arm.from_urdf(ROOT / "urdf" / urdf, task=task)
+def run_case(arm: rk.Arm, loop: rk.XLoop, entries: int, repeats: int) -> dict:
+    """Solve every entry ``repeats`` times; per-loop time is the best of the repeats.
+
+    The paper's pendula ignore joint limits (as the paper does); the real arms keep them.
+    """
     options = rk.BandOptions(tolerance=1e-3)
+    if arm.source is not None and not arm.source.startswith("robot:"):
+        options = options.without_limits()
     configurations = rk.sample_entry_configurations(
         arm, loop.start, entries, np.random.default_rng(0)
     ).configurations
@@ -89,8 +132,9 @@ def main(argv: list[str] | None = None) -> None:
     print(
         f"{'case':<40} {'median ms':>10} {'p90 ms':>8} {'nodes':>6} {'Newton it':>10} {'conv':>6}"
     )
-    for name, urdf, task, loop in cases():
-        row = run_case(urdf, task, loop, args.entries, args.repeats)
+    for name, spec, make_loop in cases():
+        arm = spec.build()
+        row = run_case(arm, make_loop(arm), args.entries, args.repeats)
         results[name] = row
         print(
             f"{name:<40} {row['median_ms']:>10.2f} {row['p90_ms']:>8.2f} "

@@ -122,14 +122,13 @@ class PolygonLoop(XLoop):
         return float(self._cumulative[-1])
 
     def _edge_index(self, s: np.ndarray) -> np.ndarray:
-        s = np.clip(np.asarray(s, dtype=float), 0.0, self.s_max)
-        return np.clip(
-            np.searchsorted(self._cumulative, s, side="right") - 1, 0, len(self._lengths) - 1
-        )
+        """Edge of each s (already clipped into [0, s_max])."""
+        k = np.searchsorted(self._cumulative, s, side="right") - 1
+        return np.minimum(np.maximum(k, 0), len(self._lengths) - 1)
 
     def point(self, s: np.ndarray) -> np.ndarray:
         """Points x(s) [m], shape (len(s), m); x(s_max) equals x(0) exactly."""
-        s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, self.s_max)
+        s = np.minimum(np.maximum(np.atleast_1d(np.asarray(s, dtype=float)), 0.0), self.s_max)
         k = self._edge_index(s)
         t = (s - self._cumulative[k]) / self._lengths[k]
         out = self._closed[k] + t[:, None] * self._edges[k]
@@ -138,7 +137,8 @@ class PolygonLoop(XLoop):
 
     def tangent(self, s: np.ndarray) -> np.ndarray:
         """Unit tangents of the edge containing each s."""
-        k = self._edge_index(np.atleast_1d(s))
+        s = np.minimum(np.maximum(np.atleast_1d(np.asarray(s, dtype=float)), 0.0), self.s_max)
+        k = self._edge_index(s)
         return self._edges[k] / self._lengths[k, None]
 
     @property

@@ -290,18 +290,21 @@ class Arm:
         J6 = pin.computeFrameJacobian(
             self.model, self.data, q, self.frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         )
-        return self._residual(self.data.oMf[self.frame_id], target), J6[
-            self.rows
-        ] * self._row_scale[:, None]
+        placement = self.data.oMf[self.frame_id]
+        if self.task != "pose":
+            return target - placement.translation[self.rows], J6[self.rows]
+        return self._residual(placement, target), J6 * self._row_scale[:, None]
 
     def fk_batch(self, configurations: np.ndarray) -> np.ndarray:
         """k(q) for stacked configurations (N, nq), shape (N, target_size)."""
         configurations = np.asarray(configurations, dtype=float)
         out = np.empty((len(configurations), self.target_size))
-        model, data, fid = self.model, self.data, self.frame_id
+        model, data, fid, rows = self.model, self.data, self.frame_id, self.rows
+        position_only = self.task != "pose"
         for i, q in enumerate(configurations):
             pin.forwardKinematics(model, data, q)
-            out[i] = self._target_of(pin.updateFramePlacement(model, data, fid))
+            placement = pin.updateFramePlacement(model, data, fid)
+            out[i] = placement.translation[rows] if position_only else pose_target(placement)
         return out
 
     def tracking_errors(self, configurations: np.ndarray, targets: np.ndarray) -> np.ndarray:
