@@ -10,15 +10,21 @@ The arm is drawn from its URDF visual geometry through Pinocchio's ``MeshcatVisu
 an arm without visual geometry is drawn as a stick figure (a cylinder per link between joint
 origins, a sphere per joint).
 
-The live viewer (:class:`LiveViewer`) runs meshcat's server on 127.0.0.1 and ends it on
-``close()``. :func:`write_html` needs no server: a :class:`RecordingWindow` records the scene
-commands and writes them with meshcat's viewer script into one self-contained page.
+The live viewer (:class:`LiveViewer`) runs meshcat's server on 127.0.0.1 only (its HTTP and
+ZMQ sockets) and ends it on ``close()``, Ctrl-C or SIGTERM. :func:`write_html` needs no
+server: a :class:`RecordingWindow` records the scene commands and writes them with meshcat's
+viewer script into one self-contained page.
 """
 
 from __future__ import annotations
 
+import atexit
 import base64
+import contextlib
 import io
+import signal
+import subprocess
+import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -384,27 +390,45 @@ def write_html(
 
 
 class LiveViewer:
-    """meshcat's server on 127.0.0.1 with a visualizer; ``close()`` ends the server process.
+    """meshcat's server on 127.0.0.1 only, with a visualizer; ``close()`` ends the server.
 
-    Use as a context manager so the server ends however the program stops.
+    The server runs as a child process (:mod:`rik_pin.meshcat_server`, meshcat's bridge with
+    its file server bound to the loopback address). Use as a context manager so the server
+    ends however the program stops; an exit hook ends it too.
     """
 
-    def __init__(self):
-        self.visualizer = meshcat.Visualizer(zmq_url=None, server_args=[])
-        self.process = self.visualizer.window.server_proc
+    def __init__(self, timeout: float = 20.0):
+        command = [sys.executable, "-u", "-m", "rik_pin.meshcat_server"]
+        self.process = subprocess.Popen(
+            command, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, start_new_session=True
+        )
+        atexit.register(self.close)
+        urls = {}
+        deadline = time.monotonic() + timeout
+        while len(urls) < 2:
+            line = self.process.stdout.readline().decode().strip()
+            if self.process.poll() is not None or time.monotonic() > deadline:
+                self.close()
+                raise RuntimeError("the meshcat server did not start")
+            key, _, value = line.partition("=")
+            if key in ("zmq_url", "web_url"):
+                urls[key] = value
+        self.zmq_url, self.web_url = urls["zmq_url"], urls["web_url"]
+        with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints the URL itself
+            self.visualizer = meshcat.Visualizer(zmq_url=self.zmq_url)
 
     @property
     def url(self) -> str:
         """The viewer's address (http://127.0.0.1:PORT/static/)."""
-        return self.visualizer.url()
+        return self.web_url
 
     def close(self) -> None:
         """End the server process and wait for it."""
-        if self.process is not None and self.process.poll() is None:
+        if self.process.poll() is None:
             self.process.terminate()
             try:
                 self.process.wait(timeout=5)
-            except Exception:  # noqa: BLE001 - a server that ignores SIGTERM is killed
+            except subprocess.TimeoutExpired:
                 self.process.kill()
                 self.process.wait()
 
@@ -422,15 +446,28 @@ def play_live(
     options: PlaybackOptions = PlaybackOptions(),  # noqa: B008
     until=None,
 ) -> None:
-    """Serve the playback on 127.0.0.1 until Ctrl-C (or until ``until()`` returns True)."""
-    with LiveViewer() as viewer:
-        build_scene(viewer.visualizer, arm, loop, entries, options)
-        print(f"meshcat viewer: {viewer.url}  (Ctrl-C to stop)", flush=True)
-        try:
-            while until is None or not until():
-                time.sleep(0.2)
-        except KeyboardInterrupt:
-            print("\nstopping the viewer")
+    """Serve the playback on 127.0.0.1 until Ctrl-C or SIGTERM (or until ``until()`` is True).
+
+    Both signals end the viewer's server before returning.
+    """
+    previous = signal.signal(signal.SIGTERM, _raise_interrupt)
+    interrupt = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with LiveViewer() as viewer:
+            build_scene(viewer.visualizer, arm, loop, entries, options)
+            print(f"meshcat viewer: {viewer.url}  (Ctrl-C to stop)", flush=True)
+            try:
+                while until is None or not until():
+                    time.sleep(0.2)
+            except KeyboardInterrupt:
+                print("\nstopping the viewer", flush=True)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        signal.signal(signal.SIGINT, interrupt)
+
+
+def _raise_interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt
 
 
 def screenshot_html(

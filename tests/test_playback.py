@@ -147,6 +147,11 @@ def test_live_viewer_serves_the_scene_on_localhost_and_shuts_down(browser, pend3
     viewer = LiveViewer()
     try:
         assert viewer.url.startswith("http://127.0.0.1:")
+        import psutil
+
+        sockets = psutil.Process(viewer.process.pid).net_connections(kind="inet")
+        listening = [c.laddr.ip for c in sockets if c.status == psutil.CONN_LISTEN]
+        assert listening and set(listening) == {"127.0.0.1"}, listening
         build_scene(viewer.visualizer, arm, loop, playback_entries(loops))
         page = browser.new_page()
         page.goto(viewer.url)
@@ -217,3 +222,47 @@ def test_solve_and_view_scripts_write_html(tmp_path, monkeypatch):
     )
     assert "handle_command_bytearray" in replay.read_text()
     assert load_script("view").main([str(out), "--candidates", "9", "--html", str(replay)]) == 2
+
+
+def test_view_option_serves_until_terminated(tmp_path):
+    import signal
+    import subprocess
+    import sys
+
+    command = [
+        sys.executable,
+        "scripts/solve.py",
+        "--urdf",
+        "urdf/pend3.urdf",
+        "--samples",
+        "3",
+        "--quiet",
+        "--view",
+    ]
+    process = subprocess.Popen(
+        command, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+    )
+    try:
+        url = None
+        deadline = time.time() + 60
+        while url is None and time.time() < deadline:
+            line = process.stdout.readline()
+            match = re.search(r"meshcat viewer: (http://127\.0\.0\.1:\d+/static/)", line)
+            url = match.group(1) if match else None
+        assert url is not None
+        import urllib.request
+
+        assert b"MeshCat" in urllib.request.urlopen(url, timeout=10).read()
+        process.send_signal(signal.SIGTERM)
+        assert process.wait(timeout=20) == 0
+        assert "stopping the viewer" in process.stdout.read()
+        import psutil
+
+        assert not [
+            p
+            for p in psutil.process_iter(["cmdline"])
+            if "rik_pin.meshcat_server" in " ".join(p.info["cmdline"] or [])
+        ]
+    finally:
+        if process.poll() is None:
+            process.kill()
