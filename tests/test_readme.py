@@ -1,0 +1,28 @@
+"""The README's Python examples run as written (in order, in one namespace)."""
+
+import re
+
+from conftest import ROOT
+
+
+def test_readme_python_examples_run(monkeypatch):
+    monkeypatch.chdir(ROOT)
+    text = (ROOT / "README.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    assert len(blocks) >= 3
+    namespace: dict = {}
+    for block in blocks:
+        exec(compile(block, "README.md", "exec"), namespace)  # noqa: S102 - our own README
+    assert namespace["result"].converged
+    assert namespace["best"].best_loop.converged
+
+
+def test_readme_quick_start_has_the_two_commands():
+    text = (ROOT / "README.md").read_text()
+    quick = text.split("## Quick start", 1)[1].split("```", 2)[1]
+    lines = [line for line in quick.splitlines()[1:] if line.strip()]
+    assert len(lines) == 2
+    assert "python scripts/solve.py --urdf urdf/pend5.urdf" in lines[0]
+    assert lines[1].endswith("python -m pytest")
+    ci = (ROOT / ".ci" / "run").read_text()
+    assert lines[0] in ci and lines[1] in ci  # CI runs them verbatim
