@@ -226,8 +226,7 @@ def newton_solve_batch(
         index = np.flatnonzero(active)
         if len(index) == 0:
             break
-        X = arm.fk_batch(Q[index])
-        J = arm.jacobian_batch(Q[index])
+        X, J = arm.fk_jacobian_batch(Q[index])
         E = targets[index] - X
         norms = np.sqrt(np.einsum("ni,ni->n", E, E))
         errors[index] = norms

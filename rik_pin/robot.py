@@ -351,6 +351,20 @@ class Arm:
         """World position [m] of the first joint's origin (fixed)."""
         return np.array(self.model.jointPlacements[1].translation)
 
+    def fk_jacobian_batch(self, configurations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Positions (N, m) [m] and task Jacobians (N, m, nv) in one pass (xy and xyz maps)."""
+        if self.task == "pose":
+            return self.fk_batch(configurations), self.jacobian_batch(configurations)
+        configurations = np.asarray(configurations, dtype=float)
+        positions = np.empty((len(configurations), self.m))
+        jacobians = np.empty((len(configurations), self.m, self.nv))
+        model, data, fid, rows = self.model, self.data, self.frame_id, self.rows
+        lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        for i, q in enumerate(configurations):
+            jacobians[i] = pin.computeFrameJacobian(model, data, q, fid, lwa)[rows]
+            positions[i] = data.oMf[fid].translation[rows]
+        return positions, jacobians
+
     def joint_positions(self, q: np.ndarray) -> np.ndarray:
         """World positions [m] of every joint origin and then of the tip frame, (njoints, 3)."""
         pin.forwardKinematics(self.model, self.data, q)

@@ -301,6 +301,7 @@ def run_unit(
     loop = task.loop(R)
     q0 = study_entries(task, arm, loop.start, options)
     n = len(q0)
+    scores_at(arm, loop, q0[:1])  # warm-up: one-time costs of a fresh process are not timed
     start = time.perf_counter()
     scores_q0 = scores_at(arm, loop, q0)
     score_seconds = time.perf_counter() - start

@@ -105,3 +105,10 @@ def test_non_redundant_arm_is_an_error():
 def test_wrong_configuration_size(pend3):
     with pytest.raises(DimensionError, match=r"\(3,\)"):
         pend3.check_configuration(np.zeros(4))
+
+
+def test_fk_jacobian_batch_equals_separate_calls(arm22, rng):
+    Q = rng.uniform(-np.pi, np.pi, (7, 4))
+    X, J = arm22.fk_jacobian_batch(Q)
+    np.testing.assert_allclose(X, arm22.fk_batch(Q), atol=1e-14)
+    np.testing.assert_allclose(J, arm22.jacobian_batch(Q), atol=1e-14)
