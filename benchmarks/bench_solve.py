@@ -32,19 +32,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def _tool_loop(kind: str, **parameters):
-    def build(arm: rk.Arm) -> rk.XLoop:
-        name = arm.source.removeprefix("robot:")
-        placement = arm.placement(rk.start_posture(arm, name))
-        return rk.tool_frame_loop(
-            kind,
-            placement.translation,
-            placement.rotation,
-            arm.task,
-            arm.orientation_weight,
-            **parameters,
-        )
-
-    return build
+    return lambda arm: rk.tool_loop(arm, kind, **parameters)
 
 
 def cases() -> list[tuple[str, rk.ArmSpec, object]]:

@@ -50,7 +50,7 @@ from .loops import (
 from .newton import NewtonOptions, NewtonResult, newton_solve, pseudo_inverse
 from .results import SolveRun, write_csv_atomic, write_json_atomic
 from .robot import ORIENTATION_WEIGHT, TASK_MAPS, Arm
-from .robots import ROBOT_DEFAULTS, ArmSpec, load_robot, robot_names, start_posture
+from .robots import ROBOT_DEFAULTS, ArmSpec, load_robot, robot_names, start_posture, tool_loop
 from .sampling import EntrySet, SamplingOptions, pendulum_grid, sample_entry_configurations
 from .tasks import DEFAULT_TASKS, PAPER_TABLE1, PAPER_TASKS, PaperTask, paper_task
 
@@ -114,6 +114,7 @@ __all__ = [
     "solve_all",
     "start_posture",
     "tool_frame_loop",
+    "tool_loop",
     "tracking_error",
     "waypoints_csv",
     "write_csv_atomic",

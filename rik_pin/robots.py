@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import UnknownChoiceError
+from .loops import XLoop, tool_frame_loop
 from .robot import ORIENTATION_WEIGHT, Arm
 
 
@@ -98,7 +99,12 @@ def load_robot(
 
 
 def start_posture(arm: Arm, name: str | None = None) -> np.ndarray:
-    """A start configuration: the known arm's posture, else the middle of the joint limits."""
+    """A start configuration: the known arm's posture, else the middle of the joint limits.
+
+    ``name`` defaults to the robot name of an arm loaded by :func:`load_robot`.
+    """
+    if name is None and arm.source and arm.source.startswith("robot:"):
+        name = arm.source[len("robot:") :]
     defaults = ROBOT_DEFAULTS.get(name or "")
     if defaults is not None and len(defaults.start) == arm.nv:
         return arm.clamp(arm.configuration_from_angles(np.array(defaults.start)))
@@ -174,3 +180,22 @@ class ArmSpec:
             orientation_weight=description.get("orientation_weight", ORIENTATION_WEIGHT),
             check_redundancy=False,
         )
+
+
+def tool_loop(arm: Arm, kind: str, q_start: np.ndarray | None = None, **parameters) -> XLoop:
+    """A loop in the tool frame of ``arm`` at ``q_start`` (default: :func:`start_posture`).
+
+    ``kind`` and ``parameters`` as in :func:`~rik_pin.loops.tool_frame_loop`: e.g.
+    ``tool_loop(arm, "rectangle", width=0.1, height=0.1)`` is a 10 cm square in the tool's
+    x-y plane, starting at the tool (orientation held for the ``pose`` task map).
+    """
+    q = start_posture(arm) if q_start is None else q_start
+    placement = arm.placement(q)
+    return tool_frame_loop(
+        kind,
+        placement.translation,
+        placement.rotation,
+        arm.task,
+        arm.orientation_weight,
+        **parameters,
+    )

@@ -28,11 +28,11 @@ from tqdm.auto import tqdm
 
 from .elastic_band import BandOptions, first_band_steps, solve
 from .errors import RikError
-from .loops import XLoop, tool_frame_loop
+from .loops import XLoop
 from .metrics import SCORES, VARIANTS, scores_at
 from .results import write_json_atomic
 from .robot import Arm
-from .robots import ArmSpec, start_posture
+from .robots import ArmSpec, tool_loop
 from .sampling import pendulum_grid, sample_entry_configurations
 from .select import optimize_entry
 from .tasks import PaperTask, paper_task
@@ -222,11 +222,7 @@ class CustomTask:
     def loop(self, R: float) -> XLoop:
         """The loop of size R [m], placed at the tool of the start posture."""
         arm = _arm(self)
-        if self.q_start is not None:
-            q = arm.configuration_from_angles(np.array(self.q_start))
-        else:
-            q = start_posture(arm, self.spec.robot)
-        placement = arm.placement(q)
+        q = None if self.q_start is None else arm.configuration_from_angles(np.array(self.q_start))
         R = float(R)
         if self.kind == "line":
             direction = np.asarray(self.direction, dtype=float)
@@ -237,14 +233,7 @@ class CustomTask:
             parameters = {"radius": R}
         else:
             parameters = {"side1": R * np.asarray(self.side1), "side2": R * np.asarray(self.side2)}
-        return tool_frame_loop(
-            self.kind,
-            placement.translation,
-            placement.rotation,
-            arm.task,
-            arm.orientation_weight,
-            **parameters,
-        )
+        return tool_loop(arm, self.kind, q, **parameters)
 
 
 StudyTask = PaperTask | CustomTask

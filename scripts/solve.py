@@ -319,20 +319,11 @@ def relative_loop(args: argparse.Namespace, arm: rk.Arm) -> rk.XLoop:
     missing = [flag for flag in LOOP_PARAMETERS[kind] if getattr(args, flag[2:]) is None]
     if missing:
         raise rk.InvalidLoopError(f"--loop {kind} --relative needs {' '.join(missing)}")
+    q_start = None
     if args.q_start is not None:
         q_start = arm.configuration_from_angles(np.array(args.q_start))
-    else:
-        q_start = rk.start_posture(arm, args.robot)
-    placement = arm.placement(q_start)
     parameters = {flag[2:]: getattr(args, flag[2:]) for flag in LOOP_PARAMETERS[kind]}
-    return rk.tool_frame_loop(
-        kind,
-        placement.translation,
-        placement.rotation,
-        arm.task,
-        arm.orientation_weight,
-        **parameters,
-    )
+    return rk.tool_loop(arm, kind, q_start, **parameters)
 
 
 def entry_configurations(args: argparse.Namespace, arm: rk.Arm, loop: rk.XLoop) -> np.ndarray:

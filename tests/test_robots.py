@@ -17,7 +17,7 @@ from rik_pin import (
     solve,
     solve_all,
     start_posture,
-    tool_frame_loop,
+    tool_loop,
     tracking_error,
 )
 from rik_pin.metrics import directional_score, jacobian_svd, scores_at
@@ -39,15 +39,7 @@ def kinova():
 
 
 def relative(arm, name, kind, **parameters):
-    placement = arm.placement(start_posture(arm, name))
-    return tool_frame_loop(
-        kind,
-        placement.translation,
-        placement.rotation,
-        arm.task,
-        arm.orientation_weight,
-        **parameters,
-    )
+    return tool_loop(arm, kind, start_posture(arm, name), **parameters)
 
 
 def check_loop(arm, loop, result, tolerance=1e-3):
