@@ -104,3 +104,32 @@ def test_degenerate_loops_are_errors():
         parallelogram([0, 0], [1, 0], [2, 0])
     with pytest.raises(InvalidLoopError):
         circle([0, 0], -1.0)
+
+
+def test_pose_loop_follows_orientation_keyframes():
+    import pinocchio as pin
+
+    from rik_pin import pose_loop
+
+    position = rectangle([0.5, 0.0, 0.4], 0.1, 0.1)
+    start = np.eye(3)
+    turned = pin.exp3(np.array([0.0, 0.0, 0.3]))
+    loop = pose_loop(position, start, 0.1, keyframes=[(0.2, turned)])
+    assert loop.dim == 12 and not loop.fixed_orientation
+    np.testing.assert_array_equal(
+        loop.point(np.array([0.0]))[0], loop.point(np.array([loop.s_max]))[0]
+    )
+    np.testing.assert_allclose(loop.rotation(np.array([0.2]))[0], turned, atol=1e-12)
+    np.testing.assert_allclose(
+        loop.rotation(np.array([0.1]))[0], pin.exp3(np.array([0, 0, 0.15])), atol=1e-12
+    )
+    # tangent = (dp/ds, w * omega) against finite differences of the rotation
+    s, h = np.array([0.05, 0.3]), 1e-6
+    tangent = loop.tangent(s)
+    for k, value in enumerate(s):
+        R1, R2 = loop.rotation(np.array([value - h, value + h]))
+        omega = pin.log3(R2 @ R1.T) / (2 * h)
+        np.testing.assert_allclose(tangent[k, 3:], 0.1 * omega, atol=1e-6)
+    assert len(loop.directions) == 0  # a turning tool has no straight runs in 6-D
+    rebuilt = make_loop(loop.kind, **loop.parameters())
+    np.testing.assert_allclose(rebuilt.point(s), loop.point(s))

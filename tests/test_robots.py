@@ -179,3 +179,19 @@ def test_study_runs_on_a_real_arm(tmp_path):
     assert all(r.regret >= 1.0 for r in regrets(unit))
     report = write_outputs([unit], tmp_path, tasks={100: task})
     assert "Task 100: ur5 (xyz), rectangle" in report.read_text()
+
+
+def test_panda_pose_loop_with_a_turning_tool(panda):
+    from rik_pin import pose_loop
+
+    square = tool_loop(panda, "rectangle", start_posture(panda, "panda"), width=0.08, height=0.08)
+    start = square.rotation(np.array([0.0]))[0]
+    turned = start @ pin.exp3(np.array([0.0, 0.0, 0.2]))
+    loop = pose_loop(square.position, start, panda.orientation_weight, keyframes=[(0.16, turned)])
+    result = solve(panda, loop, start_posture(panda, "panda"))
+    check_loop(panda, loop, result)
+    from rik_pin.playback import band_configurations
+
+    at_keyframe = band_configurations(panda, result, [0.16])[0]
+    angle = np.linalg.norm(pin.log3(turned @ panda.placement(at_keyframe).rotation.T))
+    assert angle <= 1e-3 / panda.orientation_weight  # the tool has turned by 0.2 rad there
