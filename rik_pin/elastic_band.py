@@ -349,6 +349,51 @@ def first_band_steps(
     return Q
 
 
+class CoarseBand(NamedTuple):
+    """The first three nodes of a coarse band from each entry (N rows each; NaN where Newton fails).
+
+    ``q_m`` is the first band step at s_m (the point farthest from x(0)); ``q_first`` and
+    ``q_second`` are the Newton points at s_m / 2 and (s_m + s_max) / 2 started from the
+    midpoints of (q0, q_m) and (q_m, q0), as the band's next two steps would start them.
+    """
+
+    q_m: np.ndarray
+    q_first: np.ndarray
+    q_second: np.ndarray
+    s: tuple[float, float, float]
+
+
+def coarse_band_steps(
+    arm: Arm,
+    loop: XLoop,
+    configurations: np.ndarray,
+    options: BandOptions = BandOptions(),  # noqa: B008
+    q_m: np.ndarray | None = None,
+) -> CoarseBand:
+    """q_m (unless given) and the two half-way nodes of a three-step band, batched."""
+    configurations = np.atleast_2d(np.asarray(configurations, dtype=float))
+    if q_m is None:
+        q_m = first_band_steps(arm, loop, configurations, options)
+    s_m = loop.farthest_s
+    s_first, s_second = 0.5 * s_m, 0.5 * (s_m + loop.s_max)
+    ok = np.all(np.isfinite(q_m), axis=1)
+    halves = []
+    for s_value, (a, b) in ((s_first, (configurations, q_m)), (s_second, (q_m, configurations))):
+        out = np.full_like(configurations, np.nan)
+        if np.any(ok):
+            starts = np.array(
+                [arm.interpolate(x, y, 0.5) for x, y in zip(a[ok], b[ok], strict=True)]
+            )
+            target = loop.point(np.array([s_value]))[0]
+            Q, converged, _ = newton_solve_batch(
+                arm, starts, target, options.newton, anchors=(a[ok], b[ok])
+            )
+            Q[~converged] = np.nan
+            out[ok] = Q
+        halves.append(out)
+    return CoarseBand(q_m, halves[0], halves[1], (s_first, s_m, s_second))
+
+
 def _joints_at_limits(arm: Arm, q: np.ndarray) -> list[str]:
     names = []
     for joint_id, joint in enumerate(arm.model.joints):

@@ -22,15 +22,17 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .elastic_band import BandOptions, first_band_steps
+from .elastic_band import BandOptions, coarse_band_steps, first_band_steps
 from .errors import InvalidBasisError, SingularJacobianError, UnknownChoiceError, UnknownScoreError
 from .loops import PolygonLoop, XLoop
 from .robot import Arm
 
 #: Score names, in column order of :class:`EntryScores`.
 SCORES = ("e1", "e2", "e3", "e4", "lhat")
-#: Score variants: at q0 alone, or the mean of the values at q0 and q_m.
-VARIANTS = ("q0", "0m")
+#: Score variants: at q0 alone; "0m", the mean of the values at q0 and q_m (the paper's
+#: "0+m"); "band", the mean over q0, q_1, q_m, q_2, the nodes of a coarse three-step band
+#: (:func:`~rik_pin.elastic_band.coarse_band_steps`), an extension of the paper's idea.
+VARIANTS = ("q0", "0m", "band")
 
 _UNIT_TOLERANCE = 1e-9
 
@@ -260,18 +262,27 @@ class EntryScores:
         q_m: their first band steps (N, nq); NaN rows where that step failed.
         at_q0: scores at q0, (N, 5), columns :data:`SCORES`.
         at_qm: scores at q_m, (N, 5); NaN where q_m is NaN.
-
+        at_band: scores at the two half-way nodes of the coarse band, (2, N, 5); None when
+            they were not computed, NaN where Newton failed.
     """
 
     q0: np.ndarray
     q_m: np.ndarray
     at_q0: np.ndarray
     at_qm: np.ndarray
+    at_band: np.ndarray | None = None
 
     @property
     def mean_0m(self) -> np.ndarray:
         """The "0+m" scores: mean of the values at q0 and q_m, (N, 5)."""
         return 0.5 * (self.at_q0 + self.at_qm)
+
+    @property
+    def mean_band(self) -> np.ndarray:
+        """The "band" scores: mean of the values at q0, q_1, q_m and q_2, (N, 5)."""
+        if self.at_band is None:
+            return np.full_like(self.at_q0, np.nan)
+        return 0.25 * (self.at_q0 + self.at_band[0] + self.at_qm + self.at_band[1])
 
     def column(self, score: str, variant: str = "q0") -> np.ndarray:
         """One score of every entry (``score`` in SCORES, ``variant`` in VARIANTS)."""
@@ -279,7 +290,7 @@ class EntryScores:
             raise UnknownScoreError(score, SCORES)
         if variant not in VARIANTS:
             raise UnknownChoiceError("score variant", variant, VARIANTS)
-        table = self.at_q0 if variant == "q0" else self.mean_0m
+        table = {"q0": self.at_q0, "0m": self.mean_0m, "band": self.mean_band}[variant]
         return table[:, SCORES.index(score)]
 
 
@@ -303,8 +314,9 @@ def entry_scores(
     configurations: np.ndarray,
     q_m: np.ndarray | None = None,
     options: BandOptions | None = None,
+    band: bool = True,
 ) -> EntryScores:
-    """Scores of entry configurations at q0 and at q_m (computed if not given).
+    """Scores of entry configurations at q0, at q_m and at the coarse band's nodes.
 
     Args:
         arm: the arm.
@@ -312,16 +324,24 @@ def entry_scores(
         configurations: entry configurations (N, nq).
         q_m: first band steps (N, nq), e.g. from solved loops' ``q_m``; computed by
             :func:`~rik_pin.elastic_band.first_band_steps` when None.
-        options: :class:`~rik_pin.elastic_band.BandOptions` for computing q_m.
-
+        options: :class:`~rik_pin.elastic_band.BandOptions` for the band steps.
+        band: also score the coarse band's half-way nodes (the ``band`` variant).
     """
     configurations = np.atleast_2d(np.asarray(configurations, dtype=float))
-    if q_m is None:
-        options = options or BandOptions()
+    options = options or BandOptions()
+    at_band = None
+    if band:
+        coarse = coarse_band_steps(arm, loop, configurations, options, q_m=q_m)
+        q_m = coarse.q_m
+        at_band = np.array(
+            [scores_at(arm, loop, coarse.q_first), scores_at(arm, loop, coarse.q_second)]
+        )
+    elif q_m is None:
         q_m = first_band_steps(arm, loop, configurations, options)
     return EntryScores(
         q0=configurations,
         q_m=np.asarray(q_m, dtype=float),
         at_q0=scores_at(arm, loop, configurations),
         at_qm=scores_at(arm, loop, q_m),
+        at_band=at_band,
     )

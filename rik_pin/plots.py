@@ -31,6 +31,13 @@ SCORE_STYLES = {
 }
 
 
+VARIANT_LABELS = {
+    "q0": "at q0",
+    "0m": "weighted at q0 and q_m (0+m)",
+    "band": "over the coarse band q0, q1, q_m, q2",
+}
+
+
 def _save(fig, path: Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -48,9 +55,9 @@ def plot_coefficients(
     scores: Sequence[str] = SCORES,
     title: str | None = None,
 ) -> Path:
-    """Pearson and Spearman coefficients against R for each score, at q0 and 0+m (2 x 2)."""
-    fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True, sharey=True)
-    for row_index, variant in enumerate(("q0", "0m")):
+    """Pearson and Spearman coefficients against R for each score and variant (3 x 2)."""
+    fig, axes = plt.subplots(3, 2, figsize=(10, 10), sharex=True, sharey=True)
+    for row_index, variant in enumerate(("q0", "0m", "band")):
         for col_index, kind in enumerate(("pearson", "spearman")):
             ax = axes[row_index, col_index]
             for score in scores:
@@ -66,12 +73,9 @@ def plot_coefficients(
                 ax.plot(R, value, style, marker="o", ms=3, color=color, label=SCORE_LABELS[score])
             ax.axhline(0, color="0.7", lw=0.8)
             ax.set_ylim(-1.05, 1.05)
-            ax.set_title(
-                f"{'PCC' if kind == 'pearson' else 'SRCC'} "
-                f"{'at q0' if variant == 'q0' else 'weighted at q0 and q_m'}"
-            )
+            ax.set_title(f"{'PCC' if kind == 'pearson' else 'SRCC'} {VARIANT_LABELS[variant]}")
             ax.grid(alpha=0.3)
-            if row_index == 1:
+            if row_index == 2:
                 ax.set_xlabel("R [m]")
     axes[0, 0].legend(fontsize=8, loc="lower left")
     fig.suptitle(title or f"Task {task}")
@@ -83,7 +87,7 @@ def plot_scatter(unit: UnitResult, path: Path) -> Path:
     fig, axes = plt.subplots(1, len(SCORES), figsize=(3.2 * len(SCORES), 3.2), sharey=True)
     L = unit.length_deg
     for k, (ax, score) in enumerate(zip(axes, SCORES, strict=True)):
-        for variant, marker in (("q0", "o"), ("0m", "x")):
+        for variant, marker in (("q0", "o"), ("0m", "x"), ("band", "+")):
             values = unit.scores(variant)[:, k]
             mask = unit.converged & np.isfinite(values)
             ax.scatter(values[mask], L[mask], s=8, marker=marker, alpha=0.6, label=variant)

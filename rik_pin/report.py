@@ -37,6 +37,7 @@ from .study import (
 from .tasks import PAPER_TABLE1, PAPER_TASKS
 
 PAPER_CORRELATION_TASKS = (1, 2, 3, 4, 5)
+VARIANT_NAMES = {"q0": "q0", "0m": "0+m", "band": "band"}
 
 
 def _is_correlation_task(number: int) -> bool:
@@ -140,6 +141,32 @@ def check_claims(rows: Sequence[Correlation]) -> list[dict]:
                 "supported": bool(np.nanmean(gain) > 0 and np.mean(gain >= -1e-9) >= 0.5),
             }
         )
+        band = np.array(
+            [
+                r.pearson
+                for r in sorted(_by(task_rows, score="lhat", variant="band"), key=lambda r: r.R)
+            ]
+        )
+        zero_m = np.array(
+            [
+                r.pearson
+                for r in sorted(_by(task_rows, score="lhat", variant="0m"), key=lambda r: r.R)
+            ]
+        )
+        if len(band):
+            claims.append(
+                {
+                    "task": task,
+                    "claim": "(ours, beyond the paper) averaging L_hat over the coarse band "
+                    "q0, q1, q_m, q2 correlates more strongly than 0+m",
+                    "numbers": {
+                        "median PCC L_hat band": round(_median(band), 3),
+                        "median PCC L_hat 0+m": round(_median(zero_m), 3),
+                        "worst PCC L_hat band": round(float(np.nanmin(band)), 3),
+                    },
+                    "supported": bool(_median(band) > _median(zero_m)),
+                }
+            )
     return claims
 
 
@@ -328,8 +355,8 @@ def _report(
         rows = sorted(_by(corr, task=task, score="e4"), key=lambda r: (r.R, r.variant))
         lines += [
             "| R [m] | loops | PCC e4 q0 | SRCC e4 q0 | PCC e4 0+m | SRCC e4 0+m | PCC L_hat 0+m | "
-            "PCC e1 q0 | PCC e2 q0 | PCC e3 q0 |",
-            "|---|---|---|---|---|---|---|---|---|---|",
+            "PCC L_hat band | SRCC L_hat band | PCC e1 q0 | PCC e2 q0 | PCC e3 q0 |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         for R in sorted({r.R for r in rows}):
             get = {(r.score, r.variant): r for r in _by(corr, task=task, R=R)}
@@ -337,6 +364,7 @@ def _report(
                 f"| {R:g} | {get[('e4', 'q0')].count} | {_fmt(get[('e4', 'q0')].pearson)} | "
                 f"{_fmt(get[('e4', 'q0')].spearman)} | {_fmt(get[('e4', '0m')].pearson)} | "
                 f"{_fmt(get[('e4', '0m')].spearman)} | {_fmt(get[('lhat', '0m')].pearson)} | "
+                f"{_fmt(get[('lhat', 'band')].pearson)} | {_fmt(get[('lhat', 'band')].spearman)} | "
                 f"{_fmt(get[('e1', 'q0')].pearson)} | {_fmt(get[('e2', 'q0')].pearson)} | "
                 f"{_fmt(get[('e3', 'q0')].pearson)} |"
             )
@@ -345,6 +373,12 @@ def _report(
         lines.append("")
     lines += [
         "## Choosing the entry by score: regret",
+        "",
+        "Variants: 'q0' scores the entry alone; '0+m' averages with q_m, the first band step "
+        "(the paper's); 'band' (ours) averages over q0, q1, q_m and q2, the nodes of a coarse "
+        "three-step band: q_m at the loop point farthest from x(0), then q1 and q2 at the "
+        "half-way points of the two halves, each one batched Newton run from the midpoint of "
+        "its neighbours, as the band's own next steps would be.",
         "",
         "Regret = L(shortest of the k best-scored candidates) / L(shortest of all candidates); "
         "time ratio = (scoring every candidate + solving the k) / (solving every candidate). "
@@ -361,7 +395,7 @@ def _report(
     for rule in regret_rules:
         cells = " | ".join(_fmt(rule["per_task"][t]["max_regret"]) for t in tasks)
         lines.append(
-            f"| {rule['score']} | {'0+m' if rule['variant'] == '0m' else 'q0'} | {rule['k']} | "
+            f"| {rule['score']} | {VARIANT_NAMES[rule['variant']]} | {rule['k']} | "
             f"{cells} | {_fmt(rule['max_regret'])} | {_fmt(rule['max_time_ratio'])} |"
         )
     lines.append("")

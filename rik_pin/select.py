@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize
 
-from .elastic_band import BandOptions, QLoop, first_band_step, solve
+from .elastic_band import BandOptions, QLoop, solve
 from .errors import RikError, UnknownChoiceError, UnknownScoreError
 from .loops import XLoop
 from .metrics import SCORES, VARIANTS, entry_scores, jacobian_svd, score_matrix
@@ -41,14 +41,13 @@ def rank_candidates(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Candidate indices ordered by ``score`` (best first) and the score values.
 
-    ``variant='0m'`` runs the first band step of every candidate to get q_m. Candidates with
-    a NaN score (their first band step failed) go last.
+    ``variant='0m'`` runs the first band step of every candidate to get q_m, ``'band'`` the
+    three steps of a coarse band. Candidates with a NaN score (a band step failed) go last.
     """
     _check(score, variant)
-    q_m = None if variant == "0m" else np.full_like(np.atleast_2d(configurations), np.nan)
-    scores = entry_scores(arm, loop, configurations, q_m=q_m, options=options).column(
-        score, variant
-    )
+    q_m = None if variant != "q0" else np.full_like(np.atleast_2d(configurations), np.nan)
+    band = variant == "band"
+    scores = entry_scores(arm, loop, configurations, q_m, options, band).column(score, variant)
     order = np.argsort(np.where(np.isnan(scores), np.inf, scores), kind="stable")
     return order, scores
 
@@ -130,13 +129,11 @@ def _score_function(arm: Arm, loop: XLoop, score: str, variant: str, options: Ba
     column = SCORES.index(score)
 
     def value(q: np.ndarray) -> float:
-        at_q0 = score_matrix(jacobian_svd(arm.jacobian(q)), loop)[0, column]
         if variant == "q0":
-            return float(at_q0)
-        q_m = first_band_step(arm, loop, q, options)
-        if not np.all(np.isfinite(q_m)):
-            return float("inf")
-        return 0.5 * float(at_q0 + score_matrix(jacobian_svd(arm.jacobian(q_m)), loop)[0, column])
+            return float(score_matrix(jacobian_svd(arm.jacobian(q)), loop)[0, column])
+        scores = entry_scores(arm, loop, q[None], options=options, band=variant == "band")
+        result = float(scores.column(score, variant)[0])
+        return result if np.isfinite(result) else float("inf")
 
     return value
 

@@ -26,7 +26,7 @@ import numpy as np
 from scipy import stats
 from tqdm.auto import tqdm
 
-from .elastic_band import BandOptions, first_band_steps, solve
+from .elastic_band import BandOptions, coarse_band_steps, first_band_steps, solve
 from .errors import RikError
 from .loops import XLoop
 from .metrics import SCORES, VARIANTS, scores_at
@@ -80,8 +80,10 @@ class UnitResult:
         length_deg: L of each loop [deg] (NaN unless converged).
         scores_q0: scores at q0 (N, 5), columns :data:`~rik_pin.metrics.SCORES`.
         scores_qm: scores at q_m (N, 5).
+        scores_band: scores at the coarse band's two half-way nodes (2, N, 5).
         solve_seconds: time to solve each loop [s].
         qm_seconds: time of the first band steps of all N entries, batched [s].
+        band_seconds: time of the coarse band's two further steps, batched [s].
         score_seconds: time to score all N entries at q0, batched [s].
         optimized_q0: entry found by minimising ``optimize_score`` (0+m) over the manifold
             from the 3 best-scored entries.
@@ -98,8 +100,10 @@ class UnitResult:
     length_deg: np.ndarray
     scores_q0: np.ndarray
     scores_qm: np.ndarray
+    scores_band: np.ndarray
     solve_seconds: np.ndarray
     qm_seconds: float
+    band_seconds: float
     score_seconds: float
     optimized_q0: np.ndarray
     optimized_length_deg: float
@@ -116,8 +120,20 @@ class UnitResult:
         return np.array([s == "converged" for s in self.status], dtype=bool)
 
     def scores(self, variant: str) -> np.ndarray:
-        """Scores (N, 5) at q0 (``'q0'``) or the 0+m mean (``'0m'``)."""
-        return self.scores_q0 if variant == "q0" else 0.5 * (self.scores_q0 + self.scores_qm)
+        """Scores (N, 5) at q0 (``'q0'``), or the 0+m (``'0m'``) or band (``'band'``) means."""
+        if variant == "q0":
+            return self.scores_q0
+        if variant == "0m":
+            return 0.5 * (self.scores_q0 + self.scores_qm)
+        return 0.25 * (self.scores_q0 + self.scores_band[0] + self.scores_qm + self.scores_band[1])
+
+    def scoring_seconds(self, variant: str) -> float:
+        """Time to score all N entries with ``variant`` [s] (band steps and SVDs included)."""
+        if variant == "q0":
+            return self.score_seconds
+        if variant == "0m":
+            return 2 * self.score_seconds + self.qm_seconds
+        return 4 * self.score_seconds + self.qm_seconds + self.band_seconds
 
     def to_dict(self) -> dict:
         """JSON-ready copy."""
@@ -130,8 +146,10 @@ class UnitResult:
             "length_deg": self.length_deg,
             "scores_q0": self.scores_q0,
             "scores_qm": self.scores_qm,
+            "scores_band": self.scores_band,
             "solve_seconds": self.solve_seconds,
             "qm_seconds": self.qm_seconds,
+            "band_seconds": self.band_seconds,
             "score_seconds": self.score_seconds,
             "optimized_q0": self.optimized_q0,
             "optimized_length_deg": self.optimized_length_deg,
@@ -154,8 +172,10 @@ class UnitResult:
             length_deg=array("length_deg"),
             scores_q0=array("scores_q0"),
             scores_qm=array("scores_qm"),
+            scores_band=array("scores_band"),
             solve_seconds=array("solve_seconds"),
             qm_seconds=float(data["qm_seconds"]),
+            band_seconds=float(data["band_seconds"]),
             score_seconds=float(data["score_seconds"]),
             optimized_q0=array("optimized_q0"),
             optimized_length_deg=_float(data["optimized_length_deg"]),
@@ -297,6 +317,12 @@ def run_unit(
     start = time.perf_counter()
     q_m = first_band_steps(arm, loop, q0, options.band)
     qm_seconds = time.perf_counter() - start
+    start = time.perf_counter()
+    coarse = coarse_band_steps(arm, loop, q0, options.band, q_m=q_m)
+    band_seconds = time.perf_counter() - start
+    scores_band = np.array(
+        [scores_at(arm, loop, coarse.q_first), scores_at(arm, loop, coarse.q_second)]
+    )
     solve_seconds = np.zeros(n)
     length = np.full(n, np.nan)
     status = []
@@ -327,8 +353,10 @@ def run_unit(
         length_deg=length,
         scores_q0=scores_q0,
         scores_qm=scores_qm,
+        scores_band=scores_band,
         solve_seconds=solve_seconds,
         qm_seconds=qm_seconds,
+        band_seconds=band_seconds,
         score_seconds=score_seconds,
         optimized_q0=optimized.q0,
         optimized_length_deg=optimized_loop.length_deg
@@ -367,9 +395,9 @@ def run_sweep(
     todo = []
     for task, R in units:
         path = unit_dir / f"{unit_key(_number(task), R)}.json"
-        if path.is_file():
+        try:
             results[path.stem] = load_unit(path)
-        else:
+        except (FileNotFoundError, KeyError, ValueError):  # missing, or from an older schema
             todo.append((task, R))
     own = executor is None and todo
     if own:
@@ -460,9 +488,7 @@ def regrets(unit: UnitResult, top_k: Sequence[int] = (1, 5)) -> list[Regret]:
     solve_all = float(np.sum(unit.solve_seconds))
     for variant in VARIANTS:
         table = unit.scores(variant)
-        scoring = unit.score_seconds * (1 if variant == "q0" else 2) + (
-            unit.qm_seconds if variant == "0m" else 0.0
-        )
+        scoring = unit.scoring_seconds(variant)
         for k_index, score in enumerate(SCORES):
             values = np.where(np.isfinite(table[:, k_index]), table[:, k_index], np.inf)
             order = np.argsort(values, kind="stable")

@@ -183,8 +183,9 @@ def build_parser() -> argparse.ArgumentParser:
     choose.add_argument(
         "--variant",
         choices=VARIANTS,
-        default="0m",
-        help="score at q0 alone or the mean with q_m, the first band step (default: %(default)s)",
+        default="band",
+        help="score at q0 alone (q0), the mean with q_m, the first band step (0m, the paper's), "
+        "or the mean over a coarse three-step band (band) (default: %(default)s)",
     )
     solver = parser.add_argument_group("solver")
     solver.add_argument(

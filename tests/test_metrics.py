@@ -182,3 +182,20 @@ def test_entry_scores_0m_is_the_mean_with_q_m(pend3, rng):
     np.testing.assert_allclose(scores.column("e4", "0m"), scores.mean_0m[:, 3])
     with pytest.raises(UnknownScoreError, match="e1, e2, e3, e4, lhat"):
         scores.column("e9")
+
+
+def test_band_variant_is_the_mean_over_the_coarse_band(pend3, rng):
+    from rik_pin.elastic_band import coarse_band_steps
+
+    loop = line([2.0, 0.1], [0.0, 0.6])
+    Q = sample_entry_configurations(pend3, loop.start, 6, rng).configurations
+    coarse = coarse_band_steps(pend3, loop, Q)
+    assert coarse.s == pytest.approx((0.3, 0.6, 0.9))
+    for nodes, s in ((coarse.q_first, 0.3), (coarse.q_m, 0.6), (coarse.q_second, 0.9)):
+        np.testing.assert_allclose(pend3.fk_batch(nodes), loop.point(np.full(len(Q), s)), atol=1e-9)
+    scores = entry_scores(pend3, loop, Q)
+    expected = 0.25 * sum(
+        scores_at(pend3, loop, n) for n in (Q, coarse.q_first, coarse.q_m, coarse.q_second)
+    )
+    np.testing.assert_allclose(scores.mean_band, expected)
+    np.testing.assert_allclose(scores.column("lhat", "band"), expected[:, SCORES.index("lhat")])
