@@ -31,27 +31,30 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def time_batch(arm: rk.Arm, loop: rk.XLoop, size: int, repeats: int) -> dict:
-    """Best-of-``repeats`` times [s] of Jacobians, e4 and all scores for ``size`` configurations."""
+    """Best-of-``repeats`` times [s] for ``size`` random configurations.
+
+    Jacobians alone; e4 with Jacobians through LAPACK's SVD and through the Gram matrix
+    J J^T (``jacobian_svd(..., method="gram")``); all five scores with Jacobians (SVD).
+    """
     configurations = np.random.default_rng(0).uniform(-np.pi, np.pi, (size, arm.nq))
     direction = loop.directions[0]
-    best = {
-        "jacobians_s": np.inf,
-        "e4_with_jacobians_s": np.inf,
-        "all_scores_with_jacobians_s": np.inf,
-    }
+    names = ("jacobians_s", "e4_svd_s", "e4_gram_s", "all_scores_s")
+    best = dict.fromkeys(names, np.inf)
     for _ in range(repeats):
         start = time.perf_counter()
         J = arm.jacobian_batch(configurations)
         jacobians = time.perf_counter() - start
         svd = jacobian_svd(J)
         directional_score(svd, direction)
-        e4 = time.perf_counter() - start
+        e4_svd = time.perf_counter() - start
         score_matrix(svd, loop)
         total = time.perf_counter() - start
-        best["jacobians_s"] = min(best["jacobians_s"], jacobians)
-        best["e4_with_jacobians_s"] = min(best["e4_with_jacobians_s"], e4)
-        best["all_scores_with_jacobians_s"] = min(best["all_scores_with_jacobians_s"], total)
-    best["e4_per_second"] = size / best["e4_with_jacobians_s"]
+        middle = time.perf_counter()
+        directional_score(jacobian_svd(J, method="gram"), direction)
+        e4_gram = jacobians + time.perf_counter() - middle
+        for name, value in zip(names, (jacobians, e4_svd, e4_gram, total), strict=True):
+            best[name] = min(best[name], value)
+    best["e4_per_second"] = size / min(best["e4_svd_s"], best["e4_gram_s"])
     return best
 
 
@@ -78,15 +81,15 @@ def main(argv: list[str] | None = None) -> None:
         ),
     }
     results: dict = {"batches": {}}
-    print(f"{'arm':<6} {'batch':>7} {'Jacobians s':>12} {'e4 s':>8} {'all 5 s':>8} {'e4 / s':>12}")
+    header = f"{'arm':<6} {'batch':>7} {'Jacobians s':>12} {'e4 svd s':>9} {'e4 gram s':>10}"
+    print(header + f" {'all 5 s':>8}")
     for name, (arm, loop) in arms.items():
         for size in (10**3, 10**4, 10**5):
             row = time_batch(arm, loop, size, args.repeats)
             results["batches"][f"{name} {size}"] = row
             print(
-                f"{name:<6} {size:>7} {row['jacobians_s']:>12.4f} "
-                f"{row['e4_with_jacobians_s']:>8.4f} "
-                f"{row['all_scores_with_jacobians_s']:>8.4f} {row['e4_per_second']:>12.0f}"
+                f"{name:<6} {size:>7} {row['jacobians_s']:>12.4f} {row['e4_svd_s']:>9.4f} "
+                f"{row['e4_gram_s']:>10.4f} {row['all_scores_s']:>8.4f}"
             )
     if args.study:
         with tempfile.TemporaryDirectory() as scratch:

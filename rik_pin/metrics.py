@@ -38,29 +38,46 @@ _UNIT_TOLERANCE = 1e-9
 
 
 class JacobianSVD(NamedTuple):
-    """Batched thin SVD J = U diag(d) Vt: U (N, m, m), d (N, m) decreasing, Vt (N, m, n)."""
+    """Batched left singular vectors and values of J = U diag(d) V^T.
+
+    U (N, m, m) and d (N, m), decreasing; every score needs only these (J# = V D^-1 U^T, so
+    ||J# t|| = ||D^-1 U^T t||).
+    """
 
     U: np.ndarray
     d: np.ndarray
-    Vt: np.ndarray
 
 
 #: Singular values below this fraction of d_max are rounding noise and are set to 0.
 RANK_TOLERANCE = 1e-14
+#: Methods of :func:`jacobian_svd`.
+SVD_METHODS = ("gram", "svd")
 
 
-def jacobian_svd(J: np.ndarray) -> JacobianSVD:
-    """Thin SVD of one (m, n) or stacked (N, m, n) Jacobians (always returned stacked).
+def jacobian_svd(J: np.ndarray, method: str = "svd") -> JacobianSVD:
+    """U and d of one (m, n) or stacked (N, m, n) Jacobians (always returned stacked).
 
+    ``method='svd'`` runs LAPACK's SVD of J. ``method='gram'`` diagonalises the m x m Gram
+    matrix J J^T = U D^2 U^T instead (``numpy.linalg.eigh``), several times faster for
+    large batches; it resolves singular values only down to about 1e-8 d_max (the square
+    root of the rounding error), so use ``svd`` near singularities.
     Singular values below ``RANK_TOLERANCE * d_max`` are set to exactly 0, so a singular
     configuration scores inf rather than a rounding-sized 1e16.
     """
     J = np.asarray(J, dtype=float)
     if J.ndim == 2:
         J = J[None]
-    U, d, Vt = np.linalg.svd(J, full_matrices=False)
+    if method == "svd":
+        U, d, _ = np.linalg.svd(J, full_matrices=False)
+    elif method == "gram":
+        eigenvalues, vectors = np.linalg.eigh(J @ np.transpose(J, (0, 2, 1)))
+        d = np.sqrt(np.maximum(eigenvalues[:, ::-1], 0.0))
+        U = vectors[:, :, ::-1]
+        d = np.where(d <= 1e-8 * d[:, :1], 0.0, d)
+    else:
+        raise UnknownChoiceError("SVD method", method, SVD_METHODS)
     d = np.where(d <= RANK_TOLERANCE * d[:, :1], 0.0, d)
-    return JacobianSVD(U, d, Vt)
+    return JacobianSVD(U, d)
 
 
 def _reciprocal(values: np.ndarray) -> np.ndarray:

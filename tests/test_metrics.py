@@ -4,6 +4,7 @@ import pytest
 from rik_pin import (
     InvalidBasisError,
     SingularJacobianError,
+    UnknownChoiceError,
     UnknownScoreError,
     first_band_step,
     line,
@@ -199,3 +200,13 @@ def test_band_variant_is_the_mean_over_the_coarse_band(pend3, rng):
     )
     np.testing.assert_allclose(scores.mean_band, expected)
     np.testing.assert_allclose(scores.column("lhat", "band"), expected[:, SCORES.index("lhat")])
+
+
+def test_gram_method_agrees_with_svd_away_from_singularities(rng):
+    J = rng.normal(size=(200, 3, 5))
+    exact, gram = jacobian_svd(J), jacobian_svd(J, method="gram")
+    np.testing.assert_allclose(gram.d, exact.d, rtol=1e-9)
+    b = np.array([1.0, 2.0, 2.0]) / 3.0
+    np.testing.assert_allclose(directional_score(gram, b), directional_score(exact, b), rtol=1e-8)
+    with pytest.raises(UnknownChoiceError, match="gram, svd"):
+        jacobian_svd(J, method="qr")

@@ -125,7 +125,7 @@ def test_select_solves_only_the_top_entries(solve_script, tmp_path, monkeypatch,
     out = tmp_path / "top.json"
     argv = ["--samples", "20", "--select", "lhat", "--top", "3", "--out", str(out), "--quiet"]
     assert solve_script.main(argv) == 0
-    assert "scored 20 entries by lhat (0m)" in capsys.readouterr().out
+    assert "scored 20 entries by lhat (band)" in capsys.readouterr().out
     assert len(json.loads(out.read_text())["candidates"]) == 3
 
 
