@@ -162,12 +162,6 @@ def _label_texture(text: str) -> mg.ImageTexture:
     return mg.ImageTexture(image=mg.PngImage(buffer.getvalue()))
 
 
-def _reach(arm: Arm) -> float:
-    """Largest distance [m] from the base to a joint or the tip at the neutral configuration."""
-    points = arm.joint_positions(arm.neutral())
-    return float(max(np.linalg.norm(points, axis=1).max(), 0.5))
-
-
 def _stick_parts(arm: Arm) -> list[tuple[int, np.ndarray]]:
     """(joint index, offset of the next joint or the tip in that joint's frame) per link."""
     model = arm.model
