@@ -174,7 +174,7 @@ class QLoop:
         return self.q[0]
 
     @classmethod
-    def rejected(cls, arm: Arm, loop: XLoop, q0: np.ndarray, reason: str) -> QLoop:
+    def rejected(cls, loop: XLoop, q0: np.ndarray, reason: str) -> QLoop:
         """A loop that was never solved because its entry was rejected (reason given)."""
         q0 = np.asarray(q0, dtype=float)
         s = np.array([0.0, loop.s_max])
@@ -521,13 +521,16 @@ def solve_all(
 ) -> list[QLoop]:
     """Solve the loop from every entry configuration, in order.
 
-    A candidate whose entry is rejected (a :class:`~rik_pin.errors.RikError`) is recorded as
-    a :attr:`StopReason.REJECTED` loop with the reason, and the sweep goes on.
+    A candidate that fails (its entry is rejected with a :class:`~rik_pin.errors.RikError`, or
+    the kinematics raise) is recorded as a :attr:`StopReason.REJECTED` loop with the reason,
+    and the sweep goes on.
     """
     results = []
     for q0 in tqdm(entry_configurations, desc="solving loops", unit="loop", disable=not progress):
         try:
             results.append(solve(arm, loop, q0, options))
         except RikError as exc:
-            results.append(QLoop.rejected(arm, loop, q0, str(exc)))
+            results.append(QLoop.rejected(loop, q0, str(exc)))
+        except (ValueError, RuntimeError, np.linalg.LinAlgError) as exc:  # e.g. from Pinocchio
+            results.append(QLoop.rejected(loop, q0, f"{type(exc).__name__}: {exc}"))
     return results

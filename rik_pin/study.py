@@ -335,6 +335,8 @@ def run_unit(
                 length[i] = result.length_deg
         except RikError as exc:  # recorded, the sweep goes on
             status.append(f"rejected: {exc}")
+        except (ValueError, RuntimeError, np.linalg.LinAlgError) as exc:
+            status.append(f"rejected: {type(exc).__name__}: {exc}")
         solve_seconds[i] = time.perf_counter() - start
     scores_qm = scores_at(arm, loop, q_m)
     start = time.perf_counter()

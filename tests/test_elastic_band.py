@@ -199,3 +199,13 @@ def test_joint_limits_are_kept_or_the_loop_says_why(pend5):
             assert "inside the joint limits" in result.message and "joint" in result.message
     ignored = solve_all(pend5, loop, entries.configurations, PAPER)
     assert all(r.converged for r in ignored)
+
+
+def test_a_bad_candidate_does_not_stop_the_sweep(pend3):
+    loop = line([2.0, 0.1], [0.0, 0.5])
+    q0 = sample_entry_configurations(pend3, loop.start, 1, np.random.default_rng(4)).configurations[
+        0
+    ]
+    loops = solve_all(pend3, loop, [q0, np.zeros(5), q0])  # the middle one has the wrong size
+    assert loops[0].converged and loops[2].converged
+    assert loops[1].status is StopReason.REJECTED and "(3,)" in loops[1].message
