@@ -419,8 +419,9 @@ def _report(
         lines += [
             "## Optimising the score over the self-motion manifold",
             "",
-            "SLSQP minimises L_hat (0+m) subject to k(q) = x(0) from the 3 best-scored "
-            "candidates; the loop is then solved from the optimum.",
+            "SLSQP minimises L_hat (band variant) subject to k(q) = x(0) from the 3 "
+            "best-scored candidates; the loop is then solved from the optimum. Time is the "
+            "optimisation and that one solve, against solving every candidate.",
             "",
             "| task | units | optimum no longer than best sampled | worst L(opt)/L(best) | "
             "median L(opt)/L(best) | median time opt / solve-all |",

@@ -54,6 +54,8 @@ class StudyOptions:
         arm22_samples: random entries of arm22 (Tasks 4 and 5; the paper gives no count).
         seed: seed of arm22's sampling.
         top_k: the k of "solve the best k by score" in the regret table.
+        optimize_score, optimize_variant: the score the optimiser minimises over the
+            self-motion manifold, from the ``optimize_starts`` best-scored entries.
 
     """
 
@@ -64,6 +66,7 @@ class StudyOptions:
     seed: int = 0
     top_k: tuple[int, ...] = (1, 5)
     optimize_score: str = "lhat"
+    optimize_variant: str = "band"
     optimize_starts: int = 3
 
 
@@ -341,9 +344,18 @@ def run_unit(
     scores_qm = scores_at(arm, loop, q_m)
     start = time.perf_counter()
     column = SCORES.index(options.optimize_score)
-    mean = 0.5 * (scores_q0[:, column] + scores_qm[:, column])
-    starts = q0[np.argsort(np.where(np.isfinite(mean), mean, np.inf))[: options.optimize_starts]]
-    optimized = optimize_entry(arm, loop, starts, options.optimize_score, "0m", options.band)
+    by_variant = {
+        "q0": scores_q0,
+        "0m": 0.5 * (scores_q0 + scores_qm),
+        "band": 0.25 * (scores_q0 + scores_band[0] + scores_qm + scores_band[1]),
+    }
+    ranked = by_variant[options.optimize_variant][:, column]
+    starts = q0[
+        np.argsort(np.where(np.isfinite(ranked), ranked, np.inf))[: options.optimize_starts]
+    ]
+    optimized = optimize_entry(
+        arm, loop, starts, options.optimize_score, options.optimize_variant, options.band
+    )
     optimized_loop = solve(arm, loop, optimized.q0, options.band)
     optimize_seconds = time.perf_counter() - start
     return UnitResult(
