@@ -3,7 +3,8 @@
 Schema of ``candidates.csv`` (one row per task, R and candidate): ``task``, ``R`` [m],
 ``candidate`` (index within the unit), ``status``, ``length_deg`` (empty unless converged),
 ``e1_q0`` ... ``e4_q0``, ``lhat_q0`` (scores at q0), ``e1_0m`` ... ``e4_0m``, ``lhat_0m``
-(mean of the scores at q0 and q_m), ``q0`` and ``q_m`` (space-separated joint values [rad]).
+(mean of the scores at q0 and q_m), ``e1_band`` ... ``lhat_band`` (mean over the coarse
+band's nodes), ``q0`` and ``q_m`` (space-separated joint values [rad]).
 
 ``summary.json`` holds ``tasks`` (their definitions), ``correlations`` (one record per task,
 R, score and variant with ``pearson``, ``spearman`` and ``count``), ``regret`` (task, R,
@@ -47,20 +48,21 @@ def _is_correlation_task(number: int) -> bool:
 def candidate_rows(units: Sequence[UnitResult]) -> tuple[list[str], list[list]]:
     """Header and rows of ``candidates.csv``."""
     header = ["task", "R", "candidate", "status", "length_deg"]
-    header += [f"{s}_q0" for s in SCORES] + [f"{s}_0m" for s in SCORES] + ["q0", "q_m"]
+    for variant in ("q0", "0m", "band"):
+        header += [f"{score}_{variant}" for score in SCORES]
+    header += ["q0", "q_m"]
     rows = []
     for unit in units:
-        mean = unit.scores("0m")
+        tables = [unit.scores(variant) for variant in ("q0", "0m", "band")]
         for i in range(len(unit.q0)):
-            rows.append(
-                [unit.task, unit.R, i, unit.status[i], unit.length_deg[i]]
-                + [float(v) for v in unit.scores_q0[i]]
-                + [float(v) for v in mean[i]]
-                + [
-                    " ".join(f"{v:.12g}" for v in unit.q0[i]),
-                    " ".join(f"{v:.12g}" for v in unit.q_m[i]),
-                ]
-            )
+            row = [unit.task, unit.R, i, unit.status[i], unit.length_deg[i]]
+            for table in tables:
+                row += [float(v) for v in table[i]]
+            row += [
+                " ".join(f"{v:.12g}" for v in unit.q0[i]),
+                " ".join(f"{v:.12g}" for v in unit.q_m[i]),
+            ]
+            rows.append(row)
     return header, rows
 
 

@@ -110,13 +110,18 @@ def test_outputs_follow_the_schema(tmp_path, unit_task1):
     with (tmp_path / "candidates.csv").open() as handle:
         rows = list(csv.DictReader(handle))
     expected = ["task", "R", "candidate", "status", "length_deg"]
-    expected += [f"{s}_q0" for s in SCORES] + [f"{s}_0m" for s in SCORES] + ["q0", "q_m"]
+    for variant in ("q0", "0m", "band"):
+        expected += [f"{s}_{variant}" for s in SCORES]
+    expected += ["q0", "q_m"]
     assert list(rows[0]) == expected
     assert len(rows) == len(unit_task1.q0) + len(table1.q0)
     first = rows[0]
     q0 = np.array(first["q0"].split(), dtype=float)
     np.testing.assert_allclose(q0, unit_task1.q0[0], atol=1e-11)
     assert float(first["length_deg"]) == pytest.approx(unit_task1.length_deg[0])
+    assert float(first["lhat_band"]) == pytest.approx(
+        unit_task1.scores("band")[0, SCORES.index("lhat")]
+    )
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert {"correlations", "regret", "regret_rules", "optimizer", "table1", "claims"} <= set(
         summary
