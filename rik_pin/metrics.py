@@ -270,6 +270,25 @@ def score_matrix(svd: JacobianSVD, loop: XLoop) -> np.ndarray:
     )
 
 
+def variant_scores(
+    at_q0: np.ndarray, at_qm: np.ndarray, at_band: np.ndarray | None, variant: str
+) -> np.ndarray:
+    """Scores of one variant from those at q0, q_m and the band's half-way nodes (2, N, 5).
+
+    ``q0``: at q0; ``0m``: (at q0 + at q_m) / 2; ``band``: the mean over q0, q_1, q_m, q_2
+    (NaN when the half-way nodes were not computed).
+    """
+    if variant not in VARIANTS:
+        raise UnknownChoiceError("score variant", variant, VARIANTS)
+    if variant == "q0":
+        return at_q0
+    if variant == "0m":
+        return 0.5 * (at_q0 + at_qm)
+    if at_band is None:
+        return np.full_like(at_q0, np.nan)
+    return 0.25 * (at_q0 + at_band[0] + at_qm + at_band[1])
+
+
 @dataclass(frozen=True)
 class EntryScores:
     """Scores of N entry configurations for one loop.
@@ -292,23 +311,18 @@ class EntryScores:
     @property
     def mean_0m(self) -> np.ndarray:
         """The "0+m" scores: mean of the values at q0 and q_m, (N, 5)."""
-        return 0.5 * (self.at_q0 + self.at_qm)
+        return variant_scores(self.at_q0, self.at_qm, self.at_band, "0m")
 
     @property
     def mean_band(self) -> np.ndarray:
         """The "band" scores: mean of the values at q0, q_1, q_m and q_2, (N, 5)."""
-        if self.at_band is None:
-            return np.full_like(self.at_q0, np.nan)
-        return 0.25 * (self.at_q0 + self.at_band[0] + self.at_qm + self.at_band[1])
+        return variant_scores(self.at_q0, self.at_qm, self.at_band, "band")
 
     def column(self, score: str, variant: str = "q0") -> np.ndarray:
         """One score of every entry (``score`` in SCORES, ``variant`` in VARIANTS)."""
         if score not in SCORES:
             raise UnknownScoreError(score, SCORES)
-        if variant not in VARIANTS:
-            raise UnknownChoiceError("score variant", variant, VARIANTS)
-        table = {"q0": self.at_q0, "0m": self.mean_0m, "band": self.mean_band}[variant]
-        return table[:, SCORES.index(score)]
+        return variant_scores(self.at_q0, self.at_qm, self.at_band, variant)[:, SCORES.index(score)]
 
 
 def scores_at(arm: Arm, loop: XLoop, configurations: np.ndarray) -> np.ndarray:

@@ -75,6 +75,12 @@ def _median(values) -> float:
     return float(np.median(values)) if len(values) else float("nan")
 
 
+def _pearson_by_r(rows: Sequence[Correlation], score: str, variant: str):
+    """(R values, Pearson coefficients) of one score and variant, in increasing R."""
+    pairs = sorted((r.R, r.pearson) for r in _by(rows, score=score, variant=variant))
+    return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
+
+
 def check_claims(rows: Sequence[Correlation]) -> list[dict]:
     """The paper's claims, each with our numbers beside it and a verdict."""
     claims = []
@@ -95,11 +101,8 @@ def check_claims(rows: Sequence[Correlation]) -> list[dict]:
                 "supported": bool(all(v < 0.4 for v in general.values())),
             }
         )
-        e4 = sorted((r.R, r.pearson, r.spearman) for r in _by(task_rows, score="e4", variant="q0"))
-        e4m = sorted((r.R, r.pearson, r.spearman) for r in _by(task_rows, score="e4", variant="0m"))
-        R = np.array([x[0] for x in e4])
-        p0 = np.array([x[1] for x in e4])
-        pm = np.array([x[1] for x in e4m])
+        R, p0 = _pearson_by_r(task_rows, "e4", "q0")
+        pm = _pearson_by_r(task_rows, "e4", "0m")[1]
         claims.append(
             {
                 "task": task,
@@ -143,18 +146,8 @@ def check_claims(rows: Sequence[Correlation]) -> list[dict]:
                 "supported": bool(np.nanmean(gain) > 0 and np.mean(gain >= -1e-9) >= 0.5),
             }
         )
-        band = np.array(
-            [
-                r.pearson
-                for r in sorted(_by(task_rows, score="lhat", variant="band"), key=lambda r: r.R)
-            ]
-        )
-        zero_m = np.array(
-            [
-                r.pearson
-                for r in sorted(_by(task_rows, score="lhat", variant="0m"), key=lambda r: r.R)
-            ]
-        )
+        band = _pearson_by_r(task_rows, "lhat", "band")[1]
+        zero_m = _pearson_by_r(task_rows, "lhat", "0m")[1]
         if len(band):
             claims.append(
                 {

@@ -29,7 +29,7 @@ from tqdm.auto import tqdm
 from .elastic_band import BandOptions, coarse_band_steps, first_band_steps, solve
 from .errors import RikError
 from .loops import XLoop
-from .metrics import SCORES, VARIANTS, scores_at
+from .metrics import SCORES, VARIANTS, scores_at, variant_scores
 from .results import write_json_atomic
 from .robot import Arm
 from .robots import ArmSpec, tool_loop
@@ -124,11 +124,7 @@ class UnitResult:
 
     def scores(self, variant: str) -> np.ndarray:
         """Scores (N, 5) at q0 (``'q0'``), or the 0+m (``'0m'``) or band (``'band'``) means."""
-        if variant == "q0":
-            return self.scores_q0
-        if variant == "0m":
-            return 0.5 * (self.scores_q0 + self.scores_qm)
-        return 0.25 * (self.scores_q0 + self.scores_band[0] + self.scores_qm + self.scores_band[1])
+        return variant_scores(self.scores_q0, self.scores_qm, self.scores_band, variant)
 
     def scoring_seconds(self, variant: str) -> float:
         """Time to score all N entries with ``variant`` [s] (band steps and SVDs included)."""
@@ -344,12 +340,7 @@ def run_unit(
     scores_qm = scores_at(arm, loop, q_m)
     start = time.perf_counter()
     column = SCORES.index(options.optimize_score)
-    by_variant = {
-        "q0": scores_q0,
-        "0m": 0.5 * (scores_q0 + scores_qm),
-        "band": 0.25 * (scores_q0 + scores_band[0] + scores_qm + scores_band[1]),
-    }
-    ranked = by_variant[options.optimize_variant][:, column]
+    ranked = variant_scores(scores_q0, scores_qm, scores_band, options.optimize_variant)[:, column]
     starts = q0[
         np.argsort(np.where(np.isfinite(ranked), ranked, np.inf))[: options.optimize_starts]
     ]

@@ -209,7 +209,7 @@ def build_parser() -> argparse.ArgumentParser:
     solver.add_argument(
         "--faithful",
         action="store_true",
-        help="the paper's plain Newton step (no cap on the step norm)",
+        help="the paper's plain Newton step (no cap on the step norm, joint limits ignored)",
     )
     solver.add_argument(
         "--ignore-limits",
