@@ -1,20 +1,33 @@
 """Errors raised by rik_pin.
 
-Every error derives from :class:`RikError`, so a caller can catch them all at once;
-each subclass names the bad input and, where there is a finite set, the valid choices.
+Every error derives from :class:`RikError`, so a caller can catch them all at once; each
+subclass names the bad input and, where there is a finite set, the valid choices. Every
+class pickles with its fields (a sweep's worker process can send it back to its parent).
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable
+from typing import Any
 
 
-def _choices(valid: Iterable[str]) -> str:
+def _choices(valid: Iterable[object]) -> str:
     return ", ".join(sorted(str(v) for v in valid))
+
+
+def _rebuild(cls: type[RikError], args: tuple[Any, ...], state: dict[str, Any]) -> RikError:
+    error = cls.__new__(cls)
+    Exception.__init__(error, *args)
+    error.__dict__.update(state)
+    return error
 
 
 class RikError(Exception):
     """Base class of every error raised by rik_pin."""
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # subclasses take their own constructor arguments: rebuild from args and fields
+        return (_rebuild, (type(self), self.args, dict(self.__dict__)))
 
 
 class UrdfNotFoundError(RikError, FileNotFoundError):
@@ -33,9 +46,9 @@ class UnknownFrameError(RikError, KeyError):
 
 
 class UnknownChoiceError(RikError, ValueError):
-    """A string option takes a value outside its finite set of choices."""
+    """An option takes a value outside its finite set of choices."""
 
-    def __init__(self, what: str, value: object, valid: Iterable[str]):
+    def __init__(self, what: str, value: object, valid: Iterable[object]):
         self.what = what
         self.value = value
         self.valid = sorted(str(v) for v in valid)
@@ -45,22 +58,26 @@ class UnknownChoiceError(RikError, ValueError):
 class UnknownTaskMapError(UnknownChoiceError):
     """The task map is not one of the supported ones."""
 
-    def __init__(self, value: object, valid: Iterable[str]):
+    def __init__(self, value: object, valid: Iterable[object]):
         super().__init__("task map", value, valid)
 
 
 class UnknownLoopKindError(UnknownChoiceError):
     """The X-loop kind is not one of the supported ones."""
 
-    def __init__(self, value: object, valid: Iterable[str]):
+    def __init__(self, value: object, valid: Iterable[object]):
         super().__init__("loop kind", value, valid)
 
 
 class UnknownScoreError(UnknownChoiceError):
     """A score name is not one of the supported ones."""
 
-    def __init__(self, value: object, valid: Iterable[str]):
+    def __init__(self, value: object, valid: Iterable[object]):
         super().__init__("score", value, valid)
+
+
+class InvalidOptionError(RikError, ValueError):
+    """An option value is outside its valid range (the message names the option and range)."""
 
 
 class InvalidLoopError(RikError, ValueError):
@@ -89,3 +106,7 @@ class InvalidBasisError(RikError, ValueError):
 
 class SingularJacobianError(RikError, ValueError):
     """The Jacobian is rank-deficient where a full-rank one is needed."""
+
+
+class ResultsFileError(RikError, ValueError):
+    """A results file cannot be read (not JSON, missing keys, or an unknown schema)."""

@@ -12,7 +12,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from rik_pin.playback import screenshot_html
+from rik_pin.viz import screenshot_html
 
 
 def main(argv: list[str] | None = None) -> int:

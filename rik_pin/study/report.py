@@ -14,46 +14,29 @@ optimised entry's L, times), ``table1`` (ours and the paper's rows) and ``claims
 
 from __future__ import annotations
 
-from collections import defaultdict
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
-from scipy import stats
 
-from .metrics import SCORES
-from .results import _atomic_write_text, write_csv_atomic, write_json_atomic
-from .study import (
-    SCATTER_R,
-    Correlation,
-    Regret,
-    StudyTask,
-    Table1Row,
-    UnitResult,
-    _arm,
-    correlations,
-    regrets,
-    table1_row,
-)
-from .tasks import PAPER_TABLE1, PAPER_TASKS
-
-PAPER_CORRELATION_TASKS = (1, 2, 3, 4, 5)
-VARIANT_NAMES = {"q0": "q0", "0m": "0+m", "band": "band"}
+from .._io import write_csv_atomic, write_json_atomic, write_text_atomic
+from ..scores import Score, Variant
+from .claims import by, check_claims, is_correlation_task, regret_summary
+from .runner import SCATTER_R, UnitResult
+from .statistics import Table1Row, correlations, regrets, table1_row
+from .tasks import PAPER_TABLE1, PAPER_TASKS, StudyTask
 
 
-def _is_correlation_task(number: int) -> bool:
-    return number in PAPER_CORRELATION_TASKS or number >= 100
-
-
-def candidate_rows(units: Sequence[UnitResult]) -> tuple[list[str], list[list]]:
+def candidate_rows(units: Sequence[UnitResult]) -> tuple[list[str], list[list[Any]]]:
     """Header and rows of ``candidates.csv``."""
     header = ["task", "R", "candidate", "status", "length_deg"]
-    for variant in ("q0", "0m", "band"):
-        header += [f"{score}_{variant}" for score in SCORES]
+    for variant in Variant:
+        header += [f"{score.value}_{variant.value}" for score in Score]
     header += ["q0", "q_m"]
     rows = []
     for unit in units:
-        tables = [unit.scores(variant) for variant in ("q0", "0m", "band")]
+        tables = [unit.scores(variant) for variant in Variant]
         for i in range(len(unit.q0)):
             row = [unit.task, unit.R, i, unit.status[i], unit.length_deg[i]]
             for table in tables:
@@ -64,134 +47,6 @@ def candidate_rows(units: Sequence[UnitResult]) -> tuple[list[str], list[list]]:
             ]
             rows.append(row)
     return header, rows
-
-
-def _by(rows, **match):
-    return [r for r in rows if all(getattr(r, k) == v for k, v in match.items())]
-
-
-def _median(values) -> float:
-    values = np.array([v for v in values if np.isfinite(v)])
-    return float(np.median(values)) if len(values) else float("nan")
-
-
-def _pearson_by_r(rows: Sequence[Correlation], score: str, variant: str):
-    """(R values, Pearson coefficients) of one score and variant, in increasing R."""
-    pairs = sorted((r.R, r.pearson) for r in _by(rows, score=score, variant=variant))
-    return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
-
-
-def check_claims(rows: Sequence[Correlation]) -> list[dict]:
-    """The paper's claims, each with our numbers beside it and a verdict."""
-    claims = []
-    for task in sorted({r.task for r in rows if _is_correlation_task(r.task)}):
-        task_rows = _by(rows, task=task)
-        if not task_rows:
-            continue
-        general = {
-            s: _median(abs(r.pearson) for r in _by(task_rows, score=s, variant="q0"))
-            for s in ("e1", "e2", "e3")
-        }
-        claims.append(
-            {
-                "task": task,
-                "claim": "e1, e2, e3 at q0 correlate weakly with L "
-                "(median abs(PCC) over R below 0.4)",
-                "numbers": {f"median abs(PCC) {s}": round(v, 3) for s, v in general.items()},
-                "supported": bool(all(v < 0.4 for v in general.values())),
-            }
-        )
-        R, p0 = _pearson_by_r(task_rows, "e4", "q0")
-        pm = _pearson_by_r(task_rows, "e4", "0m")[1]
-        claims.append(
-            {
-                "task": task,
-                "claim": "e4 correlates strongly and positively with L "
-                "(median PCC over R at least 0.7)",
-                "numbers": {
-                    "median PCC e4 q0": round(_median(p0), 3),
-                    "median PCC e4 0+m": round(_median(pm), 3),
-                },
-                "supported": bool(_median(p0) >= 0.7),
-            }
-        )
-        trend = (
-            float(stats.spearmanr(R, p0).statistic)
-            if len(R) > 2 and np.ptp(p0) > 0
-            else float("nan")
-        )
-        claims.append(
-            {
-                "task": task,
-                "claim": "the e4 coefficient approaches +1 as R shrinks "
-                "(PCC at the smallest R at least "
-                "0.9, and falling with R)",
-                "numbers": {
-                    f"PCC e4 q0 at R = {R[0]:g}": round(float(p0[0]), 3),
-                    f"PCC e4 q0 at R = {R[-1]:g}": round(float(p0[-1]), 3),
-                    "SRCC(R, PCC)": round(trend, 3),
-                },
-                "supported": bool(p0[0] >= 0.9 and trend < 0),
-            }
-        )
-        gain = pm - p0
-        claims.append(
-            {
-                "task": task,
-                "claim": "adding q_m (0+m) strengthens the e4 correlation",
-                "numbers": {
-                    "mean PCC gain": round(float(np.nanmean(gain)), 3),
-                    "share of R where 0+m >= q0": round(float(np.mean(gain >= -1e-9)), 3),
-                },
-                "supported": bool(np.nanmean(gain) > 0 and np.mean(gain >= -1e-9) >= 0.5),
-            }
-        )
-        band = _pearson_by_r(task_rows, "lhat", "band")[1]
-        zero_m = _pearson_by_r(task_rows, "lhat", "0m")[1]
-        if len(band):
-            claims.append(
-                {
-                    "task": task,
-                    "claim": "(ours, beyond the paper) averaging L_hat over the coarse band "
-                    "q0, q1, q_m, q2 correlates more strongly than 0+m",
-                    "numbers": {
-                        "median PCC L_hat band": round(_median(band), 3),
-                        "median PCC L_hat 0+m": round(_median(zero_m), 3),
-                        "worst PCC L_hat band": round(float(np.nanmin(band)), 3),
-                    },
-                    "supported": bool(_median(band) > _median(zero_m)),
-                }
-            )
-    return claims
-
-
-def regret_summary(rows: Sequence[Regret]) -> list[dict]:
-    """Per rule (score, variant, k): worst regret and worst time ratio per task and overall."""
-    grouped = defaultdict(list)
-    for r in rows:
-        grouped[(r.score, r.variant, r.k)].append(r)
-    out = []
-    for (score, variant, k), items in sorted(grouped.items()):
-        per_task = {}
-        for task in sorted({r.task for r in items}):
-            mine = [r for r in items if r.task == task]
-            per_task[task] = {
-                "max_regret": max(r.regret for r in mine),
-                "median_regret": float(np.median([r.regret for r in mine])),
-                "max_time_ratio": max(r.time_ratio for r in mine),
-            }
-        out.append(
-            {
-                "score": score,
-                "variant": variant,
-                "k": k,
-                "per_task": per_task,
-                "max_regret": max(r.regret for r in items),
-                "max_time_ratio": max(r.time_ratio for r in items),
-                "median_time_ratio": float(np.median([r.time_ratio for r in items])),
-            }
-        )
-    return out
 
 
 def optimizer_rows(units: Sequence[UnitResult]) -> list[dict]:
@@ -236,7 +91,7 @@ def write_outputs(
     figures = out_dir / "figures"
     header, rows = candidate_rows(units)
     write_csv_atomic(out_dir / "candidates.csv", header, rows)
-    study_units = [u for u in units if _is_correlation_task(u.task)]
+    study_units = [u for u in units if is_correlation_task(u.task)]
     corr = [c for u in study_units for c in correlations(u)]
     regret = [r for u in study_units for r in regrets(u, top_k)]
     table1 = sorted((table1_row(u) for u in units if u.task == 0), key=lambda r: r.R)
@@ -277,11 +132,12 @@ def write_outputs(
         middle = float(np.median([u.R for u in task_units]))
         scatter = min(task_units, key=lambda u: abs(u.R - SCATTER_R.get(task, middle)))
         names.append(plots.plot_scatter(scatter, figures / f"task{task}_scatter.png").name)
-        loop = tasks[task].loop(scatter.R)
+        arm = tasks[task].spec.build()
+        loop = tasks[task].loop(scatter.R, arm)
         loop_points = loop.point(np.linspace(0, loop.s_max, 200))
         names.append(
             plots.plot_postures(
-                _arm(tasks[task]), scatter, loop_points, figures / f"task{task}_postures.png"
+                arm, scatter, loop_points, figures / f"task{task}_postures.png"
             ).name
         )
         figure_names[task] = names
@@ -290,7 +146,7 @@ def write_outputs(
     text = _report(
         units, corr, table1, claims, regret_rules, optimizer, figure_names, command, tasks
     )
-    return _atomic_write_text(out_dir / "report.md", text)
+    return write_text_atomic(out_dir / "report.md", text)
 
 
 def _report(
@@ -347,14 +203,14 @@ def _report(
     lines.append("")
     for task, names in sorted(figure_names.items()):
         lines += [f"## Task {task}: {tasks[task].title}", ""]
-        rows = sorted(_by(corr, task=task, score="e4"), key=lambda r: (r.R, r.variant))
+        rows = sorted(by(corr, task=task, score="e4"), key=lambda r: (r.R, r.variant))
         lines += [
             "| R [m] | loops | PCC e4 q0 | SRCC e4 q0 | PCC e4 0+m | SRCC e4 0+m | PCC L_hat 0+m | "
             "PCC L_hat band | SRCC L_hat band | PCC e1 q0 | PCC e2 q0 | PCC e3 q0 |",
             "|---|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         for R in sorted({r.R for r in rows}):
-            get = {(r.score, r.variant): r for r in _by(corr, task=task, R=R)}
+            get = {(r.score, r.variant): r for r in by(corr, task=task, R=R)}
             lines.append(
                 f"| {R:g} | {get[('e4', 'q0')].count} | {_fmt(get[('e4', 'q0')].pearson)} | "
                 f"{_fmt(get[('e4', 'q0')].spearman)} | {_fmt(get[('e4', '0m')].pearson)} | "
@@ -390,7 +246,7 @@ def _report(
     for rule in regret_rules:
         cells = " | ".join(_fmt(rule["per_task"][t]["max_regret"]) for t in tasks)
         lines.append(
-            f"| {rule['score']} | {VARIANT_NAMES[rule['variant']]} | {rule['k']} | "
+            f"| {rule['score']} | {Variant(rule['variant']).label} | {rule['k']} | "
             f"{cells} | {_fmt(rule['max_regret'])} | {_fmt(rule['max_time_ratio'])} |"
         )
     lines.append("")

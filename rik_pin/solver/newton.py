@@ -2,22 +2,25 @@
 
 One iteration is
 
-    dq = xi J#(q) (x - k(q)) - eta_i (I - J# J) grad f(q),    q <- integrate(q, dq)
+    dq = xi J#(q) e(q) - eta_i (I - J# J) grad f(q),    q <- integrate(q, dq)
 
-with J# = J^T (J J^T + lambda^2 I)^-1 (lambda = ``damping``; 0 gives the paper's
-pseudo-inverse), f(q) = ||q - q1|| + ||q - q2|| for two anchor configurations (the band's
-neighbours), and eta_i = eta * eta_decay**i. The step norm can be capped (``max_step``).
+with e(q) = x - k(q), J# = J^T (J J^T + lambda^2 I)^-1 (lambda = ``damping``; 0 gives the
+paper's pseudo-inverse), f(q) = ||q - q1|| + ||q - q2|| for two anchor configurations (the
+band's neighbours), and eta_i = eta * eta_decay**i. The step norm can be capped
+(``max_step``). :func:`null_space_step` is this formula, shared by the single run
+(:func:`newton_solve`) and the batched one (:func:`newton_solve_batch`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 
-from .robot import Arm
+from .._values import ArrayValue
+from ..errors import InvalidOptionError
+from ..kinematics import Arm
 
 
 @dataclass(frozen=True)
@@ -34,7 +37,7 @@ class NewtonOptions:
             error can reach ``tolerance`` [-].
         max_step: cap on ||dq|| per iteration [rad]; ``None`` for no cap (the paper's step).
         damping: lambda of the damped pseudo-inverse [m]; keeps J# finite at singularities.
-
+        joint_limits: keep bounded joints inside their limits (active set, then clamp).
     """
 
     tolerance: float = 1e-10
@@ -46,8 +49,19 @@ class NewtonOptions:
     damping: float = 1e-9
     joint_limits: bool = True
 
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.tolerance) and self.tolerance > 0):
+            raise InvalidOptionError(f"Newton tolerance must be positive [m], got {self.tolerance}")
+        if self.max_iterations < 1:
+            raise InvalidOptionError(
+                f"Newton max_iterations must be at least 1, got {self.max_iterations}"
+            )
+        if self.max_step is not None and not self.max_step > 0:
+            raise InvalidOptionError(f"Newton max_step must be positive [rad], got {self.max_step}")
 
-class NewtonResult(NamedTuple):
+
+@dataclass(frozen=True, eq=False)
+class NewtonResult(ArrayValue):
     """Outcome of one Newton run: final configuration, success, iterations and error [m]."""
 
     q: np.ndarray
@@ -60,14 +74,16 @@ def pseudo_inverse(J: np.ndarray, damping: float = 0.0) -> np.ndarray:
     """J# = J^T (J J^T + damping^2 I)^-1, shape (nv, m).
 
     For m <= 3 the symmetric m x m inverse is taken in closed form (adjugate over
-    determinant), which is several times faster than a LAPACK call at this size; a
-    (near-)singular J J^T, or m > 3, goes through the SVD-based ``numpy.linalg.pinv``.
+    determinant), several times faster than a LAPACK call at this size; a (near-)singular
+    J J^T, or m > 3, goes through the SVD-based ``numpy.linalg.pinv``.
     """
     JJt = J @ J.T
     m = len(JJt)
     if damping:
         JJt = JJt + (damping * damping) * np.eye(m)
     scale = float(np.trace(JJt)) ** m
+    inverse: np.ndarray | None = None
+    determinant = 0.0
     if m == 2:
         a, b, d = JJt[0, 0], JJt[0, 1], JJt[1, 1]
         determinant = a * d - b * b
@@ -75,26 +91,60 @@ def pseudo_inverse(J: np.ndarray, damping: float = 0.0) -> np.ndarray:
     elif m == 3:
         r0, r1, r2 = JJt
         inverse = np.array([np.cross(r1, r2), np.cross(r2, r0), np.cross(r0, r1)])
-        determinant = r0 @ inverse[0]
-    else:
-        determinant, inverse = 0.0, None
+        determinant = float(r0 @ inverse[0])
     if inverse is None or not determinant > 1e-13 * scale:
         return np.linalg.pinv(J, rcond=1e-12)  # m > 3, or (near-)singular: SVD-based
     return J.T @ (inverse / determinant)
 
 
-def _anchor_gradient(arm: Arm, q: np.ndarray, anchors: Sequence[np.ndarray]) -> np.ndarray:
-    """Gradient of f(q) = sum ||q - a|| in the tangent space; terms at q = a are dropped."""
-    grad = np.zeros(arm.nv)
+def pseudo_inverse_batch(J: np.ndarray, damping: float = 0.0) -> np.ndarray:
+    """J# of stacked Jacobians (N, m, nv) -> (N, nv, m), by batched solves of J J^T."""
+    JJt = J @ np.transpose(J, (0, 2, 1)) + np.eye(J.shape[1]) * damping**2
+    return np.transpose(np.linalg.solve(JJt, J), (0, 2, 1))
+
+
+def anchor_gradient(arm: Arm, Q: np.ndarray, anchors: Sequence[np.ndarray]) -> np.ndarray:
+    """Grad f of f(q) = sum_a ||q - a|| for stacked q (N, nq) and anchors (N, nq) each: (N, nv).
+
+    The tangent difference comes from ``pin.difference``; terms with q = a are dropped.
+    """
+    grad = np.zeros((len(Q), arm.nv))
     for anchor in anchors:
-        v = q - anchor if arm.is_vector_space else arm.difference(anchor, q)
-        norm = np.sqrt(v @ v)
-        if norm > 1e-12:
-            grad += v / norm
+        if arm.is_vector_space:
+            v = Q - anchor
+        else:
+            v = np.array([arm.difference(a, q) for q, a in zip(Q, anchor, strict=True)])
+        norm = np.sqrt(np.einsum("ni,ni->n", v, v))
+        ok = norm > 1e-12
+        grad[ok] += v[ok] / norm[ok, None]
     return grad
 
 
-def _step(
+def null_space_step(
+    J: np.ndarray,
+    J_pinv: np.ndarray,
+    error: np.ndarray,
+    grad: np.ndarray | None,
+    eta: float,
+    options: NewtonOptions,
+) -> np.ndarray:
+    """Eq. (5): dq = xi J# e - eta (g - J# J g), its norm capped at ``max_step`` [rad].
+
+    Works on one run (J (m, nv), e (m,), g (nv,)) or stacked runs (leading axis N).
+    """
+    dq = options.xi * np.matmul(J_pinv, error[..., None])[..., 0]
+    if grad is not None:
+        projected = np.matmul(J_pinv, np.matmul(J, grad[..., None]))[..., 0]
+        dq = dq - eta * (grad - projected)
+    if options.max_step is not None:
+        norm = np.sqrt(np.sum(dq * dq, axis=-1, keepdims=True))
+        dq = dq * np.where(
+            norm > options.max_step, options.max_step / np.maximum(norm, 1e-300), 1.0
+        )
+    return dq
+
+
+def _limited_step(
     arm: Arm,
     q: np.ndarray,
     J: np.ndarray,
@@ -103,32 +153,21 @@ def _step(
     eta: float,
     options: NewtonOptions,
 ) -> np.ndarray:
-    """One step of eq. (5), capped; with joint limits, an active set of blocked joints.
+    """One step of eq. (5); with joint limits, an active set of blocked joints.
 
     A joint at a limit whose step would push it further out is frozen (its Jacobian column
     and gradient entry zeroed) and the step is solved again with the other joints.
     """
     frozen = np.zeros(arm.nv, dtype=bool)
-    blockable = arm.bounded_joint_rows if options.joint_limits else None
+    dq = np.zeros(arm.nv)
     for _ in range(arm.nv + 1):
-        Jf = J if not frozen.any() else np.where(frozen[None, :], 0.0, J)
-        J_pinv = pseudo_inverse(Jf, options.damping)
-        dq = options.xi * (J_pinv @ error)
-        if grad is not None:
-            g = np.where(frozen, 0.0, grad)
-            dq -= eta * (g - J_pinv @ (Jf @ g))
-        if options.max_step is not None:
-            step = float(np.sqrt(dq @ dq))
-            if step > options.max_step:
-                dq *= options.max_step / step
-        if blockable is None:
+        Jf = np.where(frozen[None, :], 0.0, J) if frozen.any() else J
+        g = None if grad is None else np.where(frozen, 0.0, grad)
+        dq = null_space_step(Jf, pseudo_inverse(Jf, options.damping), error, g, eta, options)
+        if not options.joint_limits:
             return dq
-        v_index, q_index = blockable
-        value = q[q_index]
-        pushing = ((value <= arm.lower[q_index] + 1e-12) & (dq[v_index] < 0)) | (
-            (value >= arm.upper[q_index] - 1e-12) & (dq[v_index] > 0)
-        )
-        newly = v_index[pushing & ~frozen[v_index]]
+        blocked = arm.limits.blocked(q, dq)
+        newly = blocked[~frozen[blocked]]
         if len(newly) == 0:
             return dq
         frozen[newly] = True
@@ -154,10 +193,10 @@ def newton_solve(
     Returns:
         NewtonResult; ``converged`` is False when the iteration cap was hit or the step
         became non-finite.
-
     """
     q = np.array(q_start, dtype=float)
     x_target = np.asarray(x_target, dtype=float)
+    stacked_anchors = [np.asarray(a, dtype=float)[None] for a in anchors]
     eta = options.eta
     error_norm = np.inf
     for iteration in range(options.max_iterations + 1):
@@ -167,15 +206,16 @@ def newton_solve(
             return NewtonResult(q, True, iteration, error_norm)
         if iteration == options.max_iterations:
             break
-        grad = _anchor_gradient(arm, q, anchors) if anchors and eta > 0.0 else None
-        dq = _step(arm, q, J, error, grad, eta, options)
-        if grad is not None:
+        use_anchors = bool(stacked_anchors) and eta > 0.0
+        grad = anchor_gradient(arm, q[None], stacked_anchors)[0] if use_anchors else None
+        dq = _limited_step(arm, q, J, error, grad, eta, options)
+        if use_anchors:
             eta *= options.eta_decay
         if not np.all(np.isfinite(dq)):
             break
         q = arm.integrate(q, dq)
         if options.joint_limits:
-            q = arm.clamp(q)
+            q = arm.limits.clamp(q)
     return NewtonResult(q, False, options.max_iterations, error_norm)
 
 
@@ -186,12 +226,11 @@ def newton_solve_batch(
     options: NewtonOptions = NewtonOptions(),  # noqa: B008 - frozen, immutable
     anchors: Sequence[np.ndarray] = (),
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`newton_solve` for N starts at once, with batched linear algebra.
+    """:func:`newton_solve` for N starts at once, with batched kinematics and linear algebra.
 
-    Each run follows exactly the iteration of :func:`newton_solve` (a run stops changing
-    once its error is below the tolerance), so the results agree with N single calls. The
-    batched path covers Euclidean configuration spaces, position task maps and no joint
-    limits; anything else runs :func:`newton_solve` once per start.
+    Each run follows the iteration of :func:`newton_solve` (a run stops changing once its
+    error is below the tolerance), so the results agree with N single calls up to rounding.
+    With joint limits (an active set per run) it runs :func:`newton_solve` once per start.
 
     Args:
         arm: the arm.
@@ -202,32 +241,30 @@ def newton_solve_batch(
 
     Returns:
         Final configurations (N, nq), convergence mask (N,), final errors (N,) [m].
-
     """
     Q = np.array(np.atleast_2d(q_start), dtype=float)
     n = len(Q)
     targets = np.broadcast_to(np.asarray(x_target, dtype=float), (n, arm.target_size))
-    anchors = [np.asarray(a, dtype=float) for a in anchors]
-    if not arm.is_vector_space or arm.task == "pose" or options.joint_limits:
+    anchor_rows = [np.asarray(a, dtype=float) for a in anchors]
+    if options.joint_limits:
         results = [
-            newton_solve(arm, Q[i], targets[i], options, [a[i] for a in anchors]) for i in range(n)
+            newton_solve(arm, Q[i], targets[i], options, [a[i] for a in anchor_rows])
+            for i in range(n)
         ]
         return (
-            np.array([r.q for r in results]),
-            np.array([r.converged for r in results]),
-            np.array([r.error for r in results]),
+            np.array([r.q for r in results]).reshape(n, arm.nq),
+            np.array([r.converged for r in results], dtype=bool),
+            np.array([r.error for r in results], dtype=float),
         )
     active = np.ones(n, dtype=bool)
     converged = np.zeros(n, dtype=bool)
     errors = np.full(n, np.inf)
     eta = options.eta
-    identity = np.eye(arm.m) * options.damping**2
     for iteration in range(options.max_iterations + 1):
         index = np.flatnonzero(active)
         if len(index) == 0:
             break
-        X, J = arm.fk_jacobian_batch(Q[index])
-        E = targets[index] - X
+        E, J = arm.residuals_jacobians_batch(Q[index], targets[index])
         norms = np.sqrt(np.einsum("ni,ni->n", E, E))
         errors[index] = norms
         done = norms < options.tolerance
@@ -239,26 +276,18 @@ def newton_solve_batch(
         index, J, E = index[keep], J[keep], E[keep]
         if len(index) == 0:
             break
-        JJt = J @ np.transpose(J, (0, 2, 1)) + identity
-        J_pinv = np.transpose(np.linalg.solve(JJt, J), (0, 2, 1))  # (k, nv, m)
-        dq = options.xi * np.einsum("nij,nj->ni", J_pinv, E)
-        if anchors and eta > 0.0:
-            grad = np.zeros_like(dq)
-            for anchor in anchors:
-                v = Q[index] - anchor[index]
-                length = np.sqrt(np.einsum("ni,ni->n", v, v))
-                ok = length > 1e-12
-                grad[ok] += v[ok] / length[ok, None]
-            JG = np.einsum("nij,nj->ni", J, grad)
-            dq -= eta * (grad - np.einsum("nij,nj->ni", J_pinv, JG))
+        use_anchors = bool(anchor_rows) and eta > 0.0
+        grad = (
+            anchor_gradient(arm, Q[index], [a[index] for a in anchor_rows]) if use_anchors else None
+        )
+        dq = null_space_step(J, pseudo_inverse_batch(J, options.damping), E, grad, eta, options)
+        if use_anchors:
             eta *= options.eta_decay
-        if options.max_step is not None:
-            step = np.sqrt(np.einsum("ni,ni->n", dq, dq))
-            scale = np.where(
-                step > options.max_step, options.max_step / np.maximum(step, 1e-300), 1.0
-            )
-            dq *= scale[:, None]
         finite = np.all(np.isfinite(dq), axis=1)
         active[index[~finite]] = False
-        Q[index[finite]] += dq[finite]
+        rows = index[finite]
+        if arm.is_vector_space:
+            Q[rows] += dq[finite]
+        else:
+            Q[rows] = [arm.integrate(q, v) for q, v in zip(Q[rows], dq[finite], strict=True)]
     return Q, converged, errors

@@ -11,28 +11,59 @@ With J = U [D 0] V^T (singular values d_1 >= ... >= d_m, eq. 7), the scores are
 * the predicted length L_hat(q) = integral ||J#(q) x'(s)|| ds [rad] for any loop shape:
   2R e4 for the out-and-back line, s_max times the weighted e4 for any polygon.
 
-Every batched function takes stacked Jacobians (N, m, n) and uses numpy's batched SVD.
+Every function here is pure: it takes stacked Jacobians (N, m, n) and uses numpy's batched SVD.
 A singular value of 0 gives an infinite score, never a NaN.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from enum import Enum
 from typing import NamedTuple
 
 import numpy as np
 
-from .elastic_band import BandOptions, coarse_band_steps, first_band_steps
-from .errors import InvalidBasisError, SingularJacobianError, UnknownChoiceError, UnknownScoreError
-from .loops import PolygonLoop, XLoop
-from .robot import Arm
+from .._enums import parse_choice
+from ..errors import InvalidBasisError, SingularJacobianError, UnknownScoreError
+from ..loops import XLoop
 
-#: Score names, in column order of :class:`EntryScores`.
-SCORES = ("e1", "e2", "e3", "e4", "lhat")
-#: Score variants: at q0 alone; "0m", the mean of the values at q0 and q_m (the paper's
-#: "0+m"); "band", the mean over q0, q_1, q_m, q_2, the nodes of a coarse three-step band
-#: (:func:`~rik_pin.elastic_band.coarse_band_steps`), an extension of the paper's idea.
-VARIANTS = ("q0", "0m", "band")
+
+class Score(str, Enum):
+    """The scores of an entry configuration; lower is better. Members are in column order."""
+
+    E1 = "e1"
+    E2 = "e2"
+    E3 = "e3"
+    E4 = "e4"
+    LHAT = "lhat"
+
+    @property
+    def label(self) -> str:
+        """What the score is, in a few words."""
+        return {
+            "e1": "e1 = 1/d_max",
+            "e2": "e2 = 1/d_min",
+            "e3": "e3 = 1/(d1...dm)",
+            "e4": "e4 (directional)",
+            "lhat": "L_hat (predicted length)",
+        }[self.value]
+
+    @property
+    def column(self) -> int:
+        """Column of this score in :func:`score_matrix`."""
+        return list(Score).index(self)
+
+    @classmethod
+    def parse(cls, value: Score | str) -> Score:
+        """The member named by ``value``, or :class:`UnknownScoreError` listing them."""
+        return parse_choice(cls, value, error=UnknownScoreError)
+
+
+class SvdMethod(str, Enum):
+    """How :func:`jacobian_svd` factorises J."""
+
+    GRAM = "gram"
+    SVD = "svd"
+
 
 _UNIT_TOLERANCE = 1e-9
 
@@ -50,11 +81,9 @@ class JacobianSVD(NamedTuple):
 
 #: Singular values below this fraction of d_max are rounding noise and are set to 0.
 RANK_TOLERANCE = 1e-14
-#: Methods of :func:`jacobian_svd`.
-SVD_METHODS = ("gram", "svd")
 
 
-def jacobian_svd(J: np.ndarray, method: str = "svd") -> JacobianSVD:
+def jacobian_svd(J: np.ndarray, method: SvdMethod | str = SvdMethod.SVD) -> JacobianSVD:
     """U and d of one (m, n) or stacked (N, m, n) Jacobians (always returned stacked).
 
     ``method='svd'`` runs LAPACK's SVD of J. ``method='gram'`` diagonalises the m x m Gram
@@ -67,15 +96,13 @@ def jacobian_svd(J: np.ndarray, method: str = "svd") -> JacobianSVD:
     J = np.asarray(J, dtype=float)
     if J.ndim == 2:
         J = J[None]
-    if method == "svd":
+    if parse_choice(SvdMethod, method, "SVD method") is SvdMethod.SVD:
         U, d, _ = np.linalg.svd(J, full_matrices=False)
-    elif method == "gram":
+    else:
         eigenvalues, vectors = np.linalg.eigh(J @ np.transpose(J, (0, 2, 1)))
         d = np.sqrt(np.maximum(eigenvalues[:, ::-1], 0.0))
         U = vectors[:, :, ::-1]
         d = np.where(d <= 1e-8 * d[:, :1], 0.0, d)
-    else:
-        raise UnknownChoiceError("SVD method", method, SVD_METHODS)
     d = np.where(d <= RANK_TOLERANCE * d[:, :1], 0.0, d)
     return JacobianSVD(U, d)
 
@@ -148,22 +175,9 @@ def weighted_directional_score(
     return _inverse_map_norms(svd, directions) @ weights
 
 
-def loop_quadrature(loop: XLoop, samples: int = 256) -> tuple[np.ndarray, np.ndarray]:
-    """Unit tangents t_k and arc-length weights w_k with integral g(x'(s)) ds ~ sum w_k g(t_k).
-
-    Exact for polygons (one node per edge); the midpoint rule on ``samples`` nodes otherwise.
-    """
-    if isinstance(loop, PolygonLoop):
-        edges = np.diff(np.vstack([loop.vertices, loop.vertices[:1]]), axis=0)
-        lengths = np.linalg.norm(edges, axis=1)
-        return edges / lengths[:, None], lengths
-    s = (np.arange(samples) + 0.5) * loop.s_max / samples
-    return loop.tangent(s), np.full(samples, loop.s_max / samples)
-
-
 def predicted_length(svd: JacobianSVD, loop: XLoop, samples: int = 256) -> np.ndarray:
     """L_hat = integral over the loop of ||J# x'(s)|| ds [rad], with J fixed, shape (N,)."""
-    tangents, weights = loop_quadrature(loop, samples)
+    tangents, weights = loop.quadrature(samples)
     return _inverse_map_norms(svd, tangents) @ weights
 
 
@@ -258,7 +272,7 @@ def ellipsoid_projection(J: np.ndarray, B: np.ndarray) -> SubspaceManipulability
 
 
 def score_matrix(svd: JacobianSVD, loop: XLoop) -> np.ndarray:
-    """All of :data:`SCORES` for each configuration, shape (N, 5)."""
+    """Every :class:`Score` for each configuration, shape (N, 5), columns in member order."""
     return np.column_stack(
         [
             inverse_max_singular(svd),
@@ -267,112 +281,4 @@ def score_matrix(svd: JacobianSVD, loop: XLoop) -> np.ndarray:
             loop_directional_score(svd, loop),
             predicted_length(svd, loop),
         ]
-    )
-
-
-def variant_scores(
-    at_q0: np.ndarray, at_qm: np.ndarray, at_band: np.ndarray | None, variant: str
-) -> np.ndarray:
-    """Scores of one variant from those at q0, q_m and the band's half-way nodes (2, N, 5).
-
-    ``q0``: at q0; ``0m``: (at q0 + at q_m) / 2; ``band``: the mean over q0, q_1, q_m, q_2
-    (NaN when the half-way nodes were not computed).
-    """
-    if variant not in VARIANTS:
-        raise UnknownChoiceError("score variant", variant, VARIANTS)
-    if variant == "q0":
-        return at_q0
-    if variant == "0m":
-        return 0.5 * (at_q0 + at_qm)
-    if at_band is None:
-        return np.full_like(at_q0, np.nan)
-    return 0.25 * (at_q0 + at_band[0] + at_qm + at_band[1])
-
-
-@dataclass(frozen=True)
-class EntryScores:
-    """Scores of N entry configurations for one loop.
-
-    Attributes:
-        q0: entry configurations (N, nq).
-        q_m: their first band steps (N, nq); NaN rows where that step failed.
-        at_q0: scores at q0, (N, 5), columns :data:`SCORES`.
-        at_qm: scores at q_m, (N, 5); NaN where q_m is NaN.
-        at_band: scores at the two half-way nodes of the coarse band, (2, N, 5); None when
-            they were not computed, NaN where Newton failed.
-    """
-
-    q0: np.ndarray
-    q_m: np.ndarray
-    at_q0: np.ndarray
-    at_qm: np.ndarray
-    at_band: np.ndarray | None = None
-
-    @property
-    def mean_0m(self) -> np.ndarray:
-        """The "0+m" scores: mean of the values at q0 and q_m, (N, 5)."""
-        return variant_scores(self.at_q0, self.at_qm, self.at_band, "0m")
-
-    @property
-    def mean_band(self) -> np.ndarray:
-        """The "band" scores: mean of the values at q0, q_1, q_m and q_2, (N, 5)."""
-        return variant_scores(self.at_q0, self.at_qm, self.at_band, "band")
-
-    def column(self, score: str, variant: str = "q0") -> np.ndarray:
-        """One score of every entry (``score`` in SCORES, ``variant`` in VARIANTS)."""
-        if score not in SCORES:
-            raise UnknownScoreError(score, SCORES)
-        return variant_scores(self.at_q0, self.at_qm, self.at_band, variant)[:, SCORES.index(score)]
-
-
-def scores_at(arm: Arm, loop: XLoop, configurations: np.ndarray) -> np.ndarray:
-    """All of :data:`SCORES` at stacked configurations (N, nq), shape (N, 5).
-
-    Rows of NaN configurations are NaN.
-    """
-    configurations = np.atleast_2d(np.asarray(configurations, dtype=float))
-    out = np.full((len(configurations), len(SCORES)), np.nan)
-    finite = np.all(np.isfinite(configurations), axis=1)
-    if np.any(finite):
-        svd = jacobian_svd(arm.jacobian_batch(configurations[finite]))
-        out[finite] = score_matrix(svd, loop)
-    return out
-
-
-def entry_scores(
-    arm: Arm,
-    loop: XLoop,
-    configurations: np.ndarray,
-    q_m: np.ndarray | None = None,
-    options: BandOptions | None = None,
-    band: bool = True,
-) -> EntryScores:
-    """Scores of entry configurations at q0, at q_m and at the coarse band's nodes.
-
-    Args:
-        arm: the arm.
-        loop: the X-loop (its directions and tangents enter e4 and L_hat).
-        configurations: entry configurations (N, nq).
-        q_m: first band steps (N, nq), e.g. from solved loops' ``q_m``; computed by
-            :func:`~rik_pin.elastic_band.first_band_steps` when None.
-        options: :class:`~rik_pin.elastic_band.BandOptions` for the band steps.
-        band: also score the coarse band's half-way nodes (the ``band`` variant).
-    """
-    configurations = np.atleast_2d(np.asarray(configurations, dtype=float))
-    options = options or BandOptions()
-    at_band = None
-    if band:
-        coarse = coarse_band_steps(arm, loop, configurations, options, q_m=q_m)
-        q_m = coarse.q_m
-        at_band = np.array(
-            [scores_at(arm, loop, coarse.q_first), scores_at(arm, loop, coarse.q_second)]
-        )
-    elif q_m is None:
-        q_m = first_band_steps(arm, loop, configurations, options)
-    return EntryScores(
-        q0=configurations,
-        q_m=np.asarray(q_m, dtype=float),
-        at_q0=scores_at(arm, loop, configurations),
-        at_qm=scores_at(arm, loop, q_m),
-        at_band=at_band,
     )

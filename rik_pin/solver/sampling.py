@@ -12,15 +12,14 @@ Two ways to get them, both reproducible:
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
-from typing import NamedTuple
+from dataclasses import dataclass, field
 
 import numpy as np
-import pinocchio as pin
 
-from .errors import RikError, UnreachableTargetError
+from .._values import ArrayValue
+from ..errors import InvalidOptionError, RikError, UnreachableTargetError
+from ..kinematics import Arm, TaskMapKind
 from .newton import NewtonOptions, newton_solve
-from .robot import Arm
 
 
 @dataclass(frozen=True)
@@ -38,10 +37,13 @@ class SamplingOptions:
     max_attempts_factor: int = 20
     min_distance: float = 1e-3
     within_limits: bool = True
-    newton: NewtonOptions = NewtonOptions(tolerance=1e-11, max_iterations=60, max_step=0.5)
+    newton: NewtonOptions = field(
+        default_factory=lambda: NewtonOptions(tolerance=1e-11, max_iterations=60, max_step=0.5)
+    )
 
 
-class EntrySet(NamedTuple):
+@dataclass(frozen=True, eq=False)
+class EntrySet(ArrayValue):
     """Entry configurations (N, nq) and how many starts were tried, failed and duplicated."""
 
     configurations: np.ndarray
@@ -83,6 +85,13 @@ def sample_entry_configurations(
 
     """
     x0 = np.asarray(x0, dtype=float)
+    if x0.shape != (arm.target_size,) or not np.all(np.isfinite(x0)):
+        raise UnreachableTargetError(
+            f"x(0) = {x0.tolist()} is not a finite target of the task map "
+            f"{arm.kind.value!r} (size {arm.target_size})"
+        )
+    if count < 1:
+        raise InvalidOptionError(f"the number of entry configurations must be >= 1, got {count}")
     kept: list[np.ndarray] = []
     failed = duplicates = attempts = 0
     max_attempts = max(count * options.max_attempts_factor, 50)
@@ -92,7 +101,7 @@ def sample_entry_configurations(
         q = result.q
         if result.converged:
             q = arm.wrap(q)
-        if not result.converged or (options.within_limits and not arm.within_limits(q)):
+        if not result.converged or (options.within_limits and not arm.limits.contains(q)):
             failed += 1
             continue
         if _is_duplicate(arm, q, kept, options.min_distance):
@@ -107,14 +116,14 @@ def sample_entry_configurations(
     return EntrySet(np.array(kept), attempts, failed, duplicates)
 
 
-def _planar_pendulum_lengths(arm: Arm) -> np.ndarray:
+def planar_pendulum_lengths(arm: Arm) -> np.ndarray:
     """Link lengths a_1..a_n [m] of a planar pendulum (joints about z, links along x)."""
     model = arm.model
     kinds = [j.shortname() for j in model.joints[1:]]
-    if arm.task != "xy" or any(k != "JointModelRZ" for k in kinds):
+    if arm.kind is not TaskMapKind.XY or any(k != "JointModelRZ" for k in kinds):
         raise RikError(
             "pendulum_grid needs a planar pendulum (every joint revolute about z, task map "
-            f"'xy'); this arm has joints {kinds} and task map {arm.task!r}"
+            f"'xy'); this arm has joints {kinds} and task map {arm.kind.value!r}"
         )
     offsets = [model.jointPlacements[j] for j in range(2, model.njoints)]
     offsets.append(model.frames[arm.frame_id].placement)
@@ -133,7 +142,7 @@ def pendulum_grid(
     arm: Arm,
     x0: np.ndarray,
     step_deg: float = 22.5,
-    newton: NewtonOptions = NewtonOptions(tolerance=1e-11),  # noqa: B008
+    newton: NewtonOptions = NewtonOptions(tolerance=1e-11),  # noqa: B008 - frozen
 ) -> np.ndarray:
     """Entry configurations of a planar pendulum on a grid.
 
@@ -148,20 +157,20 @@ def pendulum_grid(
         Configurations (N, n), wrapped into [-pi, pi), near-duplicates dropped.
 
     """
-    lengths = _planar_pendulum_lengths(arm)
+    lengths = planar_pendulum_lengths(arm)
     n = len(lengths)
     if n < 3:
         raise RikError(f"pendulum_grid needs at least 3 joints, this pendulum has {n}")
     a, b = lengths[-2], lengths[-1]
     x0 = np.asarray(x0, dtype=float)
     grid = np.radians(np.arange(-180.0, 180.0, step_deg))
-    model, data = arm.model, arm.data
-    elbow_joint = model.njoints - 2  # Pinocchio index of joint n-1
+    if not (np.isfinite(step_deg) and 0 < step_deg <= 360):
+        raise InvalidOptionError(f"grid step must be in (0, 360] degrees, got {step_deg}")
+    elbow_joint = arm.model.njoints - 2  # Pinocchio index of joint n-1
     out: list[np.ndarray] = []
     for head in itertools.product(grid, repeat=n - 2):
         q = np.concatenate([head, [0.0, 0.0]])
-        pin.forwardKinematics(model, data, q)
-        placement = data.oMi[elbow_joint]
+        placement = arm.joint_placements(q)[elbow_joint]
         p = placement.translation[:2]
         phi = np.arctan2(placement.rotation[1, 0], placement.rotation[0, 0])
         d = x0 - p

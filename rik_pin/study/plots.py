@@ -11,30 +11,19 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .metrics import SCORES  # noqa: E402
-from .robot import Arm  # noqa: E402
-from .study import Correlation, UnitResult  # noqa: E402
+from ..kinematics import Arm  # noqa: E402
+from ..scores import Score, Variant  # noqa: E402
+from .runner import UnitResult  # noqa: E402
+from .statistics import Correlation  # noqa: E402
 
-SCORE_LABELS = {
-    "e1": "e1 = 1/d_max",
-    "e2": "e2 = 1/d_min",
-    "e3": "e3 = 1/(d1...dm)",
-    "e4": "e4 (directional)",
-    "lhat": "L_hat (predicted length)",
-}
+SCORES = tuple(score.value for score in Score)
+
 SCORE_STYLES = {
     "e1": ("tab:blue", "-"),
     "e2": ("tab:orange", "-"),
     "e3": ("tab:green", "-"),
     "e4": ("tab:red", "-"),
     "lhat": ("k", ":"),
-}
-
-
-VARIANT_LABELS = {
-    "q0": "at q0",
-    "0m": "weighted at q0 and q_m (0+m)",
-    "band": "over the coarse band q0, q1, q_m, q2",
 }
 
 
@@ -57,7 +46,7 @@ def plot_coefficients(
 ) -> Path:
     """Pearson and Spearman coefficients against R for each score and variant (3 x 2)."""
     fig, axes = plt.subplots(3, 2, figsize=(10, 10), sharex=True, sharey=True)
-    for row_index, variant in enumerate(("q0", "0m", "band")):
+    for row_index, variant in enumerate(v.value for v in Variant):
         for col_index, kind in enumerate(("pearson", "spearman")):
             ax = axes[row_index, col_index]
             for score in scores:
@@ -70,10 +59,10 @@ def plot_coefficients(
                     continue
                 R, value = np.array(points).T
                 color, style = SCORE_STYLES[score]
-                ax.plot(R, value, style, marker="o", ms=3, color=color, label=SCORE_LABELS[score])
+                ax.plot(R, value, style, marker="o", ms=3, color=color, label=Score(score).label)
             ax.axhline(0, color="0.7", lw=0.8)
             ax.set_ylim(-1.05, 1.05)
-            ax.set_title(f"{'PCC' if kind == 'pearson' else 'SRCC'} {VARIANT_LABELS[variant]}")
+            ax.set_title(f"{'PCC' if kind == 'pearson' else 'SRCC'} {Variant(variant).description}")
             ax.grid(alpha=0.3)
             if row_index == 2:
                 ax.set_xlabel("R [m]")
@@ -87,11 +76,11 @@ def plot_scatter(unit: UnitResult, path: Path) -> Path:
     fig, axes = plt.subplots(1, len(SCORES), figsize=(3.2 * len(SCORES), 3.2), sharey=True)
     L = unit.length_deg
     for k, (ax, score) in enumerate(zip(axes, SCORES, strict=True)):
-        for variant, marker in (("q0", "o"), ("0m", "x"), ("band", "+")):
+        for variant, marker in zip(Variant, ("o", "x", "+"), strict=True):
             values = unit.scores(variant)[:, k]
             mask = unit.converged & np.isfinite(values)
             ax.scatter(values[mask], L[mask], s=8, marker=marker, alpha=0.6, label=variant)
-        ax.set_xlabel(SCORE_LABELS[score])
+        ax.set_xlabel(Score(score).label)
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("L [deg]")
     axes[0].legend(fontsize=8)

@@ -1,0 +1,117 @@
+"""Command-line arguments shared by the ``rik-pin`` commands: the arm, and error handling."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Sequence
+
+from ..errors import InvalidOptionError, RikError
+from ..kinematics import ORIENTATION_WEIGHT, ArmSpec, TaskMapKind
+
+#: Exit code of a run stopped by bad input.
+BAD_INPUT = 2
+
+
+def add_arm_arguments(parser: argparse.ArgumentParser, lock_values: bool = True) -> None:
+    """--urdf / --robot, --package-dir, --lock, --frame, --task-space, --orientation-weight."""
+    arm = parser.add_argument_group("arm")
+    source = arm.add_mutually_exclusive_group()
+    source.add_argument("--urdf", default=None, help="URDF file of the arm")
+    source.add_argument(
+        "--robot",
+        default=None,
+        metavar="NAME",
+        help="a bundled arm (pend3, pend5, arm22) or an example-robot-data robot by name "
+        "(ur5, panda, kinova, z1, ...) (default: pend5)",
+    )
+    arm.add_argument(
+        "--package-dir",
+        action="append",
+        default=[],
+        metavar="DIR",
+        help="folder that package:// mesh paths of --urdf are relative to (repeatable)",
+    )
+    arm.add_argument(
+        "--lock",
+        nargs="+",
+        default=None,
+        metavar="JOINT[=VALUE]" if lock_values else "JOINT",
+        help="joints to lock out of the arm"
+        + (", at VALUE [rad or m] or neutral" if lock_values else ", at neutral")
+        + " (default: the robot's, e.g. panda's fingers, z1's gripper)",
+    )
+    arm.add_argument(
+        "--frame",
+        default=None,
+        help="tip frame name (default: the robot's tool frame, else the last frame)",
+    )
+    arm.add_argument(
+        "--task-space",
+        default=None,
+        choices=[k.value for k in TaskMapKind],
+        help="task map: xy = planar position [m], xyz = 3-D position [m], pose = position and "
+        "orientation (default: the bundled arm's, else xyz)",
+    )
+    arm.add_argument(
+        "--orientation-weight",
+        type=float,
+        default=ORIENTATION_WEIGHT,
+        help="pose task map: metres one radian of orientation error counts for "
+        "(default: %(default)s m/rad)",
+    )
+
+
+def parse_lock(items: Sequence[str] | None) -> tuple[tuple[str, float | None], ...] | None:
+    """``JOINT`` and ``JOINT=VALUE`` items as (name, value or None) pairs.
+
+    Raises:
+        InvalidOptionError: a value is not a finite number.
+    """
+    if items is None:
+        return None
+    pairs: list[tuple[str, float | None]] = []
+    for item in items:
+        name, _, text = item.partition("=")
+        if not text:
+            pairs.append((name, None))
+            continue
+        try:
+            value = float(text)
+        except ValueError:
+            raise InvalidOptionError(f"--lock {item}: {text!r} is not a number") from None
+        if value != value or value in (float("inf"), float("-inf")):
+            raise InvalidOptionError(f"--lock {item}: the value must be finite")
+        pairs.append((name, value))
+    return tuple(pairs)
+
+
+def arm_spec(args: argparse.Namespace) -> ArmSpec:
+    """The arm the arguments name (default: the bundled pend5)."""
+    lock = parse_lock(args.lock)
+    task_map = TaskMapKind(args.task_space) if args.task_space else None
+    if args.urdf is not None:
+        return ArmSpec(
+            urdf=args.urdf,
+            frame=args.frame,
+            task_map=task_map,
+            package_dirs=tuple(args.package_dir),
+            lock=lock or (),
+            orientation_weight=args.orientation_weight,
+        )
+    return ArmSpec(
+        robot=args.robot or "pend5",
+        frame=args.frame,
+        task_map=task_map,
+        lock=lock,
+        orientation_weight=args.orientation_weight,
+    )
+
+
+def run_guarded(job: Callable[[], int]) -> int:
+    """Run ``job``; a :class:`RikError` prints ``error: ...`` and exits with code 2."""
+    try:
+        return job()
+    except RikError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return BAD_INPUT

@@ -1,0 +1,73 @@
+"""Replay a saved results file in meshcat: live on 127.0.0.1, or as an offline HTML page.
+
+By default the shortest and longest converged loops play side by side; --candidates picks
+others by index.
+
+Examples:
+    rik-pin solve --robot pend5 --out results.json
+    rik-pin view results.json
+    rik-pin view results.json --candidates 0 3 7 --html loops.html
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..kinematics import ArmSpec
+from ..loops import loop_from_record
+from ..solver import SolveRun
+from ..viz import PlaybackOptions, play_live, playback_entries, write_html
+from .arguments import run_guarded
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Command-line options."""
+    parser = argparse.ArgumentParser(
+        prog="rik-pin view",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("results", type=Path, help="results file written by solve --out")
+    parser.add_argument(
+        "--candidates",
+        type=int,
+        nargs="+",
+        default=None,
+        metavar="I",
+        help="candidate indices to play (default: shortest and longest)",
+    )
+    parser.add_argument(
+        "--html",
+        type=Path,
+        default=None,
+        help="write a self-contained HTML file instead of serving live",
+    )
+    parser.add_argument(
+        "--frames-per-meter",
+        type=float,
+        default=PlaybackOptions().frames_per_meter,
+        help="animation frames per metre of X-loop arc length (default: %(default)s)",
+    )
+    return parser
+
+
+def run(args: argparse.Namespace) -> int:
+    """The view job."""
+    results = SolveRun.read(args.results)
+    arm = ArmSpec.from_record(results.robot).build()
+    loop = loop_from_record(results.loop)
+    entries = playback_entries(results.candidates, args.candidates)
+    options = PlaybackOptions(frames_per_meter=args.frames_per_meter)
+    if args.html is not None:
+        write_html(args.html, arm, loop, entries, options)
+        print(f"wrote {args.html}")
+    else:
+        play_live(arm, loop, entries, options)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Replay the file; returns the exit code."""
+    args = build_parser().parse_args(argv)
+    return run_guarded(lambda: run(args))

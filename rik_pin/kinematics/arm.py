@@ -1,0 +1,359 @@
+"""The arm: a Pinocchio model, its tip frame and a task map k(q).
+
+Every solver and score of rik_pin takes one :class:`Arm`. It holds the Pinocchio ``model``
+(and the visual geometry, for playback), the tip frame, the :class:`~.task_maps.TaskMap`
+and the :class:`~.limits.JointLimits`, and it owns one ``pin.Data`` that nothing outside it
+writes into (use :meth:`Arm.copy` for another thread). It is the only place where
+configurations are subtracted, interpolated or stepped, always through Pinocchio's
+configuration-space operations (``pin.difference``, ``pin.interpolate``, ``pin.integrate``)
+so that joints whose nq differs from nv (continuous joints) stay right.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import DimensionError, RedundancyError, UnknownFrameError
+from .limits import JointLimits
+from .task_maps import ORIENTATION_WEIGHT, TaskMap, TaskMapKind, task_map
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+class Arm:
+    """A redundant arm with a tip frame and a task map.
+
+    Args:
+        model: Pinocchio model of the arm.
+        frame: name of the tip frame; ``None`` takes the last frame of the model.
+        task_map: a :class:`TaskMap`, or its kind (``xy``, ``xyz``, ``pose``).
+        orientation_weight: w of the ``pose`` task map [m/rad] when ``task_map`` is a kind.
+        source: where the model came from (a URDF path or ``robot:NAME``), for results files.
+        visual_model: Pinocchio visual geometry, used by the playback (optional).
+        check_redundancy: raise :class:`RedundancyError` unless ``nv > m``.
+        locked: joints locked out of the model, name -> value [rad or m], for the record.
+        package_dirs: folders of ``package://`` paths, for the record.
+
+    Raises:
+        UnknownFrameError: the frame name is not in the model (the message lists the frames).
+        UnknownTaskMapError: the task map is not one of :class:`TaskMapKind`.
+        RedundancyError: the arm has no redundancy for this task map (n <= m).
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        frame: str | None = None,
+        task_map: TaskMap | TaskMapKind | str = TaskMapKind.XY,
+        orientation_weight: float = ORIENTATION_WEIGHT,
+        source: str | None = None,
+        visual_model: pin.GeometryModel | None = None,
+        check_redundancy: bool = True,
+        locked: Mapping[str, float] | None = None,
+        package_dirs: Sequence[str] = (),
+    ):
+        self.task_map: TaskMap = _task_map(task_map, orientation_weight)
+        frame_names = [f.name for f in model.frames]
+        if frame is None:
+            frame = frame_names[-1]
+        elif frame not in frame_names:
+            raise UnknownFrameError(frame, frame_names)
+        self.model = model
+        self._data = model.createData()
+        self.visual_model = visual_model
+        self.frame_name = frame
+        self.frame_id = model.getFrameId(frame)
+        self.source = source
+        self.locked = dict(locked or {})
+        self.package_dirs = [str(d) for d in package_dirs]
+        self.limits = JointLimits.from_model(model)
+        self.is_vector_space = all(j.nq == j.nv for j in model.joints)
+        if check_redundancy and self.redundancy <= 0:
+            raise RedundancyError(
+                f"the arm has n = {self.nv} joints and the task map "
+                f"{self.task_map.kind.value!r} has m = {self.m} coordinates; repeatable IK "
+                "needs redundancy n - m > 0 (choose a smaller task map among "
+                f"{', '.join(k.value for k in TaskMapKind)}, or unlock joints)"
+            )
+
+    def copy(self) -> Arm:
+        """The same arm with its own ``pin.Data`` (for use in another thread)."""
+        other = object.__new__(Arm)
+        other.__dict__.update(self.__dict__)
+        other._data = self.model.createData()
+        return other
+
+    # --- sizes -----------------------------------------------------------------------------
+    @property
+    def nq(self) -> int:
+        """Size of a configuration vector."""
+        return int(self.model.nq)
+
+    @property
+    def nv(self) -> int:
+        """Size of a tangent (velocity) vector, the n of the paper."""
+        return int(self.model.nv)
+
+    @property
+    def m(self) -> int:
+        """Dimension of the task space (rows of the task Jacobian)."""
+        return self.task_map.m
+
+    @property
+    def target_size(self) -> int:
+        """Size of a target vector: m, except 12 for ``pose``."""
+        return self.task_map.target_size
+
+    @property
+    def redundancy(self) -> int:
+        """Degree of redundancy r = n - m."""
+        return self.nv - self.m
+
+    @property
+    def kind(self) -> TaskMapKind:
+        """The task map's kind."""
+        return self.task_map.kind
+
+    @property
+    def orientation_weight(self) -> float:
+        """W of the pose task map [m/rad]."""
+        return self.task_map.orientation_weight
+
+    @property
+    def frame_names(self) -> list[str]:
+        """Names of every frame of the model."""
+        return [f.name for f in self.model.frames]
+
+    @property
+    def joint_names(self) -> list[str]:
+        """Names of the model's joints (without the universe)."""
+        return list(self.model.names)[1:]
+
+    def describe(self) -> dict[str, Any]:
+        """JSON-ready description: source, tip frame, task map and sizes."""
+        return {
+            "urdf": self.source,
+            "tip_frame": self.frame_name,
+            "task_map": self.kind.value,
+            "orientation_weight": self.orientation_weight,
+            "locked": self.locked,
+            "package_dirs": self.package_dirs,
+            "joints": self.joint_names,
+            "nq": self.nq,
+            "nv": self.nv,
+            "m": self.m,
+        }
+
+    # --- kinematics --------------------------------------------------------------------------
+    def check_configuration(self, q: np.ndarray) -> np.ndarray:
+        """Return ``q`` as a float array of size ``nq`` or raise :class:`DimensionError`."""
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.nq,):
+            raise DimensionError(f"configuration has shape {q.shape}; this arm needs ({self.nq},)")
+        return q
+
+    def placement(self, q: np.ndarray) -> pin.SE3:
+        """World placement of the tip frame."""
+        pin.forwardKinematics(self.model, self._data, q)
+        return pin.updateFramePlacement(self.model, self._data, self.frame_id).copy()
+
+    def fk(self, q: np.ndarray) -> np.ndarray:
+        """Task map k(q) as a target vector: (x, y), (x, y, z) [m] or the pose 12-vector."""
+        return self.task_map.target(self.placement(q))
+
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        """Task Jacobian, shape (m, nv) [m/rad] (pose: angular rows times w)."""
+        J6 = pin.computeFrameJacobian(self.model, self._data, q, self.frame_id, _LWA)
+        return self.task_map.jacobian(J6)
+
+    def residual(self, q: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """Task residual e(q) = target - k(q) of size m [m] (pose: (p* - p, w log3(R* R^T)))."""
+        return self.task_map.residual(self.placement(q), np.asarray(target, dtype=float))
+
+    def residual_jacobian(self, q: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Residual (m,) [m] and task Jacobian (m, nv) from one kinematics pass."""
+        J6 = pin.computeFrameJacobian(self.model, self._data, q, self.frame_id, _LWA)
+        placement = self._data.oMf[self.frame_id]
+        return self.task_map.residual(placement, target), self.task_map.jacobian(J6)
+
+    def placements_batch(
+        self, configurations: np.ndarray, jacobians: bool = False
+    ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+        """Tip translations (N, 3), rotations (N, 3, 3) or None, frame Jacobians (N, 6, nv) or None.
+
+        Rotations are kept only when the task map needs them; Jacobians when asked for.
+        This is the one loop over configurations that every batched kinematics call uses.
+        """
+        configurations = np.atleast_2d(np.asarray(configurations, dtype=float))
+        n = len(configurations)
+        model, data, fid = self.model, self._data, self.frame_id
+        translations = np.empty((n, 3))
+        rotations = np.empty((n, 3, 3)) if self.task_map.needs_rotation else None
+        J6 = np.empty((n, 6, self.nv)) if jacobians else None
+        for i, q in enumerate(configurations):
+            if J6 is not None:
+                J6[i] = pin.computeFrameJacobian(model, data, q, fid, _LWA)
+                placement = data.oMf[fid]
+            else:
+                pin.forwardKinematics(model, data, q)
+                placement = pin.updateFramePlacement(model, data, fid)
+            translations[i] = placement.translation
+            if rotations is not None:
+                rotations[i] = placement.rotation
+        return translations, rotations, J6
+
+    def fk_batch(self, configurations: np.ndarray) -> np.ndarray:
+        """k(q) for stacked configurations (N, nq), shape (N, target_size)."""
+        translations, rotations, _ = self.placements_batch(configurations)
+        return self.task_map.targets(translations, rotations)
+
+    def jacobian_batch(self, configurations: np.ndarray) -> np.ndarray:
+        """Task Jacobians for stacked configurations (N, nq), shape (N, m, nv)."""
+        _, _, J6 = self.placements_batch(configurations, jacobians=True)
+        assert J6 is not None
+        return self.task_map.jacobian(J6)
+
+    def residuals_jacobians_batch(
+        self, configurations: np.ndarray, targets: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Residuals (N, m) [m] and task Jacobians (N, m, nv) in one pass."""
+        translations, rotations, J6 = self.placements_batch(configurations, jacobians=True)
+        assert J6 is not None
+        residuals = self.task_map.residuals(translations, rotations, targets)
+        return residuals, self.task_map.jacobian(J6)
+
+    def tracking_errors(self, configurations: np.ndarray, targets: np.ndarray) -> np.ndarray:
+        """||residual|| [m] of each configuration (N, nq) against its target (N, target_size)."""
+        translations, rotations, _ = self.placements_batch(configurations)
+        residuals = self.task_map.residuals(translations, rotations, np.asarray(targets))
+        return np.sqrt(np.einsum("ni,ni->n", residuals, residuals))
+
+    def joint_placements(self, q: np.ndarray) -> list[pin.SE3]:
+        """World placements of every joint (index 0 is the universe), copies."""
+        pin.forwardKinematics(self.model, self._data, q)
+        return [placement.copy() for placement in self._data.oMi]
+
+    def joint_positions(self, q: np.ndarray) -> np.ndarray:
+        """World positions [m] of every joint origin and then of the tip frame, (njoints, 3)."""
+        pin.forwardKinematics(self.model, self._data, q)
+        tip = pin.updateFramePlacement(self.model, self._data, self.frame_id).translation
+        joints = [self._data.oMi[j].translation for j in range(1, self.model.njoints)]
+        return np.array([*joints, tip])
+
+    @property
+    def reach(self) -> float:
+        """Upper bound [m] on the tip's distance from the first joint: the sum of link offsets.
+
+        Prismatic joints count with their largest travel.
+        """
+        model = self.model
+        total = sum(
+            float(np.linalg.norm(model.jointPlacements[j].translation))
+            for j in range(2, model.njoints)
+        )
+        for joint in model.joints[1:]:
+            if joint.shortname().startswith("JointModelP") and joint.nq == 1:
+                i = joint.idx_q
+                total += float(max(abs(self.limits.lower[i]), abs(self.limits.upper[i])))
+        return total + float(np.linalg.norm(model.frames[self.frame_id].placement.translation))
+
+    @property
+    def base_position(self) -> np.ndarray:
+        """World position [m] of the first joint's origin (fixed)."""
+        return np.array(self.model.jointPlacements[1].translation)
+
+    # --- configuration space -----------------------------------------------------------------
+    def neutral(self) -> np.ndarray:
+        """Pinocchio's neutral configuration."""
+        return np.asarray(pin.neutral(self.model))
+
+    def configuration_from_angles(self, angles: np.ndarray | Sequence[float]) -> np.ndarray:
+        """Configuration from one value per joint (nv): angles [rad] or positions [m].
+
+        A continuous joint (nq = 2) gets (cos, sin) of its angle.
+        """
+        values = np.asarray(angles, dtype=float)
+        if values.shape != (self.nv,):
+            raise DimensionError(f"got {values.shape} joint values; this arm has nv = {self.nv}")
+        return values.copy() if self.is_vector_space else self.integrate(self.neutral(), values)
+
+    def difference(self, q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
+        """Tangent vector v with q2 = integrate(q1, v), shape (nv,) [rad]."""
+        return np.asarray(pin.difference(self.model, q1, q2))
+
+    def distance(self, q1: np.ndarray, q2: np.ndarray) -> float:
+        """Configuration distance ||difference(q1, q2)|| [rad]."""
+        return float(np.linalg.norm(pin.difference(self.model, q1, q2)))
+
+    def integrate(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Configuration reached from q by the tangent step v [rad]."""
+        return np.asarray(pin.integrate(self.model, q, v))
+
+    def interpolate(self, q1: np.ndarray, q2: np.ndarray, t: float) -> np.ndarray:
+        """Configuration at fraction t in [0, 1] of the way from q1 to q2."""
+        return np.asarray(pin.interpolate(self.model, q1, q2, float(t)))
+
+    def interpolate_batch(self, q1: np.ndarray, q2: np.ndarray, ts: np.ndarray) -> np.ndarray:
+        """Configurations at fractions ``ts`` from q1 to q2, shape (len(ts), nq).
+
+        On a Euclidean configuration space this is the closed form q1 + t (q2 - q1), which
+        equals ``pin.interpolate`` there; otherwise ``pin.interpolate`` for each t.
+        """
+        ts = np.asarray(ts, dtype=float)
+        if self.is_vector_space:
+            return q1[None, :] + ts[:, None] * (q2 - q1)[None, :]
+        return np.array([pin.interpolate(self.model, q1, q2, float(t)) for t in ts])
+
+    def path_length(self, configurations: np.ndarray) -> float:
+        """Sum of ||difference(q_k, q_k+1)|| over consecutive configurations [rad]."""
+        return float(
+            sum(
+                self.distance(configurations[k], configurations[k + 1])
+                for k in range(len(configurations) - 1)
+            )
+        )
+
+    def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
+        """A configuration drawn uniformly inside the joint limits.
+
+        Joints with infinite limits take [-pi, pi]; continuous joints (nq = 2) a uniform angle.
+        """
+        q = np.empty(self.nq)
+        low, high = self.limits.sampling_box()
+        q[self.limits.q_index] = rng.uniform(low, high)
+        for joint in self.model.joints[1:]:
+            i = joint.idx_q
+            if joint.nq == 1 and joint.nv == 1:
+                continue
+            if joint.nq == 2 and joint.nv == 1:
+                angle = rng.uniform(-np.pi, np.pi)
+                q[i : i + 2] = np.cos(angle), np.sin(angle)
+            else:  # other joint types: Pinocchio's own sampler within the limits
+                q[i : i + joint.nq] = pin.randomConfiguration(self.model)[i : i + joint.nq]
+        return q
+
+    def wrap(self, q: np.ndarray) -> np.ndarray:
+        """Revolute angles shifted by multiples of 2 pi into [-pi, pi) where the limits allow."""
+        out = np.array(q, dtype=float)
+        for joint in self.model.joints[1:]:
+            if joint.nq != 1 or not joint.shortname().startswith("JointModelR"):
+                continue
+            i = joint.idx_q
+            wrapped = (out[i] + np.pi) % (2 * np.pi) - np.pi
+            if self.limits.lower[i] <= wrapped <= self.limits.upper[i]:
+                out[i] = wrapped
+        return out
+
+    def __repr__(self) -> str:
+        return (
+            f"Arm(source={self.source!r}, frame={self.frame_name!r}, "
+            f"task_map={self.kind.value!r}, nq={self.nq}, nv={self.nv}, m={self.m})"
+        )
+
+
+def _task_map(kind: TaskMap | TaskMapKind | str, orientation_weight: float) -> TaskMap:
+    return task_map(kind, orientation_weight)

@@ -1,0 +1,265 @@
+"""Choosing the entry configuration by score: rank candidates, or optimise over the manifold.
+
+* :func:`rank_candidates` orders candidates by a score (lower is better: a smaller score is
+  fewer radians of joint motion per metre of task motion); :func:`select_and_solve` solves
+  only the best ``top_k`` and keeps the shortest loop.
+* :func:`optimize_entry` minimises a score over the self-motion manifold
+  {q : k(q) = x(0)} with SLSQP (equality constraint k(q) = x(0) with its Jacobian, joint
+  limits as bounds) from several starts, then polishes the optimum onto the manifold.
+* :func:`choose_entries` is both, as ``solve --select`` / ``--optimize`` run them.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize
+
+from .._values import ArrayValue
+from ..errors import InvalidOptionError, RikError
+from ..kinematics import Arm
+from ..loops import XLoop
+from ..solver import BandOptions, NewtonOptions, QLoop, newton_solve, solve
+from .jacobian import Score
+from .variants import EntryScores, Variant, entry_scores
+
+
+@dataclass(frozen=True, eq=False)
+class Ranking(ArrayValue):
+    """Candidates ordered by one score.
+
+    ``order`` is best first (NaN scores last), ``values`` the score of every candidate and
+    ``scores`` all the scores that were computed.
+    """
+
+    order: np.ndarray
+    values: np.ndarray
+    scores: EntryScores
+    score: Score
+    variant: Variant
+
+
+def rank_candidates(
+    arm: Arm,
+    loop: XLoop,
+    configurations: np.ndarray,
+    score: Score | str = Score.LHAT,
+    variant: Variant | str = Variant.Q0,
+    options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
+) -> Ranking:
+    """Candidates ordered by ``score`` of ``variant`` (best first).
+
+    ``0m`` runs the first band step of every candidate to get q_m, ``band`` the three steps
+    of a coarse band. Candidates with a NaN score (a band step failed) go last.
+    """
+    score, variant = Score.parse(score), Variant.parse(variant)
+    scores = entry_scores(arm, loop, configurations, variant, options)
+    values = scores.column(score, variant)
+    order = np.argsort(np.where(np.isnan(values), np.inf, values), kind="stable")
+    return Ranking(order, values, scores, score, variant)
+
+
+@dataclass(frozen=True, eq=False)
+class Selection(ArrayValue):
+    """Outcome of choosing by score and solving the best ``top_k`` candidates.
+
+    Attributes:
+        ranking: the ranking of every candidate.
+        solved: indices of the candidates that were solved (the first ``top_k`` of the order).
+        loops: their loops, in the order of ``solved``.
+        chosen: index (into the candidates) of the shortest converged loop among ``solved``,
+            or -1 if none converged.
+        seconds: wall time of scoring and solving [s].
+    """
+
+    ranking: Ranking
+    solved: np.ndarray
+    loops: tuple[QLoop, ...]
+    chosen: int
+    seconds: float
+
+    @property
+    def best_loop(self) -> QLoop:
+        """The chosen loop.
+
+        Raises:
+            RikError: no selected candidate converged.
+        """
+        if self.chosen < 0:
+            raise RikError("no selected candidate converged")
+        return self.loops[list(self.solved).index(self.chosen)]
+
+
+def select_and_solve(
+    arm: Arm,
+    loop: XLoop,
+    configurations: np.ndarray,
+    score: Score | str = Score.LHAT,
+    variant: Variant | str = Variant.Q0,
+    top_k: int = 1,
+    options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
+) -> Selection:
+    """Rank candidates by ``score`` and solve only the best ``top_k``."""
+    start = time.perf_counter()
+    ranking = rank_candidates(arm, loop, configurations, score, variant, options)
+    solved = ranking.order[: max(1, top_k)]
+    loops = tuple(solve(arm, loop, configurations[i], options) for i in solved)
+    converged = [(r.length_rad, int(i)) for i, r in zip(solved, loops, strict=True) if r.converged]
+    chosen = min(converged)[1] if converged else -1
+    return Selection(ranking, solved, loops, chosen, time.perf_counter() - start)
+
+
+@dataclass(frozen=True, eq=False)
+class OptimizedEntry(ArrayValue):
+    """An entry configuration found by minimising a score over the self-motion manifold.
+
+    Attributes:
+        q0: the optimum, on the manifold (||k(q0) - x(0)|| below the Newton tolerance).
+        score: its score value.
+        start_scores: score of each start configuration.
+        starts: the start configurations (S, nq).
+        success: whether any start ended on the manifold.
+        message: a sentence on the run.
+        seconds: wall time [s].
+    """
+
+    q0: np.ndarray
+    score: float
+    start_scores: np.ndarray
+    starts: np.ndarray
+    success: bool
+    message: str
+    seconds: float
+
+
+def _objective(
+    arm: Arm, loop: XLoop, score: Score, variant: Variant, options: BandOptions
+) -> Callable[[np.ndarray], float]:
+    def value(q: np.ndarray) -> float:
+        result = float(entry_scores(arm, loop, q[None], variant, options).column(score, variant)[0])
+        return result if np.isfinite(result) else float("inf")
+
+    return value
+
+
+def optimize_entry(
+    arm: Arm,
+    loop: XLoop,
+    starts: np.ndarray,
+    score: Score | str = Score.LHAT,
+    variant: Variant | str = Variant.Q0,
+    options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
+    max_iterations: int = 100,
+) -> OptimizedEntry:
+    """Minimise ``score`` over {q : k(q) = x(0)} from each start; keep the best.
+
+    SLSQP with the equality constraint e(q) = x(0) - k(q) = 0 (its Jacobian -J from
+    Pinocchio), the joint limits as bounds and finite-difference gradients of the score;
+    each result is polished onto the manifold by Newton (tolerance of ``options.newton``).
+    """
+    score, variant = Score.parse(score), Variant.parse(variant)
+    begin = time.perf_counter()
+    starts = np.atleast_2d(np.asarray(starts, dtype=float))
+    if len(starts) == 0:
+        raise InvalidOptionError("optimize_entry needs at least one start configuration")
+    x0 = loop.start
+    objective = _objective(arm, loop, score, variant, options)
+    bounds = arm.limits.bounds() if arm.is_vector_space else None
+    constraint = {
+        "type": "eq",
+        "fun": lambda q: -arm.residual(q, x0),
+        "jac": lambda q: arm.jacobian(q),
+    }
+    polish = NewtonOptions(tolerance=options.newton.tolerance, max_step=0.05)
+    best_q, best_value = starts[0], float("inf")
+    start_scores = np.array([objective(q) for q in starts])
+    for q_start in starts:
+        result = minimize(
+            objective,
+            q_start,
+            method="SLSQP",
+            bounds=bounds,
+            constraints=[constraint],
+            options={"maxiter": max_iterations, "ftol": 1e-10, "eps": 1e-6},
+        )
+        projected = newton_solve(arm, result.x, x0, polish)
+        if not projected.converged or (bounds and not arm.limits.contains(projected.q)):
+            continue
+        value = objective(projected.q)
+        if value < best_value:
+            best_q, best_value = projected.q, value
+    success = bool(np.isfinite(best_value))
+    if not success:
+        best_q, best_value = starts[int(np.argmin(start_scores))], float(np.min(start_scores))
+        message = "no start converged onto the manifold; returning the best start"
+    else:
+        message = (
+            f"{score.value} ({variant.value}) lowered from {np.min(start_scores):.6g} "
+            f"to {best_value:.6g}"
+        )
+    return OptimizedEntry(
+        best_q, float(best_value), start_scores, starts, success, message,
+        time.perf_counter() - begin,
+    )  # fmt: skip
+
+
+@dataclass(frozen=True, eq=False)
+class EntryChoice(ArrayValue):
+    """The entries kept by :func:`choose_entries` and how they were chosen.
+
+    Attributes:
+        entries: the configurations to solve (N, nq); the optimum first when optimised.
+        ranking: the ranking of every input entry (None when neither selecting nor optimising).
+        kept: indices (into the input) of the selected entries, best first.
+        optimum: the optimised entry, if asked for.
+        seconds: wall time of the scoring (ranking) [s].
+    """
+
+    entries: np.ndarray
+    ranking: Ranking | None = None
+    kept: np.ndarray | None = None
+    optimum: OptimizedEntry | None = None
+    seconds: float = 0.0
+
+
+def choose_entries(
+    arm: Arm,
+    loop: XLoop,
+    entries: np.ndarray,
+    select: Score | str | None = None,
+    top: int = 5,
+    optimize: Score | str | None = None,
+    variant: Variant | str = Variant.BAND,
+    options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
+    optimize_starts: int = 3,
+) -> EntryChoice:
+    """Keep the ``top`` best entries by ``select``, and/or put the optimum of ``optimize`` first.
+
+    The optimiser starts from the ``optimize_starts`` best-ranked entries.
+
+    Raises:
+        InvalidOptionError: ``top`` or ``optimize_starts`` is below 1.
+    """
+    entries = np.atleast_2d(np.asarray(entries, dtype=float))
+    if select is None and optimize is None:
+        return EntryChoice(entries)
+    if top < 1 or optimize_starts < 1:
+        raise InvalidOptionError(
+            f"top and optimize_starts must be at least 1, got {top} and {optimize_starts}"
+        )
+    begin = time.perf_counter()
+    ranking = rank_candidates(
+        arm, loop, entries, select or optimize or Score.LHAT, variant, options
+    )
+    seconds = time.perf_counter() - begin
+    kept = ranking.order[:top] if select is not None else None
+    chosen = entries[kept] if kept is not None else np.zeros((0, arm.nq))
+    optimum = None
+    if optimize is not None:
+        starts = entries[ranking.order[:optimize_starts]]
+        optimum = optimize_entry(arm, loop, starts, optimize, variant, options)
+        chosen = np.vstack([optimum.q0[None], chosen])
+    return EntryChoice(chosen, ranking, kept, optimum, seconds)

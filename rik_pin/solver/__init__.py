@@ -1,0 +1,51 @@
+"""Solver layer: Newton with null-space optimisation, the elastic band, sweeps and results."""
+
+from .band import solve, solve_problem
+from .newton import (
+    NewtonOptions,
+    NewtonResult,
+    anchor_gradient,
+    newton_solve,
+    newton_solve_batch,
+    null_space_step,
+    pseudo_inverse,
+    pseudo_inverse_batch,
+)
+from .options import BandOptions, Criterion
+from .problem import Problem, check_entry, check_reach
+from .qloop import QLoop, StopReason
+from .run import SCHEMA_VERSION, SolveRun
+from .sampling import EntrySet, SamplingOptions, pendulum_grid, sample_entry_configurations
+from .sweep import solve_all, solve_each
+from .tracking import TrackingError, segment_error, tracking_error
+
+__all__ = [
+    "BandOptions",
+    "Criterion",
+    "EntrySet",
+    "NewtonOptions",
+    "NewtonResult",
+    "Problem",
+    "QLoop",
+    "SCHEMA_VERSION",
+    "SamplingOptions",
+    "SolveRun",
+    "StopReason",
+    "TrackingError",
+    "anchor_gradient",
+    "check_entry",
+    "check_reach",
+    "newton_solve",
+    "newton_solve_batch",
+    "null_space_step",
+    "pendulum_grid",
+    "pseudo_inverse",
+    "pseudo_inverse_batch",
+    "sample_entry_configurations",
+    "segment_error",
+    "solve",
+    "solve_all",
+    "solve_each",
+    "solve_problem",
+    "tracking_error",
+]

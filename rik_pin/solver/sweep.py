@@ -1,0 +1,53 @@
+"""Solving one loop from many entry configurations; a failed candidate is recorded."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterable, Iterator
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from ..errors import RikError
+from ..kinematics import Arm
+from ..loops import XLoop
+from .band import solve_problem
+from .options import BandOptions
+from .problem import Problem
+from .qloop import QLoop
+
+
+def solve_each(problem: Problem, entries: Iterable[np.ndarray]) -> Iterator[tuple[QLoop, float]]:
+    """Each entry's loop and the wall time of solving it [s], in order.
+
+    A candidate that fails (its entry is rejected with a :class:`~rik_pin.errors.RikError`, or
+    the kinematics raise) comes back as a ``rejected`` loop with the reason.
+    """
+    for q0 in entries:
+        begin = time.perf_counter()
+        try:
+            result = solve_problem(problem, q0)
+        except RikError as exc:
+            result = QLoop.rejected(problem.loop, q0, str(exc))
+        except (ValueError, RuntimeError, np.linalg.LinAlgError) as exc:  # e.g. from Pinocchio
+            result = QLoop.rejected(problem.loop, q0, f"{type(exc).__name__}: {exc}")
+        yield result, time.perf_counter() - begin
+
+
+def solve_all(
+    arm: Arm,
+    loop: XLoop,
+    entry_configurations: np.ndarray,
+    options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
+    progress: bool = False,
+) -> list[QLoop]:
+    """Solve the loop from every entry configuration, in order.
+
+    The problem (dimension, reach) is checked once, before any loop is solved. A candidate
+    that fails (its entry is rejected with a :class:`~rik_pin.errors.RikError`, or the
+    kinematics raise) is recorded as a ``rejected`` loop with the reason, and the sweep goes
+    on.
+    """
+    problem = Problem(arm, loop, options)
+    entries = tqdm(entry_configurations, desc="solving loops", unit="loop", disable=not progress)
+    return [result for result, _ in solve_each(problem, entries)]

@@ -1,0 +1,128 @@
+"""Statistics of the study: correlations of L with the scores, regrets, Table 1 rows.
+
+Correlations are Pearson's and Spearman's from ``scipy.stats``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import numpy as np
+from scipy import stats
+
+from ..scores import Score, Variant
+from .runner import UnitResult
+
+
+class Correlation(NamedTuple):
+    """Pearson and Spearman coefficients between L and one score over the converged loops."""
+
+    task: int
+    R: float
+    score: str
+    variant: str
+    pearson: float
+    spearman: float
+    count: int
+
+
+def correlations(unit: UnitResult) -> list[Correlation]:
+    """Correlation of L with every score and variant for one unit."""
+    rows = []
+    for variant in Variant:
+        table = unit.scores(variant)
+        for score in Score:
+            values = table[:, score.column]
+            mask = unit.converged & np.isfinite(values) & np.isfinite(unit.length_deg)
+            L, e = unit.length_deg[mask], values[mask]
+            if mask.sum() >= 3 and np.ptp(L) > 0 and np.ptp(e) > 0:
+                pearson = float(stats.pearsonr(L, e).statistic)
+                spearman = float(stats.spearmanr(L, e).statistic)
+            else:
+                pearson = spearman = float("nan")
+            rows.append(
+                Correlation(
+                    unit.task,
+                    unit.R,
+                    score.value,
+                    variant.value,
+                    pearson,
+                    spearman,
+                    int(mask.sum()),
+                )  # fmt: skip
+            )
+    return rows
+
+
+class Regret(NamedTuple):
+    """Outcome of "score every candidate, solve the best k" for one unit.
+
+    ``regret`` = L(shortest of the k solved) / L(shortest of all); ``time_ratio`` = time of
+    scoring and solving the k over the time of solving every candidate.
+    """
+
+    task: int
+    R: float
+    score: str
+    variant: str
+    k: int
+    regret: float
+    time_ratio: float
+
+
+def regrets(unit: UnitResult, top_k: Sequence[int] = (1, 5)) -> list[Regret]:
+    """Regret and time ratio of every score, variant and k for one unit."""
+    rows = []
+    finite_lengths = np.where(unit.converged, unit.length_deg, np.inf)
+    best = float(np.min(finite_lengths))
+    solve_all = float(np.sum(unit.solve_seconds))
+    for variant in Variant:
+        table = unit.scores(variant)
+        scoring = unit.timings.total(variant)
+        for score in Score:
+            column = table[:, score.column]
+            values = np.where(np.isfinite(column), column, np.inf)
+            order = np.argsort(values, kind="stable")
+            for k in top_k:
+                chosen = order[:k]
+                length = float(np.min(finite_lengths[chosen]))
+                seconds = scoring + float(np.sum(unit.solve_seconds[chosen]))
+                rows.append(
+                    Regret(
+                        unit.task,
+                        unit.R,
+                        score.value,
+                        variant.value,
+                        k,
+                        length / best,
+                        seconds / solve_all,
+                    )  # fmt: skip
+                )
+    return rows
+
+
+class Table1Row(NamedTuple):
+    """One row of Table 1: R [m], entries, min / max / mean / std of L [deg], converged."""
+
+    R: float
+    entries: int
+    min: float
+    max: float
+    mean: float
+    std: float
+    converged: int
+
+
+def table1_row(unit: UnitResult) -> Table1Row:
+    """Statistics of L over the converged loops of a Table 1 unit."""
+    L = unit.length_deg[unit.converged]
+    return Table1Row(
+        unit.R,
+        len(unit.length_deg),
+        float(L.min()),
+        float(L.max()),
+        float(L.mean()),
+        float(L.std(ddof=1)),
+        int(unit.converged.sum()),
+    )

@@ -1,0 +1,160 @@
+"""The playback scene: arm copies side by side, each tracking the X-loop, and the animation.
+
+Each Q-loop gets its own copy of the arm, offset along y so the copies do not overlap, with
+the X-loop drawn as red dots, the path its tip actually traces (k of the band's
+interpolation) as a green line, and a label (e.g. "shortest: L = 21.3 deg"). The animation
+advances evenly in s (``frames_per_meter`` frames per metre of arc length), so every loop of
+the same X-loop takes the same time and their joint motions can be compared frame by frame.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import meshcat
+import meshcat.geometry as mg
+import numpy as np
+from meshcat.animation import Animation
+
+from ..kinematics import Arm
+from ..loops import XLoop
+from ..solver import QLoop
+from .arm_drawing import animate_arm, draw_arm, drawn_visual_model
+from .shapes import LOOP_COLOR, TIP_COLOR, as_3d, dots, label_texture, line
+
+#: meshcat node under which the whole playback is drawn.
+ROOT_NODE = "rik"
+
+
+@dataclass(frozen=True)
+class PlaybackOptions:
+    """Options of the playback.
+
+    Attributes:
+        frames_per_meter: animation frames per metre of the X-loop's arc length s.
+        fps: frames per second of the animation.
+        spacing: distance [m] between neighbouring arm copies along y; ``None`` (or 0) takes
+            the y extent of the arm's motion plus the label's height plus 0.6 m.
+        path_samples: points of the traced tip path and of the drawn X-loop.
+        repetitions: how many times the animation plays; ``inf`` loops forever.
+
+    """
+
+    frames_per_meter: float = 60.0
+    fps: int = 30
+    spacing: float | None = None
+    path_samples: int = 400
+    repetitions: float = float("inf")
+
+
+class SceneInfo(NamedTuple):
+    """What was drawn: node paths per copy, the offsets [m] and the frame count."""
+
+    groups: tuple[str, ...]
+    robot_nodes: tuple[tuple[str, ...], ...]
+    offsets: np.ndarray
+    frames: int
+
+
+def band_configurations(arm: Arm, qloop: QLoop, s: np.ndarray | Sequence[float]) -> np.ndarray:
+    """Configurations L_cont(s) of the band's linear interpolation at parameters ``s`` [m]."""
+    s = np.clip(np.asarray(s, dtype=float), qloop.s[0], qloop.s[-1])
+    segment = np.clip(np.searchsorted(qloop.s, s, side="right") - 1, 0, len(qloop.s) - 2)
+    out = np.empty((len(s), arm.nq))
+    for i, (k, value) in enumerate(zip(segment, s, strict=True)):
+        t = (value - qloop.s[k]) / (qloop.s[k + 1] - qloop.s[k])
+        out[i] = arm.interpolate(qloop.q[k], qloop.q[k + 1], t)
+    return out
+
+
+def build_scene(
+    vis: meshcat.Visualizer,
+    arm: Arm,
+    loop: XLoop,
+    entries: Sequence[tuple[str, QLoop]],
+    options: PlaybackOptions = PlaybackOptions(),  # noqa: B008 - frozen, immutable
+) -> SceneInfo:
+    """Draw one arm copy per ``(label, loop)`` entry and set the animation.
+
+    Args:
+        vis: a meshcat visualizer (live, or over a :class:`~.offline.RecordingWindow`).
+        arm: the arm; its visual geometry (``arm.visual_model``) is drawn if it has any.
+        loop: the X-loop every entry tracks.
+        entries: labels (e.g. "shortest: L = 21.3 deg") and their Q-loops.
+        options: playback options.
+
+    Returns:
+        SceneInfo with the node paths, offsets and frame count.
+
+    """
+    frames = max(2, int(round(options.frames_per_meter * loop.s_max)))
+    s_frames = np.linspace(0.0, loop.s_max, frames + 1)
+    motions = [band_configurations(arm, qloop, s_frames) for _, qloop in entries]
+    extents = np.vstack(
+        [arm.joint_positions(q) for motion in motions for q in motion[:: max(1, frames // 40)]]
+    )
+    low = np.minimum(extents.min(axis=0), 0.0)
+    high = np.maximum(extents.max(axis=0), 0.0)
+    label_width = 0.6 * max(float(high[0] - low[0]), float(high[1] - low[1]), 0.3)
+    label_height = label_width / 5
+    spacing = options.spacing or float(high[1] - low[1]) + label_height + 0.6
+    count = len(entries)
+    offsets = np.zeros((count, 3))
+    offsets[:, 1] = (np.arange(count) - (count - 1) / 2) * spacing
+    visual_model = drawn_visual_model(arm)
+    animation = Animation(default_framerate=options.fps)
+    s_path = np.linspace(0.0, loop.s_max, options.path_samples)
+    loop_points = as_3d(loop.point(s_path))
+    # the label's text runs along +x, below the copy's lowest y (the camera has +y up on screen)
+    label_placement = np.eye(4)
+    label_placement[:3, 3] = [
+        0.5 * (low[0] + high[0]),
+        low[1] - 0.5 * label_height - 0.2,
+        high[2] + 0.05,
+    ]
+    groups: list[str] = []
+    robot_nodes: list[tuple[str, ...]] = []
+    vis[ROOT_NODE].delete()
+    for (label, qloop), offset, configurations in zip(entries, offsets, motions, strict=True):
+        name = label.split(":")[0].strip().replace(" ", "_") or "loop"
+        group = f"{ROOT_NODE}/{name}"
+        groups.append(group)
+        base = vis[group]
+        transform = np.eye(4)
+        transform[:3, 3] = offset
+        base.set_transform(transform)
+        base["x_loop"].set_object(dots(loop_points, LOOP_COLOR, 0.04 * max(1.0, spacing / 4)))
+        tip_path = arm.fk_batch(band_configurations(arm, qloop, s_path))
+        base["tip_path"].set_object(line(as_3d(tip_path), TIP_COLOR))
+        label_node = base["label"]
+        label_node.set_object(
+            mg.Box([label_width, label_height, 0.001]),
+            mg.MeshBasicMaterial(map=label_texture(label), transparent=False),
+        )
+        label_node.set_transform(label_placement)
+        robot_nodes.append(tuple(draw_arm(base, arm, visual_model, group)))
+        animate_arm(animation, vis, arm, visual_model, group, configurations)
+    _place_camera(vis, arm, 0.5 * (low + high), offsets, spacing)
+    vis.set_animation(animation, play=True, repetitions=options.repetitions)
+    return SceneInfo(tuple(groups), tuple(robot_nodes), offsets, frames)
+
+
+def _place_camera(
+    vis: meshcat.Visualizer, arm: Arm, middle: np.ndarray, offsets: np.ndarray, spacing: float
+) -> None:
+    """Aim meshcat's default camera at the middle of the copies, far enough to see them all."""
+    # meshcat's orbit controls look at the world origin: move the scene's middle there
+    shift = np.eye(4)
+    shift[:3, 3] = -(offsets.mean(axis=0) + middle * np.array([1.0, 0.0, 1.0]))
+    vis[ROOT_NODE].set_transform(shift)
+    distance = 0.8 * spacing * len(offsets) + 0.5
+    # the camera node is y-up (three.js): planar arms are seen from above, spatial ones obliquely
+    # (a slight tilt towards -y fixes which way is up on screen: +y)
+    position = (
+        [0.0, distance, 0.15 * distance]
+        if arm.m == 2
+        else [0.3 * distance, 0.6 * distance, 0.8 * distance]
+    )
+    vis["/Cameras/default/rotated/<object>"].set_property("position", position)
