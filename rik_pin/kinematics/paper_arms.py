@@ -58,7 +58,9 @@ def _link(name: str, length: float, along: str) -> ud.Link:
     return ud.Link(name=name, visuals=visuals, inertial=inertial)
 
 
-def _revolute(name: str, parent: str, child: str, xyz, axis) -> ud.Joint:
+def _revolute(
+    name: str, parent: str, child: str, xyz: Sequence[float], axis: Sequence[float]
+) -> ud.Joint:
     return ud.Joint(
         name=name,
         type="revolute",
@@ -70,7 +72,7 @@ def _revolute(name: str, parent: str, child: str, xyz, axis) -> ud.Joint:
     )
 
 
-def _tip(parent: str, xyz) -> tuple[ud.Link, ud.Joint]:
+def _tip(parent: str, xyz: Sequence[float]) -> tuple[ud.Link, ud.Joint]:
     tip_link = ud.Link(
         name=TIP_FRAME,
         visuals=[

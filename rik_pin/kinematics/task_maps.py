@@ -135,7 +135,7 @@ class PositionMap(TaskMap):
 class PoseMap(TaskMap):
     """k(q) = the tip placement; orientation error weighted by ``orientation_weight`` [m/rad]."""
 
-    orientation_weight: float = ORIENTATION_WEIGHT  # type: ignore[misc]
+    orientation_weight: float = ORIENTATION_WEIGHT
 
     def __post_init__(self) -> None:
         w = float(self.orientation_weight)

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -14,7 +15,7 @@ import numpy as np  # noqa: E402
 from ..kinematics import Arm  # noqa: E402
 from ..scores import Score, Variant  # noqa: E402
 from .runner import UnitResult  # noqa: E402
-from .statistics import Correlation  # noqa: E402
+from .statistics import Correlation, Table1Row  # noqa: E402
 
 SCORES = tuple(score.value for score in Score)
 
@@ -27,7 +28,7 @@ SCORE_STYLES = {
 }
 
 
-def _save(fig, path: Path) -> Path:
+def _save(fig: Any, path: Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     temporary = path.with_name(f".{path.stem}.tmp.png")
@@ -121,7 +122,9 @@ def plot_postures(
     return _save(fig, path)
 
 
-def plot_table1(rows, paper: dict, path: Path) -> Path:
+def plot_table1(
+    rows: Sequence[Table1Row], paper: Mapping[float, Sequence[float]], path: Path
+) -> Path:
     """Min, mean and max of L against R, ours beside the paper's Table 1."""
     fig, ax = plt.subplots(figsize=(6, 4))
     R = np.array([r.R for r in rows])

@@ -24,7 +24,7 @@ from .._io import write_csv_atomic, write_json_atomic, write_text_atomic
 from ..scores import Score, Variant
 from .claims import by, check_claims, is_correlation_task, regret_summary
 from .runner import SCATTER_R, UnitResult
-from .statistics import Table1Row, correlations, regrets, table1_row
+from .statistics import Correlation, Table1Row, correlations, regrets, table1_row
 from .tasks import PAPER_TABLE1, PAPER_TASKS, StudyTask
 
 
@@ -106,12 +106,12 @@ def write_outputs(
                 for n, t in sorted(tasks.items())
                 if any(u.task == n for u in units)
             },
-            "correlations": [c._asdict() for c in corr],
-            "regret": [r._asdict() for r in regret],
+            "correlations": [c.as_dict() for c in corr],
+            "regret": [r.as_dict() for r in regret],
             "regret_rules": regret_rules,
             "optimizer": optimizer,
             "table1": {
-                "ours": [r._asdict() for r in table1],
+                "ours": [r.as_dict() for r in table1],
                 "paper": {
                     str(k): dict(zip(("entries", "min", "max", "mean", "std"), v, strict=True))
                     for k, v in PAPER_TABLE1.items()
@@ -150,13 +150,13 @@ def write_outputs(
 
 
 def _report(
-    units,
-    corr,
+    units: Sequence[UnitResult],
+    corr: Sequence[Correlation],
     table1: list[Table1Row],
-    claims,
-    regret_rules,
-    optimizer,
-    figure_names,
+    claims: list[dict[str, Any]],
+    regret_rules: list[dict[str, Any]],
+    optimizer: list[dict[str, Any]],
+    figure_names: dict[int, list[str]],
     command: str,
     tasks: Mapping[int, StudyTask],
 ) -> str:
@@ -236,15 +236,15 @@ def _report(
         "Worst case over every R of each task.",
         "",
     ]
-    tasks = sorted({t for rule in regret_rules for t in rule["per_task"]})
+    regret_tasks = sorted({t for rule in regret_rules for t in rule["per_task"]})
     lines += [
         "| score | variant | k | "
-        + " | ".join(f"task {t} max regret" for t in tasks)
+        + " | ".join(f"task {t} max regret" for t in regret_tasks)
         + " | worst regret | worst time ratio |",
-        "|---" * (5 + len(tasks)) + "|",
+        "|---" * (5 + len(regret_tasks)) + "|",
     ]
     for rule in regret_rules:
-        cells = " | ".join(_fmt(rule["per_task"][t]["max_regret"]) for t in tasks)
+        cells = " | ".join(_fmt(rule["per_task"][t]["max_regret"]) for t in regret_tasks)
         lines.append(
             f"| {rule['score']} | {Variant(rule['variant']).label} | {rule['k']} | "
             f"{cells} | {_fmt(rule['max_regret'])} | {_fmt(rule['max_time_ratio'])} |"
@@ -252,9 +252,9 @@ def _report(
     lines.append("")
     good = [r for r in regret_rules if r["max_regret"] <= 1.02 and r["max_time_ratio"] <= 0.05]
     if good:
-        names = ", ".join(f"{r['score']} {r['variant']} k={r['k']}" for r in good)
+        rule_names = ", ".join(f"{r['score']} {r['variant']} k={r['k']}" for r in good)
         lines += [
-            f"Rules within 2% of the best on every task at no more than 1/20 of the time: {names}.",
+            f"Rules within 2% of the best on every task at no more than 1/20 of the time: {rule_names}.",
             "",
         ]
     else:

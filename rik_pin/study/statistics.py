@@ -6,7 +6,8 @@ Correlations are Pearson's and Spearman's from ``scipy.stats``.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import NamedTuple
+from dataclasses import asdict, dataclass
+from typing import Any
 
 import numpy as np
 from scipy import stats
@@ -15,7 +16,8 @@ from ..scores import Score, Variant
 from .runner import UnitResult
 
 
-class Correlation(NamedTuple):
+@dataclass(frozen=True)
+class Correlation:
     """Pearson and Spearman coefficients between L and one score over the converged loops."""
 
     task: int
@@ -25,6 +27,10 @@ class Correlation(NamedTuple):
     pearson: float
     spearman: float
     count: int
+
+    def as_dict(self) -> dict[str, Any]:
+        """The fields, JSON-ready."""
+        return asdict(self)
 
 
 def correlations(unit: UnitResult) -> list[Correlation]:
@@ -55,7 +61,8 @@ def correlations(unit: UnitResult) -> list[Correlation]:
     return rows
 
 
-class Regret(NamedTuple):
+@dataclass(frozen=True)
+class Regret:
     """Outcome of "score every candidate, solve the best k" for one unit.
 
     ``regret`` = L(shortest of the k solved) / L(shortest of all); ``time_ratio`` = time of
@@ -69,6 +76,10 @@ class Regret(NamedTuple):
     k: int
     regret: float
     time_ratio: float
+
+    def as_dict(self) -> dict[str, Any]:
+        """The fields, JSON-ready."""
+        return asdict(self)
 
 
 def regrets(unit: UnitResult, top_k: Sequence[int] = (1, 5)) -> list[Regret]:
@@ -102,7 +113,8 @@ def regrets(unit: UnitResult, top_k: Sequence[int] = (1, 5)) -> list[Regret]:
     return rows
 
 
-class Table1Row(NamedTuple):
+@dataclass(frozen=True)
+class Table1Row:
     """One row of Table 1: R [m], entries, min / max / mean / std of L [deg], converged."""
 
     R: float
@@ -112,6 +124,10 @@ class Table1Row(NamedTuple):
     mean: float
     std: float
     converged: int
+
+    def as_dict(self) -> dict[str, Any]:
+        """The fields, JSON-ready."""
+        return asdict(self)
 
 
 def table1_row(unit: UnitResult) -> Table1Row:
