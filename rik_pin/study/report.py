@@ -254,7 +254,8 @@ def _report(
     if good:
         rule_names = ", ".join(f"{r['score']} {r['variant']} k={r['k']}" for r in good)
         lines += [
-            f"Rules within 2% of the best on every task at no more than 1/20 of the time: {rule_names}.",
+            "Rules within 2% of the best on every task at no more than 1/20 of the time: "
+            f"{rule_names}.",
             "",
         ]
     else:
