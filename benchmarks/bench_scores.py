@@ -25,7 +25,8 @@ from pathlib import Path
 import numpy as np
 
 import rik_pin as rk
-from rik_pin.metrics import directional_score, jacobian_svd, score_matrix
+from rik_pin._io import write_json_atomic
+from rik_pin.scores import directional_score, jacobian_svd, score_matrix
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -74,9 +75,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "scores.json")
     args = parser.parse_args(argv)
     arms = {
-        "pend5": (rk.Arm.from_urdf(ROOT / "urdf/pend5.urdf"), rk.line([3.5, 0.1], [0.0, 1.0])),
+        "pend5": (rk.load_robot("pend5"), rk.line([3.5, 0.1], [0.0, 1.0])),
         "arm22": (
-            rk.Arm.from_urdf(ROOT / "urdf/arm22.urdf", task="xyz"),
+            rk.load_robot("arm22"),
             rk.line([1.0, 0.0, 0.5], [0.5] * 3),
         ),
     }
@@ -107,7 +108,7 @@ def main(argv: list[str] | None = None) -> None:
         "processor": platform.machine(),
         "cpus": os.cpu_count(),
     }
-    rk.write_json_atomic(args.out, results)
+    write_json_atomic(args.out, results)
     print(f"wrote {args.out}")
 
 

@@ -27,6 +27,7 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 import rik_pin as rk  # noqa: E402
+from rik_pin._io import write_json_atomic  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -37,36 +38,35 @@ def _tool_loop(kind: str, **parameters):
 
 def cases() -> list[tuple[str, rk.ArmSpec, object]]:
     """(name, arm, loop builder) of every benchmark case."""
-    urdf = ROOT / "urdf"
     return [
         (
             "pend3 line R=0.5",
-            rk.ArmSpec(urdf=str(urdf / "pend3.urdf"), task="xy"),
+            rk.ArmSpec(robot="pend3"),
             lambda arm: rk.line([2.0, 0.1], [0.0, 0.5]),
         ),
         (
             "pend3 line R=1.5",
-            rk.ArmSpec(urdf=str(urdf / "pend3.urdf"), task="xy"),
+            rk.ArmSpec(robot="pend3"),
             lambda arm: rk.line([2.0, 0.1], [0.0, 1.5]),
         ),
         (
             "pend5 line length 2 from (2.5, 0.1)",
-            rk.ArmSpec(urdf=str(urdf / "pend5.urdf"), task="xy"),
+            rk.ArmSpec(robot="pend5"),
             lambda arm: rk.line([2.5, 0.1], [0.0, 2.0]),
         ),
         (
             "arm22 line R=0.5",
-            rk.ArmSpec(urdf=str(urdf / "arm22.urdf"), task="xyz"),
+            rk.ArmSpec(robot="arm22"),
             lambda arm: rk.line([1.0, 0.0, 0.5], [0.5, 0.5, 0.5]),
         ),
         (
             "ur5 xyz 10 cm square (tool frame)",
-            rk.ArmSpec(robot="ur5", task="xyz"),
+            rk.ArmSpec(robot="ur5"),
             _tool_loop("rectangle", width=0.1, height=0.1),
         ),
         (
             "panda pose 10 cm line (tool frame)",
-            rk.ArmSpec(robot="panda", task="pose"),
+            rk.ArmSpec(robot="panda", task_map=rk.TaskMapKind.POSE),
             _tool_loop("line", delta=[0.1, 0.0, 0.0]),
         ),
     ]
@@ -129,7 +129,7 @@ def main(argv: list[str] | None = None) -> None:
             f"{row['median_nodes']:>6.0f} "
             f"{row['median_newton_iterations']:>10.0f} {row['converged']:>3}/{row['loops']}"
         )
-    rk.write_json_atomic(
+    write_json_atomic(
         args.out,
         {
             "benchmark": "bench_solve",
