@@ -30,10 +30,17 @@ def _freeze(value: Any) -> Any:
 
 
 class ArrayValue:
-    """Mixin: ``==`` and ``hash`` over every dataclass field, arrays compared by content."""
+    """Mixin: ``==`` and ``hash`` over the dataclass fields, arrays compared by content.
+
+    Fields declared with ``compare=False`` (wall-clock timings) are left out.
+    """
 
     def _value_key(self) -> tuple[Any, ...]:
-        return tuple(_freeze(getattr(self, f.name)) for f in fields(self))  # type: ignore[arg-type]
+        return tuple(
+            _freeze(getattr(self, f.name))
+            for f in fields(self)  # type: ignore[arg-type]
+            if f.compare
+        )
 
     def __eq__(self, other: object) -> bool:
         if type(other) is not type(self):

@@ -1,27 +1,50 @@
+"""Shared fixtures: the paper's arms, example-robot-data arms, a seeded generator, and
+closed-form forward kinematics (the oracles of the kinematics tests)."""
+
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from rik_pin import Arm
+from rik_pin import Arm, load_robot
+from rik_pin.kinematics import bundled_urdf
 
 ROOT = Path(__file__).resolve().parent.parent
-URDF = ROOT / "urdf"
+#: Folder of the bundled URDFs inside the package (``rik_pin/data/urdf``).
+URDF = bundled_urdf("pend3").parent
 
 
 @pytest.fixture(scope="session")
 def pend3() -> Arm:
-    return Arm.from_urdf(URDF / "pend3.urdf", task="xy")
+    return load_robot("pend3")
 
 
 @pytest.fixture(scope="session")
 def pend5() -> Arm:
-    return Arm.from_urdf(URDF / "pend5.urdf", task="xy")
+    return load_robot("pend5")
 
 
 @pytest.fixture(scope="session")
 def arm22() -> Arm:
-    return Arm.from_urdf(URDF / "arm22.urdf", task="xyz")
+    return load_robot("arm22")
+
+
+@pytest.fixture(scope="session")
+def ur5() -> Arm:
+    """UR5 from example-robot-data, xyz task map (n = 6, m = 3)."""
+    return load_robot("ur5", task_map="xyz")
+
+
+@pytest.fixture(scope="session")
+def panda() -> Arm:
+    """Panda, pose task map, fingers locked (n = 7, m = 6)."""
+    return load_robot("panda", task_map="pose")
+
+
+@pytest.fixture(scope="session")
+def kinova() -> Arm:
+    """Kinova Jaco (j2s6s200), xyz task map; continuous joints make nq = 9 != nv = 6."""
+    return load_robot("kinova", task_map="xyz")
 
 
 @pytest.fixture()

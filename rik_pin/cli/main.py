@@ -24,12 +24,16 @@ USAGE = """usage: rik-pin {solve,study,view} [options]
 def main(argv: list[str] | None = None) -> int:
     """Dispatch to the sub-command; returns the exit code."""
     args = list(sys.argv[1:] if argv is None else argv)
-    if not args or args[0] in ("-h", "--help"):
+    if args and args[0] in ("-h", "--help"):
         print(USAGE, end="")
-        return 0 if args else 2
+        return 0
+    if not args:  # a usage error: the usage goes to stderr, as argparse's do
+        print(USAGE, end="", file=sys.stderr)
+        return 2
     command, rest = args[0], args[1:]
     if command not in COMMANDS:
-        print(f"error: unknown command {command!r}; valid commands: solve, study, view\n")
+        valid = ", ".join(COMMANDS)
+        print(f"error: unknown command {command!r}; valid commands: {valid}\n", file=sys.stderr)
         print(USAGE, end="", file=sys.stderr)
         return 2
     return COMMANDS[command](rest)

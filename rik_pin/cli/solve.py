@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import InvalidOptionError
 from ..kinematics import Arm
 from ..loops import LoopFrame, LoopKind, LoopSpec, XLoop
 from ..loops.spec import REQUIRED
@@ -210,6 +211,9 @@ def loop_spec(args: argparse.Namespace, arm: Arm) -> LoopSpec | None:
     sizes = {"width": args.width, "height": args.height}
     if args.loop is None:  # --relative alone: the 10 cm square
         sizes = {"width": args.width or 0.1, "height": args.height or 0.1}
+    missing = [f"--{n}" for n in REQUIRED[kind] if sizes.get(n, getattr(args, n)) is None]
+    if missing:  # name the options, not the spec's fields
+        raise InvalidOptionError(f"--loop {kind.value} needs {' '.join(missing)}")
     return LoopSpec(
         kind,
         LoopFrame.TOOL if tool else LoopFrame.WORLD,

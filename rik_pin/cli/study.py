@@ -159,6 +159,7 @@ def run(args: argparse.Namespace, argv: list[str]) -> int:
             task_map=TaskMapKind(args.task_space),
             lock=lock if args.robot else (lock or ()),
         )
+        spec.build()  # a bad robot, URDF, frame or lock is an error here, not in every unit
         task = CustomTask(
             spec,
             kind=LoopKind(args.loop),

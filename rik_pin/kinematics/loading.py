@@ -118,7 +118,8 @@ def load_urdf(
         task_map: task map (default: the bundled arm's, else ``xyz``).
         package_dirs: folders that ``package://`` mesh paths are relative to.
         lock: joints to lock out of the model (Pinocchio's reduced model), as names
-            (locked at their neutral value) or a name -> value mapping.
+            (locked at their neutral value) or a name -> value mapping (a continuous
+            joint's value is its angle).
         orientation_weight: w of the ``pose`` task map [m/rad].
         check_redundancy: raise unless the arm is redundant for the task map.
         source: what to record as the arm's source (default: the path).
@@ -327,13 +328,21 @@ def _lock_joints(
             raise UnknownChoiceError("joint to lock", name, names)
         joint_id = model.getJointId(name)
         joint = model.joints[joint_id]
+        i = joint.idx_q
+        continuous = joint.nq == 2 and joint.nv == 1  # (cos, sin) of its angle
         if value is not None:
-            if joint.nq != 1:
+            if continuous:
+                reference[i : i + 2] = np.cos(float(value)), np.sin(float(value))
+            elif joint.nq == 1:
+                reference[i] = float(value)
+            else:
                 raise UnknownChoiceError(
-                    "joint to lock at a value (one-dof joints only)", name, names
+                    "joint to lock at a value (one-dof or continuous joints only)", name, names
                 )
-            reference[joint.idx_q] = float(value)
-        locked[name] = float(reference[joint.idx_q])
+        # continuous joints are recorded by their angle, so that the record locks them again
+        locked[name] = (
+            float(np.arctan2(reference[i + 1], reference[i])) if continuous else float(reference[i])
+        )
         ids.append(joint_id)
     if visual_model is None:
         return pin.buildReducedModel(model, ids, reference), None, locked

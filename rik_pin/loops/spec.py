@@ -80,16 +80,17 @@ class LoopSpec:
     csv: str | None = None
 
     def __post_init__(self) -> None:
-        object.__setattr__(
-            self, "kind", parse_choice(LoopKind, self.kind, error=UnknownLoopKindError)
-        )
+        object.__setattr__(self, "kind", _spec_kind(self.kind))
         object.__setattr__(self, "frame", parse_choice(LoopFrame, self.frame, "loop frame"))
-        if self.kind not in REQUIRED:
-            raise UnknownLoopKindError(self.kind.value, [k.value for k in REQUIRED])
         for name in ("start", "delta", "side1", "side2"):
             value = getattr(self, name)
             if value is not None:
                 object.__setattr__(self, name, as_tuple(value))
+        if self.frame is LoopFrame.TOOL and self.kind not in TOOL_KINDS:
+            raise InvalidLoopError(
+                f"a {self.kind.value} loop cannot be given in the tool frame; tool-frame "
+                f"kinds: {', '.join(k.value for k in TOOL_KINDS)}"
+            )
         needed = list(REQUIRED[self.kind])
         if self.frame is LoopFrame.WORLD and self.kind is not LoopKind.CSV:
             needed.insert(0, "start")
@@ -98,11 +99,6 @@ class LoopSpec:
             raise InvalidLoopError(
                 f"a {self.kind.value} loop in the {self.frame.value} frame needs "
                 f"{', '.join(missing)}"
-            )
-        if self.frame is LoopFrame.TOOL and self.kind not in TOOL_KINDS:
-            raise InvalidLoopError(
-                f"a {self.kind.value} loop cannot be given in the tool frame; tool-frame "
-                f"kinds: {', '.join(k.value for k in TOOL_KINDS)}"
             )
 
     def scaled(self, factor: float) -> LoopSpec:
@@ -197,6 +193,13 @@ def tool_loop(
     ``tool_loop(arm, "rectangle", width=0.1, height=0.1)`` is a 10 cm square in the tool's
     x-y plane, starting at the tool (orientation held for the ``pose`` task map).
     """
-    return LoopSpec(
-        parse_choice(LoopKind, kind, error=UnknownLoopKindError), LoopFrame.TOOL, **sizes
-    ).build(arm, q_start)
+    return LoopSpec(_spec_kind(kind), LoopFrame.TOOL, **sizes).build(arm, q_start)
+
+
+def _spec_kind(kind: LoopKind | str) -> LoopKind:
+    """The kind of a spec, or :class:`UnknownLoopKindError` listing the kinds a spec builds."""
+    valid = [k.value for k in REQUIRED]
+    parsed = parse_choice(LoopKind, kind, error=lambda value, _: UnknownLoopKindError(value, valid))
+    if parsed not in REQUIRED:
+        raise UnknownLoopKindError(parsed.value, valid)
+    return parsed

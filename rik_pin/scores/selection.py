@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import minimize
@@ -79,7 +79,7 @@ class Selection(ArrayValue):
     solved: np.ndarray
     loops: tuple[QLoop, ...]
     chosen: int
-    seconds: float
+    seconds: float = field(compare=False)
 
     @property
     def best_loop(self) -> QLoop:
@@ -132,7 +132,7 @@ class OptimizedEntry(ArrayValue):
     starts: np.ndarray
     success: bool
     message: str
-    seconds: float
+    seconds: float = field(compare=False)
 
 
 def _objective(
@@ -167,26 +167,13 @@ def optimize_entry(
         raise InvalidOptionError("optimize_entry needs at least one start configuration")
     x0 = loop.start
     objective = _objective(arm, loop, score, variant, options)
-    bounds = arm.limits.bounds() if arm.is_vector_space else None
-    constraint = {
-        "type": "eq",
-        "fun": lambda q: -arm.residual(q, x0),
-        "jac": lambda q: arm.jacobian(q),
-    }
     polish = NewtonOptions(tolerance=options.newton.tolerance, max_step=0.05)
     best_q, best_value = starts[0], float("inf")
     start_scores = np.array([objective(q) for q in starts])
     for q_start in starts:
-        result = minimize(
-            objective,
-            q_start,
-            method="SLSQP",
-            bounds=bounds,
-            constraints=[constraint],
-            options={"maxiter": max_iterations, "ftol": 1e-10, "eps": 1e-6},
-        )
-        projected = newton_solve(arm, result.x, x0, polish)
-        if not projected.converged or (bounds and not arm.limits.contains(projected.q)):
+        reached = _minimize_from(arm, q_start, x0, objective, max_iterations)
+        projected = newton_solve(arm, reached, x0, polish)
+        if not projected.converged or not arm.limits.contains(projected.q):
             continue
         value = objective(projected.q)
         if value < best_value:
@@ -206,6 +193,58 @@ def optimize_entry(
     )  # fmt: skip
 
 
+def _minimize_from(
+    arm: Arm,
+    q_start: np.ndarray,
+    x0: np.ndarray,
+    objective: Callable[[np.ndarray], float],
+    max_iterations: int,
+) -> np.ndarray:
+    """SLSQP on {q : k(q) = x0} from ``q_start``; the configuration it ends at.
+
+    On a Euclidean configuration space the variables are q itself, bounded by the joint
+    limits. Otherwise (continuous joints, nq != nv) they are the tangent v of
+    q = integrate(q_start, v), of size nv, so that every iterate is a valid configuration;
+    the bounded one-dof joints keep their limits as bounds on v.
+    """
+    if arm.is_vector_space:
+        x_start: np.ndarray = q_start
+
+        def to_q(x: np.ndarray) -> np.ndarray:
+            return x
+
+        bounds: list[tuple[float | None, float | None]] = arm.limits.bounds()
+    else:
+        x_start = np.zeros(arm.nv)
+
+        def to_q(x: np.ndarray) -> np.ndarray:
+            return arm.integrate(q_start, x)
+
+        limits = arm.limits
+        bounds = [(None, None)] * arm.nv
+        for v_index, q_index in zip(limits.v_index, limits.q_index, strict=True):
+            low, high = limits.lower[q_index], limits.upper[q_index]
+            bounds[v_index] = (
+                float(low - q_start[q_index]) if np.isfinite(low) else None,
+                float(high - q_start[q_index]) if np.isfinite(high) else None,
+            )
+    constraint = {
+        "type": "eq",
+        "fun": lambda x: -arm.residual(to_q(x), x0),
+        # the task Jacobian is d k / d v for revolute, prismatic and continuous joints
+        "jac": lambda x: arm.jacobian(to_q(x)),
+    }
+    result = minimize(
+        lambda x: objective(to_q(x)),
+        x_start,
+        method="SLSQP",
+        bounds=bounds,
+        constraints=[constraint],
+        options={"maxiter": max_iterations, "ftol": 1e-10, "eps": 1e-6},
+    )
+    return to_q(result.x)
+
+
 @dataclass(frozen=True, eq=False)
 class EntryChoice(ArrayValue):
     """The entries kept by :func:`choose_entries` and how they were chosen.
@@ -222,7 +261,7 @@ class EntryChoice(ArrayValue):
     ranking: Ranking | None = None
     kept: np.ndarray | None = None
     optimum: OptimizedEntry | None = None
-    seconds: float = 0.0
+    seconds: float = field(default=0.0, compare=False)
 
 
 def choose_entries(

@@ -194,7 +194,7 @@ class EntryScores(ArrayValue):
     q_m: np.ndarray | None = None
     at_qm: np.ndarray | None = None
     at_band: np.ndarray | None = None
-    timings: ScoreTimings = field(default_factory=ScoreTimings)
+    timings: ScoreTimings = field(default_factory=ScoreTimings, compare=False)
 
     def table(self, variant: Variant | str) -> np.ndarray:
         """Every score of every entry for ``variant``, (N, 5)."""

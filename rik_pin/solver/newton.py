@@ -52,12 +52,20 @@ class NewtonOptions:
     def __post_init__(self) -> None:
         if not (np.isfinite(self.tolerance) and self.tolerance > 0):
             raise InvalidOptionError(f"Newton tolerance must be positive [m], got {self.tolerance}")
-        if self.max_iterations < 1:
+        if not self.max_iterations >= 1:  # NaN fails too
             raise InvalidOptionError(
                 f"Newton max_iterations must be at least 1, got {self.max_iterations}"
             )
         if self.max_step is not None and not self.max_step > 0:
             raise InvalidOptionError(f"Newton max_step must be positive [rad], got {self.max_step}")
+        if not (np.isfinite(self.xi) and self.xi > 0):
+            raise InvalidOptionError(f"Newton xi must be a positive number, got {self.xi}")
+        for name in ("eta", "damping"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0):
+                raise InvalidOptionError(f"Newton {name} must be a number >= 0, got {value}")
+        if not 0 <= self.eta_decay <= 1:
+            raise InvalidOptionError(f"Newton eta_decay must be in [0, 1], got {self.eta_decay}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -75,7 +83,8 @@ def pseudo_inverse(J: np.ndarray, damping: float = 0.0) -> np.ndarray:
 
     For m <= 3 the symmetric m x m inverse is taken in closed form (adjugate over
     determinant), several times faster than a LAPACK call at this size; a (near-)singular
-    J J^T, or m > 3, goes through the SVD-based ``numpy.linalg.pinv``.
+    J J^T, or m > 3, goes through the SVD of J, J# = V diag(d / (d^2 + damping^2)) U^T with
+    singular values below 1e-12 d_max dropped (``numpy.linalg.pinv`` when damping is 0).
     """
     JJt = J @ J.T
     m = len(JJt)
@@ -93,8 +102,18 @@ def pseudo_inverse(J: np.ndarray, damping: float = 0.0) -> np.ndarray:
         inverse = np.array([np.cross(r1, r2), np.cross(r2, r0), np.cross(r0, r1)])
         determinant = float(r0 @ inverse[0])
     if inverse is None or not determinant > 1e-13 * scale:
-        return np.linalg.pinv(J, rcond=1e-12)  # m > 3, or (near-)singular: SVD-based
+        return _svd_pseudo_inverse(J, damping)  # m > 3, or (near-)singular
     return J.T @ (inverse / determinant)
+
+
+def _svd_pseudo_inverse(J: np.ndarray, damping: float) -> np.ndarray:
+    """J# from the SVD of J, damped, singular values below 1e-12 d_max dropped."""
+    if not damping:
+        return np.linalg.pinv(J, rcond=1e-12)
+    U, d, Vt = np.linalg.svd(J, full_matrices=False)
+    keep = d > 1e-12 * (d[0] if len(d) else 0.0)
+    gains = np.where(keep, d / (d * d + damping * damping), 0.0)
+    return (Vt.T * gains) @ U.T
 
 
 def pseudo_inverse_batch(J: np.ndarray, damping: float = 0.0) -> np.ndarray:

@@ -65,7 +65,7 @@ class BandOptions:
             if not (np.isfinite(value) and value > 0):
                 raise InvalidOptionError(f"{name} must be a positive number, got {value}")
         for name, least in (("max_nodes", 3), ("points_per_segment", 2), ("resolution", 2)):
-            if int(getattr(self, name)) < least:
+            if not float(getattr(self, name)) >= least:  # NaN fails too
                 raise InvalidOptionError(
                     f"{name} must be at least {least}, got {getattr(self, name)}"
                 )

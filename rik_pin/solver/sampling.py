@@ -163,9 +163,9 @@ def pendulum_grid(
         raise RikError(f"pendulum_grid needs at least 3 joints, this pendulum has {n}")
     a, b = lengths[-2], lengths[-1]
     x0 = np.asarray(x0, dtype=float)
-    grid = np.radians(np.arange(-180.0, 180.0, step_deg))
     if not (np.isfinite(step_deg) and 0 < step_deg <= 360):
         raise InvalidOptionError(f"grid step must be in (0, 360] degrees, got {step_deg}")
+    grid = np.radians(np.arange(-180.0, 180.0, step_deg))
     elbow_joint = arm.model.njoints - 2  # Pinocchio index of joint n-1
     out: list[np.ndarray] = []
     for head in itertools.product(grid, repeat=n - 2):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -12,6 +13,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .._io import write_bytes_atomic  # noqa: E402
 from ..kinematics import Arm  # noqa: E402
 from ..scores import Score, Variant  # noqa: E402
 from .runner import UnitResult  # noqa: E402
@@ -29,13 +31,10 @@ SCORE_STYLES = {
 
 
 def _save(fig: Any, path: Path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    temporary = path.with_name(f".{path.stem}.tmp.png")
-    fig.savefig(temporary, dpi=110, bbox_inches="tight")
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=110, bbox_inches="tight")
     plt.close(fig)
-    temporary.replace(path)
-    return path
+    return write_bytes_atomic(path, buffer.getvalue())
 
 
 def plot_coefficients(

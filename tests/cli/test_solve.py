@@ -1,0 +1,289 @@
+"""``rik-pin solve``: the README's main job, the results file checked with Pinocchio alone."""
+
+import json
+import re
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from rik_pin import load_robot, sample_entry_configurations
+from rik_pin.cli.solve import build_parser, main
+from rik_pin.solver import SolveRun
+from rik_pin.study import default_loop
+
+ROW = re.compile(
+    r"^\s*(\d+)\s+(\d+)\s+([\d.]+)\s+([\d.e+-]+)\s+(\d+)\s+converged(\s+<- (shortest|longest))?$"
+)
+
+
+def ranked_rows(text):
+    """(rank, candidate, L [deg], mark) of every printed row of the ranked table."""
+    rows = []
+    for line in text.splitlines():
+        match = ROW.match(line)
+        if match:
+            rank, candidate, length, _, _, _, mark = match.groups()
+            rows.append((int(rank), int(candidate), float(length), mark))
+    return rows
+
+
+# --- the README's main job ------------------------------------------------------------------
+
+
+def test_readme_main_job_prints_a_ranked_table(run, root):
+    done = run("python", "scripts/solve.py", "--urdf", "urdf/pend5.urdf", cwd=root)
+    assert done.returncode == 0, done.stderr
+    out = done.stdout
+    assert "Arm(source='urdf/pend5.urdf', frame='tip', task_map='xy', nq=5" in out
+    assert "loop: line" in out and "100 entry configurations; tolerance 0.001 m" in out
+    assert re.search(r"^rank\s+cand\s+L \[deg\]\s+max err \[m\]\s+nodes\s+status$", out, re.M)
+    rows = ranked_rows(out)
+    assert len(rows) == 20  # --show 10 at each end
+    assert re.search(r"^\s+\.\.\.$", out, re.M)  # the elided middle
+    converged = int(re.search(r"^(\d+) of 100 loops converged$", out, re.M).group(1))
+    assert converged >= 90
+    ranks = [r[0] for r in rows]
+    assert ranks == list(range(1, 11)) + list(range(converged - 9, converged + 1))
+    lengths = [r[2] for r in rows]
+    assert lengths == sorted(lengths)
+    assert rows[0][3] == "shortest" and rows[-1][3] == "longest"
+    assert [r[3] for r in rows[1:-1]] == [None] * 18
+    assert "Traceback" not in done.stderr
+
+
+def test_robot_name_and_urdf_path_give_the_same_loops(tmp_path, root, monkeypatch):
+    monkeypatch.chdir(root)
+    by_name, by_path = tmp_path / "name.json", tmp_path / "path.json"
+    common = ["--samples", "8", "--seed", "2", "--quiet"]
+    assert main(["--robot", "pend5", *common, "--out", str(by_name)]) == 0
+    assert main(["--urdf", "urdf/pend5.urdf", *common, "--out", str(by_path)]) == 0
+    a, b = SolveRun.read(by_name), SolveRun.read(by_path)
+    assert a.loop == b.loop
+    np.testing.assert_allclose(
+        [c.length_rad for c in a.candidates], [c.length_rad for c in b.candidates], rtol=1e-12
+    )
+    assert a.robot["urdf"] == "robot:pend5" and b.robot["urdf"] == "urdf/pend5.urdf"
+
+
+def test_default_robot_is_pend5(tmp_path, capsys):
+    assert main(["--samples", "3", "--quiet", "--out", str(tmp_path / "r.json")]) == 0
+    assert "Arm(source='robot:pend5'" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv", [["--robot", "pend6"], ["--robot", "ur5", "--frame", "nose"]])
+def test_bad_robot_exits_2_without_a_traceback(argv, run, tmp_path):
+    done = run("python", "-m", "rik_pin", "solve", *argv, "--quiet", cwd=tmp_path)
+    assert done.returncode == 2
+    assert done.stderr.startswith("error: ")
+    assert "valid choices" in done.stderr or "frames of this model" in done.stderr
+    assert "Traceback" not in done.stderr
+
+
+def test_bad_robot_name_lists_the_valid_ones(capsys):
+    assert main(["--robot", "pend6", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown robot 'pend6'; valid choices:" in err
+    assert all(name in err for name in ("arm22", "pend3", "pend5", "ur5", "panda"))
+
+
+# --- the results file, checked without rik_pin ----------------------------------------------
+
+
+def polygon_point(vertices, s):
+    """x(s) on the closed polygon through ``vertices`` (a line runs out and back) [m]."""
+    corners = np.vstack([vertices, vertices[:1]])
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(corners, axis=0), axis=1))])
+    return np.array([np.interp(s, arc, corners[:, i]) for i in range(corners.shape[1])]).T, arc[-1]
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory, root):
+    out = tmp_path_factory.mktemp("solve") / "results.json"
+    import os
+
+    previous = os.getcwd()
+    os.chdir(root)  # the README's relative path
+    try:
+        argv = ["--urdf", "urdf/pend5.urdf", "--samples", "6", "--seed", "1", "--quiet"]
+        assert main([*argv, "--out", str(out)]) == 0
+    finally:
+        os.chdir(previous)
+    return out
+
+
+def test_results_file_loads(results):
+    run = SolveRun.read(results)
+    data = json.loads(results.read_text())
+    assert data["schema_version"] == 1 and data["seed"] == 1
+    assert len(run.candidates) == 6 and run.seed == 1
+    assert data["shortest"] == run.shortest and data["longest"] == run.longest
+    assert run.robot == data["robot"] and run.loop == data["loop"]
+    assert data["robot"]["urdf"] == "urdf/pend5.urdf" and data["robot"]["nq"] == 5
+    assert data["robot"]["tip_frame"] == "tip" and data["robot"]["task_map"] == "xy"
+    assert data["options"]["tolerance"] == 1e-3
+
+
+def test_every_converged_loop_closes_and_tracks_the_loop_in_raw_pinocchio(results, root):
+    data = json.loads(results.read_text())
+    run = SolveRun.read(results)
+    model = pin.buildModelFromUrdf(str(root / data["robot"]["urdf"]))
+    model_data = model.createData()
+    frame = model.getFrameId(data["robot"]["tip_frame"])
+    tolerance = data["options"]["tolerance"]
+    vertices = np.array(data["loop"]["parameters"]["vertices"])
+    _, perimeter = polygon_point(vertices, 0.0)
+    assert data["loop"]["s_max"] == pytest.approx(perimeter)
+
+    def tip(q):
+        pin.framesForwardKinematics(model, model_data, q)
+        return model_data.oMf[frame].translation[:2].copy()
+
+    converged = [c for c in run.candidates if c.converged]
+    assert len(converged) >= 5
+    lengths = []
+    for candidate in converged:
+        q, s = candidate.q, candidate.s
+        np.testing.assert_array_equal(q[0], q[-1])  # the Q-loop closes
+        assert s[0] == 0.0 and s[-1] == pytest.approx(perimeter)
+        np.testing.assert_allclose(candidate.x, polygon_point(vertices, s)[0], atol=1e-12)
+        worst = 0.0
+        for k in range(len(s) - 1):
+            for t in np.linspace(0.0, 1.0, 33):
+                qt = pin.interpolate(model, q[k], q[k + 1], t)
+                target = polygon_point(vertices, s[k] + t * (s[k + 1] - s[k]))[0]
+                worst = max(worst, float(np.linalg.norm(tip(qt) - target)))
+        assert worst <= tolerance, f"tracking error {worst:.3g} m > {tolerance} m"
+        assert worst == pytest.approx(candidate.max_error, rel=0.05)
+        length = sum(
+            np.linalg.norm(pin.difference(model, q[k], q[k + 1])) for k in range(len(q) - 1)
+        )
+        assert candidate.length_rad == pytest.approx(length, rel=1e-12)
+        lengths.append(length)
+    assert run.shortest == run.candidates.index(converged[int(np.argmin(lengths))])
+    assert run.longest == run.candidates.index(converged[int(np.argmax(lengths))])
+
+
+def test_same_seed_same_file(tmp_path, root, monkeypatch):
+    monkeypatch.chdir(root)
+    paths = [tmp_path / "a.json", tmp_path / "b.json"]
+    for path in paths:
+        argv = ["--urdf", "urdf/pend3.urdf", "--samples", "4", "--seed", "9", "--quiet"]
+        assert main([*argv, "--out", str(path)]) == 0
+    assert paths[0].read_text() == paths[1].read_text()
+
+
+# --- options --------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--urdf", "urdf/missing.urdf"], "URDF file not found: 'urdf/missing.urdf'"),
+        (["--frame", "hand"], "unknown frame 'hand'; frames of this model:"),
+        (["--q0", "0", "0", "0", "0", "0"], "1.5 m from the loop start"),
+        (
+            ["--loop", "line", "--x0", "6", "0", "--delta", "0", "1"],
+            "the loop leaves the workspace",
+        ),
+        (
+            ["--loop", "line", "--x0", "6", "0", "--delta", "0", "1"],
+            "beyond the arm's reach of 5 m",
+        ),
+        (["--loop", "rectangle", "--x0", "3", "0"], "--loop rectangle needs --width --height"),
+        (["--lock", "joint1=abc"], "--lock joint1=abc: 'abc' is not a number"),
+        (["--lock", "joint1=nan"], "--lock joint1=nan: the value must be finite"),
+    ],
+)
+def test_bad_input_is_a_clear_error(argv, message, root, monkeypatch, capsys):
+    monkeypatch.chdir(root)
+    assert main(argv + ["--quiet"]) == 2
+    out, err = capsys.readouterr()
+    assert err.startswith("error: ") and message in err
+
+
+def test_unknown_loop_kind_is_refused_by_argparse(capsys):
+    with pytest.raises(SystemExit) as exited:
+        main(["--loop", "spiral"])
+    assert exited.value.code == 2
+    err = capsys.readouterr().err
+    assert "invalid choice: 'spiral'" in err and "parallelogram" in err
+
+
+def test_q0_option_solves_one_loop(tmp_path):
+    out = tmp_path / "one.json"
+    arm = load_robot("pend5")
+    loop = default_loop(arm)
+    q0 = sample_entry_configurations(arm, loop.start, 1, np.random.default_rng(0)).configurations[0]
+    assert main(["--q0", *map(str, q0), "--out", str(out), "--quiet"]) == 0
+    run = SolveRun.read(out)
+    assert len(run.candidates) == 1 and run.candidates[0].converged
+    np.testing.assert_allclose(run.candidates[0].q0, q0, atol=1e-3)
+    assert run.seed is None  # no sampling
+
+
+def test_grid_option_uses_the_pendulum_grid(tmp_path, capsys):
+    out = tmp_path / "grid.json"
+    assert main(["--robot", "pend3", "--grid", "20", "--out", str(out), "--quiet"]) == 0
+    run = SolveRun.read(out)
+    assert f"{len(run.candidates)} entry configurations" in capsys.readouterr().out
+    assert 5 <= len(run.candidates) <= 40 and run.seed is None
+
+
+def test_select_solves_only_the_top_entries(tmp_path, capsys):
+    out = tmp_path / "top.json"
+    argv = ["--samples", "20", "--select", "lhat", "--top", "3", "--out", str(out), "--quiet"]
+    assert main(argv) == 0
+    printed = capsys.readouterr().out
+    assert "scored 20 entries by lhat (band)" in printed
+    assert [line.split(":")[0].strip() for line in printed.splitlines() if "#" in line] == [
+        "#1",
+        "#2",
+        "#3",
+    ]
+    assert len(SolveRun.read(out).candidates) == 3
+
+
+def test_optimize_solves_the_optimised_entry(tmp_path, capsys):
+    out = tmp_path / "opt.json"
+    assert main(["--samples", "10", "--optimize", "e4", "--out", str(out), "--quiet"]) == 0
+    run = SolveRun.read(out)
+    assert len(run.candidates) == 1 and run.candidates[0].converged
+    printed = capsys.readouterr().out
+    assert "optimised over the self-motion manifold" in printed
+    assert "candidate 0 is the optimised entry" in printed
+
+
+def test_world_frame_rectangle(tmp_path, root, monkeypatch):
+    monkeypatch.chdir(root)
+    out = tmp_path / "rect.json"
+    argv = ["--urdf", "urdf/pend3.urdf", "--loop", "rectangle", "--x0", "1.5", "0.1"]
+    argv += ["--width", "0.5", "--height", "1.0", "--samples", "3", "--seed", "3", "--quiet"]
+    assert main([*argv, "--out", str(out)]) == 0
+    run = SolveRun.read(out)
+    assert run.loop["kind"] == "rectangle" and run.loop["s_max"] == pytest.approx(3.0)
+    assert run.loop["parameters"]["vertices"][2] == [2.0, 1.1]
+
+
+def test_relative_loop_of_an_example_robot_data_arm(tmp_path, capsys):
+    out = tmp_path / "ur5.json"
+    argv = ["--robot", "ur5", "--loop", "circle", "--radius", "0.05", "--samples", "2"]
+    assert main([*argv, "--quiet", "--out", str(out)]) == 0
+    run = SolveRun.read(out)
+    assert run.loop["kind"] == "circle" and run.loop["s_max"] == pytest.approx(2 * np.pi * 0.05)
+    assert run.robot["urdf"] == "robot:ur5" and run.robot["tip_frame"] == "tool0"
+    assert all(c.converged for c in run.candidates)
+
+
+def test_html_option_writes_the_playback(tmp_path, capsys):
+    html = tmp_path / "solve.html"
+    assert main(["--robot", "pend3", "--samples", "4", "--html", str(html), "--quiet"]) == 0
+    assert "new MeshCat.Viewer" in html.read_text()
+    assert f"wrote {html}" in capsys.readouterr().out
+
+
+def test_help_names_every_option_with_its_unit():
+    text = build_parser().format_help()
+    for option in ("--urdf", "--robot", "--loop", "--x0", "--samples", "--select", "--out"):
+        assert option in text
+    assert "[m]" in text and "[rad" in text and "[deg]" in text

@@ -1,0 +1,100 @@
+"""``rik-pin view``: a results file replayed as an offline page; its errors."""
+
+import json
+
+import pytest
+
+from rik_pin.cli.solve import main as solve
+from rik_pin.cli.view import main as view
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory):
+    out = tmp_path_factory.mktemp("view") / "r.json"
+    assert (
+        solve(["--robot", "pend3", "--samples", "5", "--seed", "4", "--out", str(out), "--quiet"])
+        == 0
+    )
+    return out
+
+
+def test_view_writes_the_shortest_and_longest(results, tmp_path, capsys):
+    html = tmp_path / "p.html"
+    assert view([str(results), "--html", str(html)]) == 0
+    text = html.read_text()
+    assert "handle_command_bytearray" in text and "new MeshCat.Viewer" in text
+    assert f"wrote {html}" in capsys.readouterr().out
+
+
+def test_view_plays_chosen_candidates(results, tmp_path):
+    html = tmp_path / "c.html"
+    assert view([str(results), "--candidates", "0", "3", "--html", str(html)]) == 0
+    assert html.stat().st_size > 100_000  # meshcat's viewer script is inlined
+
+
+def test_frames_per_meter_changes_the_animation(results, tmp_path):
+    few, many = tmp_path / "few.html", tmp_path / "many.html"
+    assert view([str(results), "--html", str(few), "--frames-per-meter", "5"]) == 0
+    assert view([str(results), "--html", str(many), "--frames-per-meter", "200"]) == 0
+    assert many.stat().st_size > few.stat().st_size
+
+
+@pytest.mark.parametrize("index", ["5", "-1", "99"])
+def test_bad_candidate_exits_2_naming_the_valid_range(results, tmp_path, capsys, index):
+    html = tmp_path / "bad.html"
+    assert view([str(results), "--candidates", index, "--html", str(html)]) == 2
+    err = capsys.readouterr().err
+    assert err == f"error: candidate {index} does not exist; valid indices: 0..4\n"
+    assert not html.exists()
+
+
+def test_no_converged_loop_exits_2(results, tmp_path, capsys):
+    data = json.loads(results.read_text())
+    for candidate in data["candidates"]:
+        candidate["status"] = "node_cap"
+    failed = tmp_path / "failed.json"
+    failed.write_text(json.dumps(data))
+    assert view([str(failed), "--html", str(tmp_path / "x.html")]) == 2
+    err = capsys.readouterr().err
+    assert "no converged loop to play back among 5 candidates" in err
+    assert "valid indices: 0..4" in err
+    # a chosen candidate still plays, converged or not
+    assert view([str(failed), "--candidates", "1", "--html", str(tmp_path / "x.html")]) == 0
+
+
+@pytest.mark.parametrize(
+    "content, message",
+    [
+        (None, "results file not found"),
+        ("{not json", "not a results file"),
+        ('{"schema_version": 7}', "schema version 7; this rik_pin reads 1"),
+        ('{"robot": {}}', "lacks the key"),
+    ],
+)
+def test_bad_results_file_exits_2(tmp_path, capsys, content, message):
+    path = tmp_path / "r.json"
+    if content is not None:
+        path.write_text(content)
+    assert view([str(path), "--html", str(tmp_path / "x.html")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and message in err
+
+
+def test_relative_urdf_of_another_folder_is_a_clear_error(tmp_path, root, monkeypatch, capsys):
+    # the results file keeps the URDF path as given on the command line (relative to the
+    # folder solve ran in); from another folder it is not found, and view says so
+    monkeypatch.chdir(root)
+    out = tmp_path / "r.json"
+    assert solve(["--urdf", "urdf/pend3.urdf", "--samples", "2", "--out", str(out), "--quiet"]) == 0
+    assert view([str(out), "--html", str(tmp_path / "here.html")]) == 0
+    monkeypatch.chdir(tmp_path)
+    capsys.readouterr()
+    assert view([str(out), "--html", str(tmp_path / "there.html")]) == 2
+    assert "URDF file not found: 'urdf/pend3.urdf'" in capsys.readouterr().err
+
+
+def test_view_needs_a_results_file(capsys):
+    with pytest.raises(SystemExit) as exited:
+        view([])
+    assert exited.value.code == 2
+    assert "the following arguments are required: results" in capsys.readouterr().err

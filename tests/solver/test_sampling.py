@@ -1,0 +1,111 @@
+"""Entry configurations: random samples on the self-motion manifold, and the pendulum grid."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from rik_pin.errors import InvalidOptionError, RikError, UnreachableTargetError
+from rik_pin.solver import SamplingOptions, pendulum_grid, sample_entry_configurations
+
+
+def pin_positions(arm, Q):
+    data = arm.model.createData()
+    out = []
+    for q in Q:
+        pin.framesForwardKinematics(arm.model, data, q)
+        out.append(data.oMf[arm.frame_id].translation[: arm.m].copy())
+    return np.array(out)
+
+
+def inside_model_limits(arm, Q):
+    """Every one-dof joint inside the model's own position limits."""
+    model = arm.model
+    bounded = [j.idx_q for j in model.joints[1:] if j.nq == 1 and j.nv == 1]
+    lower, upper = model.lowerPositionLimit[bounded], model.upperPositionLimit[bounded]
+    return bool(np.all(Q[:, bounded] >= lower) and np.all(Q[:, bounded] <= upper))
+
+
+@pytest.mark.parametrize(
+    "name, x0, count",
+    [
+        ("pend3", [2.0, 0.1], 40),
+        ("pend5", [3.5, 0.1], 40),
+        ("arm22", [1.0, 0.0, 0.5], 40),
+        ("kinova", None, 10),
+    ],
+)
+def test_samples_lie_on_the_self_motion_manifold(name, x0, count, request):
+    arm = request.getfixturevalue(name)
+    if x0 is None:  # a point the arm reaches: its tip at a random configuration
+        x0 = pin_positions(arm, [arm.random_configuration(np.random.default_rng(0))])[0]
+    entries = sample_entry_configurations(arm, x0, count, np.random.default_rng(3))
+    Q = entries.configurations
+    assert Q.shape == (count, arm.nq)
+    assert np.linalg.norm(pin_positions(arm, Q) - x0, axis=1).max() < 1e-9
+    assert inside_model_limits(arm, Q)
+    distances = [
+        np.linalg.norm(pin.difference(arm.model, a, b)) for i, a in enumerate(Q) for b in Q[i + 1 :]
+    ]
+    assert min(distances) >= SamplingOptions().min_distance
+    assert entries.attempts == count + entries.failed + entries.duplicates
+
+
+def test_same_seed_same_samples(pend5):
+    def draw(seed):
+        return sample_entry_configurations(
+            pend5, [3.5, 0.1], 25, np.random.default_rng(seed)
+        ).configurations
+
+    a, b, c = draw(7), draw(7), draw(8)
+    np.testing.assert_array_equal(a, b)
+    assert not np.allclose(a, c)
+    first = sample_entry_configurations(pend5, [3.5, 0.1], 25, np.random.default_rng(7))
+    assert first == sample_entry_configurations(pend5, [3.5, 0.1], 25, np.random.default_rng(7))
+
+
+def test_sampling_without_limits_may_leave_them(pend5):
+    # a tight min_distance and no limit check still give points on the manifold
+    options = SamplingOptions(within_limits=False, min_distance=1e-6)
+    Q = sample_entry_configurations(pend5, [3.5, 0.1], 10, np.random.default_rng(1), options)
+    assert np.linalg.norm(pin_positions(pend5, Q.configurations) - [3.5, 0.1], axis=1).max() < 1e-9
+
+
+def test_unreachable_or_bad_requests_are_errors(pend3):
+    with pytest.raises(UnreachableTargetError, match=r"x\(0\) = \[3.5, 0.0\]"):
+        sample_entry_configurations(pend3, [3.5, 0.0], 5, np.random.default_rng(0))
+    with pytest.raises(UnreachableTargetError, match="not a finite target"):
+        sample_entry_configurations(pend3, [1.0, 0.0, 0.0], 5, np.random.default_rng(0))
+    with pytest.raises(UnreachableTargetError, match="not a finite target"):
+        sample_entry_configurations(pend3, [np.nan, 0.0], 5, np.random.default_rng(0))
+    with pytest.raises(InvalidOptionError, match=">= 1"):
+        sample_entry_configurations(pend3, [2.0, 0.1], 0, np.random.default_rng(0))
+    with pytest.raises(UnreachableTargetError, match="reach 3"):
+        pendulum_grid(pend3, [3.5, 0.0])
+
+
+def test_pendulum_grid_counts_618_entries_for_pend5(pend5):
+    # the paper's Table 1 has about 600 for R = 3.5 at a 22.5 degree grid
+    Q = pendulum_grid(pend5, [3.5, 0.1], 22.5)
+    assert len(Q) == 618
+
+
+def test_pendulum_grid_is_on_the_manifold_with_both_branches(pend5):
+    Q = pendulum_grid(pend5, [3.5, 0.1], 45.0)
+    assert np.linalg.norm(pin_positions(pend5, Q) - [3.5, 0.1], axis=1).max() < 1e-10
+    assert np.all(np.abs(Q) <= np.pi)
+    assert np.any(Q[:, -1] > 0) and np.any(Q[:, -1] < 0)
+    # the head joints run over the grid: multiples of 45 degrees
+    head = np.degrees(Q[:, :3])
+    np.testing.assert_allclose(head / 45.0, np.round(head / 45.0), atol=1e-6)
+    assert len({tuple(q) for q in np.round(Q, 9)}) == len(Q)  # no duplicates
+
+
+@pytest.mark.parametrize("step", [0.0, -5.0, float("nan"), 400.0])
+def test_pendulum_grid_refuses_bad_steps(pend5, step):
+    with pytest.raises(InvalidOptionError, match="grid step"):
+        pendulum_grid(pend5, [3.5, 0.1], step)
+
+
+def test_pendulum_grid_refuses_other_arms(arm22):
+    with pytest.raises(RikError, match="planar pendulum"):
+        pendulum_grid(arm22, [1.0, 0.0, 0.5])

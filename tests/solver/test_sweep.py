@@ -1,0 +1,75 @@
+"""Sweeps over entry configurations: order kept, a bad candidate recorded, not raised."""
+
+import numpy as np
+import pytest
+
+import rik_pin.solver.sweep as sweep_module
+from rik_pin.loops import line
+from rik_pin.solver import (
+    BandOptions,
+    Problem,
+    StopReason,
+    sample_entry_configurations,
+    solve,
+    solve_all,
+    solve_each,
+)
+
+
+@pytest.fixture(scope="module")
+def task(pend3):
+    loop = line([2.0, 0.1], [0.0, 0.5])
+    entries = sample_entry_configurations(pend3, loop.start, 3, np.random.default_rng(4))
+    return pend3, loop, entries.configurations
+
+
+def test_solve_all_is_solve_for_each_entry_in_order(task):
+    arm, loop, entries = task
+    loops = solve_all(arm, loop, entries[::-1])
+    assert len(loops) == 3
+    for q0, result in zip(entries[::-1], loops, strict=True):
+        assert result == solve(arm, loop, q0)
+        np.testing.assert_array_equal(result.q0, q0)
+
+
+def test_bad_candidates_do_not_stop_the_sweep(task):
+    arm, loop, entries = task
+    q0 = entries[0]
+    candidates = [q0, np.zeros(5), np.zeros(3), np.full(3, np.nan), q0]
+    loops = solve_all(arm, loop, candidates)
+    assert loops[0].converged and loops[4].converged and loops[0] == loops[4]
+    wrong_size, off_loop, not_finite = loops[1], loops[2], loops[3]
+    assert wrong_size.status is StopReason.REJECTED and "(3,)" in wrong_size.message
+    assert off_loop.status is StopReason.REJECTED and "x(0)" in off_loop.message
+    assert not_finite.status is StopReason.REJECTED and "non-finite" in not_finite.message
+    for rejected in (wrong_size, off_loop, not_finite):
+        assert np.isnan(rejected.length_rad) and rejected.band_steps == 0
+
+
+def test_an_exception_from_the_kinematics_is_recorded(task, monkeypatch):
+    arm, loop, entries = task
+    calls = []
+
+    def exploding(problem, q0):
+        calls.append(q0)
+        if len(calls) == 2:
+            raise RuntimeError("pinocchio: something went wrong")
+        return solve(problem.arm, problem.loop, q0, problem.options)
+
+    monkeypatch.setattr(sweep_module, "solve_problem", exploding)
+    loops = solve_all(arm, loop, entries)
+    assert [r.status for r in loops] == [
+        StopReason.CONVERGED,
+        StopReason.REJECTED,
+        StopReason.CONVERGED,
+    ]
+    assert loops[1].message == "RuntimeError: pinocchio: something went wrong"
+
+
+def test_solve_each_yields_loops_and_wall_times(task):
+    arm, loop, entries = task
+    problem = Problem(arm, loop, BandOptions())
+    out = list(solve_each(problem, iter(entries)))
+    assert len(out) == 3
+    for (result, seconds), q0 in zip(out, entries, strict=True):
+        assert result == solve(arm, loop, q0) and seconds > 0.0

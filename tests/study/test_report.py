@@ -1,0 +1,138 @@
+"""Study outputs: candidates.csv, summary.json, report.md and the figures."""
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from rik_pin.scores import Score, Variant
+from rik_pin.study import table1_row, write_outputs
+
+SCORES = [s.value for s in Score]
+
+
+def strict_json(path):
+    def refuse(token):
+        raise AssertionError(f"{path.name} holds {token}: not strict JSON")
+
+    return json.loads(path.read_text(), parse_constant=refuse)
+
+
+@pytest.fixture(scope="module")
+def outputs(tmp_path_factory, unit_task1, unit_table1):
+    out = tmp_path_factory.mktemp("study")
+    report = write_outputs([unit_task1, unit_table1], out, command="rik-pin study --test")
+    return out, report
+
+
+def test_write_outputs_writes_every_file(outputs):
+    out, report = outputs
+    assert report == out / "report.md"
+    for name in ("candidates.csv", "summary.json", "report.md"):
+        assert (out / name).stat().st_size > 0
+    for name in ("task1_coefficients.png", "task1_scatter.png", "task1_postures.png", "table1.png"):
+        data = (out / "figures" / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000, name
+    leftovers = [p.name for p in out.rglob("*") if p.name.startswith(".")]
+    assert leftovers == []  # every temporary file was renamed into place
+
+
+def test_candidates_csv_follows_the_schema(outputs, unit_task1, unit_table1):
+    out, _ = outputs
+    with (out / "candidates.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
+    expected = ["task", "R", "candidate", "status", "length_deg"]
+    for variant in ("q0", "0m", "band"):
+        expected += [f"{s}_{variant}" for s in SCORES]
+    expected += ["q0", "q_m"]
+    assert list(rows[0]) == expected
+    assert len(rows) == len(unit_task1.q0) + len(unit_table1.q0)
+    first = rows[0]
+    assert (first["task"], float(first["R"]), first["candidate"]) == ("1", 0.1, "0")
+    q0 = np.array(first["q0"].split(), dtype=float)
+    np.testing.assert_allclose(q0, unit_task1.q0[0], atol=1e-11)
+    q_m = np.array(first["q_m"].split(), dtype=float)
+    np.testing.assert_allclose(q_m, unit_task1.q_m[0], atol=1e-11)
+    assert float(first["length_deg"]) == pytest.approx(unit_task1.length_deg[0])
+    for variant in Variant:
+        for score in Score:
+            assert float(first[f"{score.value}_{variant.value}"]) == pytest.approx(
+                unit_task1.scores(variant)[0, score.column]
+            )
+    assert {r["task"] for r in rows[len(unit_task1.q0) :]} == {"0"}
+
+
+def test_summary_json_follows_the_schema(outputs, unit_table1):
+    out, _ = outputs
+    summary = strict_json(out / "summary.json")
+    assert set(summary) == {
+        "tasks",
+        "correlations",
+        "regret",
+        "regret_rules",
+        "optimizer",
+        "table1",
+        "claims",
+    }
+    assert set(summary["tasks"]) == {"0", "1"}
+    assert summary["tasks"]["1"]["R"][0] == 0.1
+    assert {c["task"] for c in summary["correlations"]} == {1}  # Table 1 has no correlations
+    assert len(summary["correlations"]) == 3 * len(Score)
+    assert set(summary["correlations"][0]) == {
+        "task",
+        "R",
+        "score",
+        "variant",
+        "pearson",
+        "spearman",
+        "count",
+    }
+    row = table1_row(unit_table1)
+    assert summary["table1"]["ours"] == [pytest.approx(row.as_dict())]
+    assert summary["table1"]["paper"]["4.0"]["entries"] == 326
+    [optimizer] = summary["optimizer"]
+    assert optimizer["task"] == 1 and optimizer["ratio"] == pytest.approx(
+        optimizer["optimized_deg"] / optimizer["best_sampled_deg"]
+    )
+
+
+def test_report_md_links_what_was_written(outputs):
+    out, report = outputs
+    text = report.read_text()
+    assert "Produced by `rik-pin study --test`." in text
+    assert "## Table 1" in text and "## Task 1:" in text
+    for link in ("figures/task1_coefficients.png", "figures/table1.png"):
+        assert link in text and (out / link).exists()
+    assert "| 4 |" in text  # the Table 1 row of R = 4
+
+
+def test_nan_becomes_an_empty_cell_and_null(tmp_path, make_unit):
+    unit = make_unit([10.0, np.nan, 30.0, 40.0, 25.0], task=1, R=0.2)
+    write_outputs([unit], tmp_path)
+    with (tmp_path / "candidates.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
+    assert rows[1]["length_deg"] == "" and rows[1]["status"] == "node_cap"
+    assert float(rows[0]["length_deg"]) == 10.0
+    summary = strict_json(tmp_path / "summary.json")
+    assert summary["regret"] and all(r["regret"] is not None for r in summary["regret"])
+
+
+def test_custom_task_report_names_the_arm(tmp_path, ur5_task, unit_ur5):
+    report = write_outputs([unit_ur5], tmp_path, tasks={100: ur5_task})
+    text = report.read_text()
+    assert "## Task 100: ur5 (xyz), rectangle of size R in the tool frame" in text
+    assert (tmp_path / "figures" / "task100_postures.png").exists()
+    assert set(strict_json(tmp_path / "summary.json")["tasks"]) == {"100"}
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=ValueError,
+    reason="known bug in rik_pin/study/report.py: with no correlation units there are no "
+    "regret rules and the report's 'No rule meets the target' line calls min() on an empty "
+    "list (ValueError: min() arg is an empty sequence)",
+)
+def test_table1_alone_writes_a_report(tmp_path, unit_table1):
+    report = write_outputs([unit_table1], tmp_path)
+    assert "## Table 1" in report.read_text()

@@ -1,0 +1,208 @@
+"""One study unit, its unit file (through the production writer), and resumable sweeps."""
+
+import dataclasses
+import json
+import math
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+
+from rik_pin._io import write_json_atomic
+from rik_pin.scores import Score
+from rik_pin.study import (
+    UnitResult,
+    correlations,
+    load_unit,
+    paper_task,
+    run_sweep,
+    unit_key,
+)
+
+
+def test_unit_records_every_candidate(unit_task1):
+    unit = unit_task1
+    n = len(unit.q0)
+    assert n > 20
+    assert unit.task == 1 and unit.R == 0.1 and unit.key == "task1_R0.100"
+    assert unit.scores_q0.shape == unit.scores_qm.shape == (n, len(Score))
+    assert unit.scores_band.shape == (2, n, len(Score))
+    assert unit.q_m.shape == unit.q0.shape and len(unit.status) == n
+    assert unit.converged.all()
+    assert np.all(unit.length_deg > 0)
+    assert np.all(unit.solve_seconds > 0) and unit.timings.first_steps > 0
+    assert np.isfinite(unit.optimized_length_deg) and unit.optimize_seconds > 0
+    # the optimiser starts from the best-scored entries: its loop is no longer than theirs
+    assert unit.optimized_length_deg <= np.max(unit.length_deg)
+
+
+def test_entries_lie_on_the_self_motion_manifold_of_x0(unit_task1):
+    task = paper_task(1)
+    arm = task.spec.build()
+    start = task.loop(0.1).start
+    np.testing.assert_allclose(arm.fk_batch(unit_task1.q0), np.tile(start, (len(unit_task1.q0), 1)))
+
+
+def test_task1_coarse_grid_gives_finite_correlations(unit_task1):
+    rows = correlations(unit_task1)
+    assert len(rows) == 3 * len(Score)  # every score, every variant
+    for row in rows:
+        assert math.isfinite(row.pearson) and math.isfinite(row.spearman), row
+        assert -1.0 <= row.pearson <= 1.0 and -1.0 <= row.spearman <= 1.0
+        assert row.count == int(unit_task1.converged.sum())
+
+
+def test_custom_task_on_ur5_runs(ur5_task, unit_ur5):
+    unit = unit_ur5
+    assert unit.task == 100 and unit.R == 0.05 and unit.key == "task100_R0.050"
+    assert len(unit.q0) == 25 and unit.converged.sum() >= 20
+    arm = ur5_task.spec.build()
+    start = ur5_task.loop(0.05, arm).start
+    np.testing.assert_allclose(arm.fk_batch(unit.q0), np.tile(start, (25, 1)), atol=1e-6)
+    assert np.all(np.isfinite(unit.length_deg[unit.converged]))
+    assert np.all(np.isnan(unit.length_deg[~unit.converged]))
+
+
+# --- unit files -----------------------------------------------------------------------------
+
+
+def with_gaps(unit: UnitResult) -> UnitResult:
+    """The unit with a rejected entry, a NaN score and a failed optimum: NaN in every kind."""
+    length = unit.length_deg.copy()
+    length[1] = np.nan
+    scores = unit.scores_q0.copy()
+    scores[2, Score.E2.column] = np.nan
+    band = unit.scores_band.copy()
+    band[0, 3, Score.LHAT.column] = np.nan
+    q_m = unit.q_m.copy()
+    q_m[1] = np.nan
+    status = list(unit.status)
+    status[1] = "rejected: entry 1.5 m from the loop start"
+    return dataclasses.replace(
+        unit,
+        length_deg=length,
+        scores_q0=scores,
+        scores_band=band,
+        q_m=q_m,
+        status=tuple(status),
+        optimized_length_deg=float("nan"),
+    )
+
+
+def test_unit_file_round_trips_nan_as_null(unit_task1, tmp_path):
+    unit = with_gaps(unit_task1)
+    path = write_json_atomic(tmp_path / f"{unit.key}.json", unit.to_dict())
+    text = path.read_text()
+    assert "NaN" not in text and "Infinity" not in text
+    data = json.loads(text)  # strict JSON: NaN is written as null
+    assert data["length_deg"][1] is None and data["optimized_length_deg"] is None
+    assert data["scores_q0"][2][Score.E2.column] is None
+    assert data["q_m"][1] == [None] * unit.q0.shape[1]
+    back = load_unit(path)
+    assert back == unit  # value equality: arrays by content, NaN equals NaN
+    assert np.isnan(back.length_deg[1]) and np.isnan(back.optimized_length_deg)
+    assert np.isnan(back.scores_q0[2, Score.E2.column]) and np.isnan(
+        back.scores_band[0, 3, Score.LHAT.column]
+    )
+    np.testing.assert_array_equal(back.length_deg, unit.length_deg)
+    np.testing.assert_array_equal(back.scores_band, unit.scores_band)
+    assert back.status == unit.status and not back.converged[1]
+    assert back.timings == unit.timings
+    assert back.q0.dtype == np.float64 and back.q0.shape == unit.q0.shape
+
+
+def test_unit_with_no_gaps_round_trips_exactly(unit_task1, tmp_path):
+    path = write_json_atomic(tmp_path / "unit.json", unit_task1.to_dict())
+    back = load_unit(path)
+    assert back == unit_task1
+    np.testing.assert_array_equal(back.q0, unit_task1.q0)  # repr of floats is exact
+
+
+# --- sweeps ---------------------------------------------------------------------------------
+
+
+class CountingPool(ThreadPoolExecutor):
+    """A thread pool that records the (task, R) of every unit it is asked to run."""
+
+    def __init__(self):
+        super().__init__(max_workers=1)
+        self.submitted = []
+
+    def submit(self, fn, *args, **kwargs):
+        self.submitted.append(args[:2])
+        return super().submit(fn, *args, **kwargs)
+
+
+def test_sweep_resumes_without_recomputing_and_records_failures(tmp_path, small_options):
+    units = [(1, 0.1), (99, 0.1)]  # task 99 does not exist: recorded, the sweep goes on
+    with CountingPool() as pool:
+        results = run_sweep(units, tmp_path, executor=pool, options=small_options, progress=False)
+    assert pool.submitted == units
+    assert [r.key for r in results] == [unit_key(1, 0.1)]
+    error = (tmp_path / "units" / f"{unit_key(99, 0.1)}.error.txt").read_text()
+    assert "unknown paper task 99" in error and "valid choices" in error
+    saved = tmp_path / "units" / f"{unit_key(1, 0.1)}.json"
+    stamp = saved.stat().st_mtime_ns
+
+    with CountingPool() as pool:
+        again = run_sweep(units, tmp_path, executor=pool, options=small_options, progress=False)
+    assert pool.submitted == [(99, 0.1)], "a finished unit was run again"
+    assert saved.stat().st_mtime_ns == stamp
+    assert again == results  # the finished unit is read back from its file, unchanged
+
+
+def test_sweep_writes_each_unit_file_through_the_writer(tmp_path, small_options):
+    [unit] = run_sweep([(1, 0.1)], tmp_path, jobs=1, options=small_options, progress=False)
+    files = sorted(p.name for p in (tmp_path / "units").iterdir())
+    assert files == [f"{unit.key}.json"]  # no temporary files left behind
+    assert load_unit(tmp_path / "units" / files[0]) == unit
+
+
+@pytest.mark.parametrize(
+    "content", ['{"task": 1, "R": 0.1}', '{"task": 1, "R": 0.1, "q0": [[0.1', "not json"]
+)
+def test_sweep_recomputes_a_broken_or_outdated_unit_file(tmp_path, small_options, content):
+    path = tmp_path / "units" / f"{unit_key(1, 0.1)}.json"
+    path.parent.mkdir(parents=True)
+    path.write_text(content)
+    with CountingPool() as pool:
+        [unit] = run_sweep(
+            [(1, 0.1)], tmp_path, executor=pool, options=small_options, progress=False
+        )
+    assert pool.submitted == [(1, 0.1)]
+    assert load_unit(path) == unit
+
+
+def test_failed_unit_is_retried_and_its_error_file_removed(tmp_path, small_options):
+    error = tmp_path / "units" / f"{unit_key(1, 0.1)}.error.txt"
+    error.parent.mkdir(parents=True)
+    error.write_text("RuntimeError: an earlier failure\n")
+    [unit] = run_sweep([(1, 0.1)], tmp_path, jobs=1, options=small_options, progress=False)
+    assert unit.key == unit_key(1, 0.1)
+    assert not error.exists()
+
+
+def _table(units):
+    return [(u.task, u.R, u.status, u.length_deg.tolist(), u.scores_q0.tolist()) for u in units]
+
+
+def test_process_pool_and_dask_give_the_same_table(tmp_path, small_options):
+    import distributed  # the test extra installs it: no silent skip
+
+    units = [(1, 0.1), (4, 0.2)]
+    local = run_sweep(units, tmp_path / "pool", jobs=2, options=small_options, progress=False)
+    with (
+        distributed.LocalCluster(
+            n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        dask = run_sweep(
+            units,
+            tmp_path / "dask",
+            executor=client.get_executor(),
+            options=small_options,
+            progress=False,
+        )
+    assert [u.key for u in local] == [unit_key(1, 0.1), unit_key(4, 0.2)]
+    assert _table(local) == _table(dask)

@@ -1,0 +1,90 @@
+"""Every error of rik_pin.errors is a RikError and pickles with its message and fields
+(a sweep's worker process sends errors back to its parent)."""
+
+import inspect
+import pickle
+
+import pytest
+
+from rik_pin import errors
+from rik_pin.errors import RikError
+
+#: One instance of each error class, with the fields it must keep.
+EXAMPLES = {
+    "RikError": (RikError("something went wrong"), {}),
+    "UrdfNotFoundError": (errors.UrdfNotFoundError("URDF file not found: 'a.urdf'"), {}),
+    "UnknownFrameError": (
+        errors.UnknownFrameError("gripper", ["tip", "base"]),
+        {"name": "gripper"},
+    ),
+    "UnknownChoiceError": (
+        errors.UnknownChoiceError("robot", "ur6", ["ur5", "panda"]),
+        {"what": "robot", "value": "ur6", "valid": ["panda", "ur5"]},
+    ),
+    "UnknownTaskMapError": (
+        errors.UnknownTaskMapError("joint", ["xy", "xyz", "pose"]),
+        {"what": "task map", "value": "joint", "valid": ["pose", "xy", "xyz"]},
+    ),
+    "UnknownLoopKindError": (
+        errors.UnknownLoopKindError("spiral", ["line", "circle"]),
+        {"what": "loop kind", "value": "spiral", "valid": ["circle", "line"]},
+    ),
+    "UnknownScoreError": (
+        errors.UnknownScoreError("e9", ["e1", "e2"]),
+        {"what": "score", "value": "e9", "valid": ["e1", "e2"]},
+    ),
+    "InvalidOptionError": (errors.InvalidOptionError("tolerance must be positive"), {}),
+    "InvalidLoopError": (errors.InvalidLoopError("line delta must be non-zero"), {}),
+    "DimensionError": (errors.DimensionError("configuration has shape (4,)"), {}),
+    "RedundancyError": (errors.RedundancyError("n = 3 joints, m = 3"), {}),
+    "OffLoopConfigurationError": (errors.OffLoopConfigurationError("k(q0) != x(0)"), {}),
+    "UnreachableTargetError": (errors.UnreachableTargetError("leaves the workspace"), {}),
+    "InvalidBasisError": (errors.InvalidBasisError("B is not orthonormal"), {}),
+    "SingularJacobianError": (errors.SingularJacobianError("rank 1 < 2"), {}),
+    "ResultsFileError": (errors.ResultsFileError("not JSON"), {}),
+}
+
+
+def error_classes():
+    return sorted(
+        name
+        for name, value in vars(errors).items()
+        if inspect.isclass(value) and issubclass(value, BaseException)
+    )
+
+
+def test_every_error_class_has_an_example():
+    assert error_classes() == sorted(EXAMPLES)
+
+
+@pytest.mark.parametrize("name", sorted(EXAMPLES))
+def test_errors_pickle_with_message_and_fields(name):
+    error, fields = EXAMPLES[name]
+    assert type(error).__name__ == name and isinstance(error, RikError)
+    again = pickle.loads(pickle.dumps(error))
+    assert type(again) is type(error)
+    assert str(again) == str(error) and again.args == error.args
+    for field, value in fields.items():
+        assert getattr(error, field) == value
+        assert getattr(again, field) == value
+    # and pickles again (a worker's error re-raised through two processes)
+    assert str(pickle.loads(pickle.dumps(again))) == str(error)
+
+
+def test_messages_name_the_input_and_the_choices():
+    frame = errors.UnknownFrameError("gripper", ["tip", "base"])
+    assert str(frame) == "unknown frame 'gripper'; frames of this model: base, tip"  # unquoted
+    assert isinstance(frame, KeyError)
+    choice = errors.UnknownChoiceError("robot", "ur6", ["ur5", "panda"])
+    assert str(choice) == "unknown robot 'ur6'; valid choices: panda, ur5"
+    assert isinstance(choice, ValueError)
+    assert isinstance(errors.UnknownTaskMapError("joint", []), errors.UnknownChoiceError)
+    assert isinstance(errors.UrdfNotFoundError("x"), FileNotFoundError)
+
+
+def test_raised_errors_pickle_after_being_caught():
+    try:
+        raise errors.UnknownChoiceError("robot", "ur6", ["ur5"])
+    except RikError as caught:
+        again = pickle.loads(pickle.dumps(caught))
+    assert again.valid == ["ur5"] and "ur6" in str(again)

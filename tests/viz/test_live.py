@@ -1,0 +1,138 @@
+"""Live playback: meshcat's server on 127.0.0.1 only, ended on close, SIGTERM or Ctrl-C."""
+
+import re
+import signal
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+import psutil
+import pytest
+
+from rik_pin.viz import LiveViewer, build_scene, play_live, playback_entries
+from rik_pin.viz.live import SERVER_MODULE
+
+ROOT = Path(__file__).resolve().parents[2]
+
+#: The server's module, as it appears in the child's command line.
+SERVER = "rik_pin.viz.meshcat_server"
+
+
+def wait_gone(pid: int, timeout: float = 10.0) -> bool:
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        try:
+            if psutil.Process(pid).status() == psutil.STATUS_ZOMBIE:
+                return True
+        except psutil.NoSuchProcess:
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def server_children(pid: int) -> list[psutil.Process]:
+    children = psutil.Process(pid).children(recursive=True)
+    return [p for p in children if SERVER in " ".join(p.cmdline())]
+
+
+def test_the_server_module_is_the_viz_one():
+    assert SERVER_MODULE == SERVER
+    import importlib
+
+    assert importlib.util.find_spec(SERVER) is not None
+
+
+def test_live_viewer_serves_the_scene_on_localhost_and_shuts_down(browser, pend3_loops):
+    arm, loop, loops = pend3_loops
+    viewer = LiveViewer()
+    try:
+        assert viewer.url.startswith("http://127.0.0.1:") and viewer.url.endswith("/static/")
+        assert viewer.zmq_url.startswith("tcp://127.0.0.1:")
+        server = psutil.Process(viewer.process.pid)
+        assert f"-m {SERVER}" in " ".join(server.cmdline())
+        sockets = server.net_connections(kind="inet")
+        listening = [c.laddr.ip for c in sockets if c.status == psutil.CONN_LISTEN]
+        assert listening and set(listening) == {"127.0.0.1"}, listening
+        build_scene(viewer.visualizer, arm, loop, playback_entries(loops))
+        page = browser.new_page()
+        page.goto(viewer.url)
+        page.wait_for_function(
+            "() => { let n = 0; viewer.scene.traverse(o => { if (o.name === 'link1_0') n++; });"
+            " return n === 2; }",
+            timeout=15000,
+        )
+        page.close()
+    finally:
+        viewer.close()
+    assert viewer.process.poll() is not None, "close() returned with the server still running"
+    viewer.close()  # a second close is harmless
+
+
+def test_live_viewer_as_a_context_manager_ends_the_server_on_error():
+    with pytest.raises(KeyError), LiveViewer() as viewer:
+        pid = viewer.process.pid
+        raise KeyError("boom")
+    assert viewer.process.poll() is not None
+    assert wait_gone(pid)
+
+
+def test_play_live_returns_when_asked_and_ends_the_server(pend3_loops, capsys):
+    arm, loop, loops = pend3_loops
+    seen = []
+
+    def until():
+        seen.extend(server_children(psutil.Process().pid))
+        return True
+
+    before_term = signal.getsignal(signal.SIGTERM)
+    play_live(arm, loop, playback_entries(loops), until=until)
+    assert re.search(r"meshcat viewer: http://127\.0\.0\.1:\d+/static/", capsys.readouterr().out)
+    assert len(seen) == 1, "no meshcat server child was found while serving"
+    assert wait_gone(seen[0].pid), "the meshcat server outlived play_live"
+    assert signal.getsignal(signal.SIGTERM) == before_term  # handlers are restored
+
+
+def test_view_option_serves_until_terminated():
+    command = [
+        sys.executable,
+        "scripts/solve.py",
+        "--urdf",
+        "urdf/pend3.urdf",
+        "--samples",
+        "3",
+        "--quiet",
+        "--view",
+    ]
+    process = subprocess.Popen(
+        command, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+    )
+    try:
+        url = None
+        deadline = time.time() + 60
+        while url is None and time.time() < deadline:
+            line = process.stdout.readline()
+            if not line and process.poll() is not None:
+                break
+            match = re.search(r"meshcat viewer: (http://127\.0\.0\.1:\d+/static/)", line)
+            url = match.group(1) if match else None
+        assert url is not None, "the viewer address was never printed"
+        assert b"MeshCat" in urllib.request.urlopen(url, timeout=10).read()
+        servers = server_children(process.pid)
+        assert len(servers) == 1, "the meshcat server child was not found by its module name"
+        server = servers[0].pid
+        process.send_signal(signal.SIGTERM)
+        assert process.wait(timeout=20) == 0
+        assert "stopping the viewer" in process.stdout.read()
+        assert wait_gone(server), "the meshcat server outlived the solve run"
+        leaked = [
+            p
+            for p in psutil.process_iter(["pid", "cmdline"])
+            if p.info["pid"] == server and SERVER in " ".join(p.info["cmdline"] or [])
+        ]
+        assert not leaked
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
