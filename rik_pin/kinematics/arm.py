@@ -70,6 +70,8 @@ class Arm:
         self.source = source
         self.locked = dict(locked or {})
         self.package_dirs = [str(d) for d in package_dirs]
+        #: absolute path of the URDF file the model was read from (set by the loaders)
+        self.urdf_file: str | None = None
         self.limits = JointLimits.from_model(model)
         self.is_vector_space = all(j.nq == j.nv for j in model.joints)
         if check_redundancy and self.redundancy <= 0:
@@ -137,6 +139,7 @@ class Arm:
         """JSON-ready description: source, tip frame, task map and sizes."""
         return {
             "urdf": self.source,
+            "urdf_file": self.urdf_file,
             "tip_frame": self.frame_name,
             "task_map": self.kind.value,
             "orientation_weight": self.orientation_weight,

@@ -48,9 +48,9 @@ _UR_START = (0.0, -1.2, 1.6, -1.97, -1.57, 0.0)
 
 #: Known arms: tool frame, task map, locked joints and a start posture.
 ROBOT_DEFAULTS: dict[str, RobotDefaults] = {
-    "arm22": RobotDefaults("tip", TaskMapKind.XYZ),
-    "pend3": RobotDefaults("tip", TaskMapKind.XY),
-    "pend5": RobotDefaults("tip", TaskMapKind.XY),
+    "arm22": RobotDefaults("tip", TaskMapKind.XYZ, (), (0.0, 0.5, 0.5, 0.5)),
+    "pend3": RobotDefaults("tip", TaskMapKind.XY, (), (0.0, 0.6, 0.6)),
+    "pend5": RobotDefaults("tip", TaskMapKind.XY, (), (0.0, 0.4, 0.4, 0.4, 0.4)),
     "ur5": RobotDefaults("tool0", TaskMapKind.XYZ, (), _UR_START),
     "ur10": RobotDefaults("tool0", TaskMapKind.XYZ, (), _UR_START),
     "ur3": RobotDefaults("tool0", TaskMapKind.XYZ, (), _UR_START),
@@ -144,7 +144,7 @@ def load_urdf(
         visual_model = None  # meshes that cannot be found: the playback draws sticks
     model, visual_model, locked = _lock_joints(model, visual_model, lock)
     name = bundled_name(path)
-    return Arm(
+    arm = Arm(
         model,
         frame=frame,
         task_map=task_map if task_map is not None else default_task_map(name),
@@ -155,6 +155,8 @@ def load_urdf(
         locked=locked,
         package_dirs=[str(d) for d in package_dirs],
     )
+    arm.urdf_file = str(path.resolve())
+    return arm
 
 
 def load_robot(
@@ -295,9 +297,15 @@ class ArmSpec:
 
     @classmethod
     def from_record(cls, record: Mapping[str, Any]) -> ArmSpec:
-        """The spec of an arm from its :meth:`~.arm.Arm.describe` record."""
+        """The spec of an arm from its :meth:`~.arm.Arm.describe` record.
+
+        A URDF recorded by a relative path that does not resolve from here is read from the
+        record's absolute ``urdf_file``.
+        """
         source = str(record["urdf"])
         robot = source[len("robot:") :] if source.startswith("robot:") else None
+        if robot is None and not Path(source).is_file() and record.get("urdf_file"):
+            source = str(record["urdf_file"])  # a relative path, read from another folder
         return cls(
             urdf=None if robot else source,
             robot=robot,

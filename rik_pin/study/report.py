@@ -222,6 +222,37 @@ def _report(
         lines.append("")
         lines += [f"![Task {task} {name}](figures/{name})" for name in names]
         lines.append("")
+    lines += _regret_section(regret_rules)
+    if optimizer:
+        lines += [
+            "## Optimising the score over the self-motion manifold",
+            "",
+            "SLSQP minimises L_hat (band variant) subject to k(q) = x(0) from the 3 "
+            "best-scored candidates; the loop is then solved from the optimum. Time is the "
+            "optimisation and that one solve, against solving every candidate.",
+            "",
+            "| task | units | optimum no longer than best sampled | worst L(opt)/L(best) | "
+            "median L(opt)/L(best) | median time opt / solve-all |",
+            "|---|---|---|---|---|---|",
+        ]
+        for task in sorted({r["task"] for r in optimizer}):
+            mine = [r for r in optimizer if r["task"] == task]
+            ratios = np.array([r["ratio"] for r in mine])
+            times = [r["optimize_seconds"] / r["solve_all_seconds"] for r in mine]
+            lines.append(
+                f"| {task} | {len(mine)} | {int(np.sum(ratios <= 1 + 1e-9))} | "
+                f"{_fmt(float(np.nanmax(ratios)))} | {_fmt(float(np.nanmedian(ratios)))} | "
+                f"{_fmt(float(np.median(times)))} |"
+            )
+        lines.append("")
+    return "\n".join(lines) + "\n"
+
+
+def _regret_section(regret_rules: list[dict[str, Any]]) -> list[str]:
+    """The regret table of the report, or nothing when no task has a correlation study."""
+    lines: list[str] = []
+    if not regret_rules:
+        return lines
     lines += [
         "## Choosing the entry by score: regret",
         "",
@@ -267,26 +298,4 @@ def _report(
             f"ratio {best['max_time_ratio']:.3f}.",
             "",
         ]
-    if optimizer:
-        lines += [
-            "## Optimising the score over the self-motion manifold",
-            "",
-            "SLSQP minimises L_hat (band variant) subject to k(q) = x(0) from the 3 "
-            "best-scored candidates; the loop is then solved from the optimum. Time is the "
-            "optimisation and that one solve, against solving every candidate.",
-            "",
-            "| task | units | optimum no longer than best sampled | worst L(opt)/L(best) | "
-            "median L(opt)/L(best) | median time opt / solve-all |",
-            "|---|---|---|---|---|---|",
-        ]
-        for task in sorted({r["task"] for r in optimizer}):
-            mine = [r for r in optimizer if r["task"] == task]
-            ratios = np.array([r["ratio"] for r in mine])
-            times = [r["optimize_seconds"] / r["solve_all_seconds"] for r in mine]
-            lines.append(
-                f"| {task} | {len(mine)} | {int(np.sum(ratios <= 1 + 1e-9))} | "
-                f"{_fmt(float(np.nanmax(ratios)))} | {_fmt(float(np.nanmedian(ratios)))} | "
-                f"{_fmt(float(np.median(times)))} |"
-            )
-        lines.append("")
-    return "\n".join(lines) + "\n"
+    return lines

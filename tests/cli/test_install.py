@@ -161,11 +161,6 @@ def test_table1_study_runs_quickly_from_another_folder(table1):
     assert (out / "candidates.csv").exists() and (out / "summary.json").exists()
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known bug in rik_pin/study/report.py: with Table 1 alone there are no regret "
-    "rules and the report calls min() on an empty list ('min() arg is an empty sequence')",
-)
 def test_table1_study_writes_its_report(table1):
     out, done, _ = table1
     assert done.returncode == 0, done.stderr[-2000:]

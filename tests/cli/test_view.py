@@ -1,6 +1,7 @@
 """``rik-pin view``: a results file replayed as an offline page; its errors."""
 
 import json
+from pathlib import Path
 
 import pytest
 
@@ -80,17 +81,30 @@ def test_bad_results_file_exits_2(tmp_path, capsys, content, message):
     assert err.startswith("error: ") and message in err
 
 
-def test_relative_urdf_of_another_folder_is_a_clear_error(tmp_path, root, monkeypatch, capsys):
+def test_relative_urdf_replays_from_another_folder(tmp_path, root, monkeypatch, capsys):
     # the results file keeps the URDF path as given on the command line (relative to the
-    # folder solve ran in); from another folder it is not found, and view says so
+    # folder solve ran in) and its absolute urdf_file; from another folder view uses the latter
     monkeypatch.chdir(root)
     out = tmp_path / "r.json"
     assert solve(["--urdf", "urdf/pend3.urdf", "--samples", "2", "--out", str(out), "--quiet"]) == 0
-    assert view([str(out), "--html", str(tmp_path / "here.html")]) == 0
+    record = json.loads(out.read_text())["robot"]
+    assert record["urdf"] == "urdf/pend3.urdf"
+    assert Path(record["urdf_file"]).is_absolute() and Path(record["urdf_file"]).is_file()
     monkeypatch.chdir(tmp_path)
+    assert view([str(out), "--html", str(tmp_path / "there.html")]) == 0
+    assert (tmp_path / "there.html").stat().st_size > 0
+
+
+def test_missing_urdf_is_a_clear_error(tmp_path, root, monkeypatch, capsys):
+    monkeypatch.chdir(root)
+    out = tmp_path / "r.json"
+    assert solve(["--urdf", "urdf/pend3.urdf", "--samples", "2", "--out", str(out), "--quiet"]) == 0
+    data = json.loads(out.read_text())
+    data["robot"]["urdf"] = data["robot"]["urdf_file"] = str(tmp_path / "gone.urdf")
+    out.write_text(json.dumps(data))
     capsys.readouterr()
     assert view([str(out), "--html", str(tmp_path / "there.html")]) == 2
-    assert "URDF file not found: 'urdf/pend3.urdf'" in capsys.readouterr().err
+    assert "URDF file not found" in capsys.readouterr().err
 
 
 def test_view_needs_a_results_file(capsys):

@@ -206,8 +206,15 @@ def test_start_posture_is_clamped_into_the_limits(ur5):
     assert q[1] == -1.5 and narrow.limits.contains(q)
 
 
+def test_bundled_start_postures_are_bent_and_nonsingular(pend3, pend5, arm22):
+    for arm in (pend3, pend5, arm22):
+        q = start_posture(arm)
+        assert np.linalg.svd(arm.jacobian(q), compute_uv=False).min() > 0.1
+        assert np.linalg.norm(arm.fk(q)[:2]) < 0.95 * arm.reach  # not stretched
+
+
 def test_start_posture_fallback_is_the_middle_of_the_limits(pend5, kinova):
-    np.testing.assert_array_equal(start_posture(pend5), np.zeros(5))  # limits +-pi
+    np.testing.assert_array_equal(start_posture(pend5, "no-such-robot"), np.zeros(5))
     # an arm of unknown name: bounded joints mid-range, continuous joints at angle 0
     q = start_posture(kinova, "no-such-robot")
     limits = kinova.limits

@@ -126,13 +126,7 @@ def test_custom_task_report_names_the_arm(tmp_path, ur5_task, unit_ur5):
     assert set(strict_json(tmp_path / "summary.json")["tasks"]) == {"100"}
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=ValueError,
-    reason="known bug in rik_pin/study/report.py: with no correlation units there are no "
-    "regret rules and the report's 'No rule meets the target' line calls min() on an empty "
-    "list (ValueError: min() arg is an empty sequence)",
-)
-def test_table1_alone_writes_a_report(tmp_path, unit_table1):
-    report = write_outputs([unit_table1], tmp_path)
-    assert "## Table 1" in report.read_text()
+def test_table1_alone_writes_a_report_without_a_regret_section(tmp_path, unit_table1):
+    text = write_outputs([unit_table1], tmp_path).read_text()
+    assert "## Table 1" in text
+    assert "regret" not in text.split("## Table 1", 1)[1].lower()
