@@ -1,5 +1,13 @@
 """Command-line layer: ``rik-pin solve|study|view``, thin argument parsing over the API."""
 
-from .main import main
+from __future__ import annotations
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The ``rik-pin`` command (:func:`rik_pin.cli.main.main`)."""
+    from .main import main as run
+
+    return run(argv)
+
 
 __all__ = ["main"]

@@ -8,6 +8,7 @@ from collections.abc import Callable, Sequence
 
 from ..errors import InvalidOptionError, RikError
 from ..kinematics import ORIENTATION_WEIGHT, ArmSpec, TaskMapKind
+from ..solver import Backend
 
 #: Exit code of a run stopped by bad input.
 BAD_INPUT = 2
@@ -59,6 +60,16 @@ def add_arm_arguments(parser: argparse.ArgumentParser, lock_values: bool = True)
         default=ORIENTATION_WEIGHT,
         help="pose task map: metres one radian of orientation error counts for "
         "(default: %(default)s m/rad)",
+    )
+
+
+def add_backend_argument(parser: argparse._ActionsContainer) -> None:
+    """--backend {native,python}."""
+    parser.add_argument(
+        "--backend",
+        choices=[b.value for b in Backend],
+        default=Backend.NATIVE.value,
+        help="native: the C++ core (default); python: the reference implementation",
     )
 
 

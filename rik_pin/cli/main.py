@@ -2,16 +2,11 @@
 
 from __future__ import annotations
 
+import importlib
 import sys
-from collections.abc import Callable
 
-from . import solve, study, view
-
-COMMANDS: dict[str, Callable[[list[str] | None], int]] = {
-    "solve": solve.main,
-    "study": study.main,
-    "view": view.main,
-}
+#: Sub-commands and their modules (imported only when run, so each starts fast).
+COMMANDS = {"solve": "rik_pin.cli.solve", "study": "rik_pin.cli.study", "view": "rik_pin.cli.view"}
 
 USAGE = """usage: rik-pin {solve,study,view} [options]
 
@@ -36,7 +31,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: unknown command {command!r}; valid commands: {valid}\n", file=sys.stderr)
         print(USAGE, end="", file=sys.stderr)
         return 2
-    return COMMANDS[command](rest)
+    module = importlib.import_module(COMMANDS[command])
+    return int(module.main(rest))
 
 
 if __name__ == "__main__":

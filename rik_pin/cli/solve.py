@@ -39,8 +39,7 @@ from ..solver import (
     solve_all,
 )
 from ..study import default_loop
-from ..viz import play_live, playback_entries, write_html
-from .arguments import add_arm_arguments, arm_spec, run_guarded
+from .arguments import add_arm_arguments, add_backend_argument, arm_spec, run_guarded
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -147,6 +146,7 @@ def build_parser() -> argparse.ArgumentParser:
         "or the mean over a coarse three-step band (band) (default: %(default)s)",
     )
     solver = parser.add_argument_group("solver")
+    add_backend_argument(solver)
     solver.add_argument(
         "--tolerance",
         type=float,
@@ -314,10 +314,13 @@ def run(args: argparse.Namespace) -> int:
     print(f"{arm}\nloop: {loop.record_kind} {loop.parameters()} (s_max = {loop.s_max:.4g} m)")
     print(f"{len(entries)} entry configurations; tolerance {options.tolerance:g} m")
     choice = choose_entries(
-        arm, loop, entries, args.select, args.top, args.optimize, args.variant, options
-    )
+        arm, loop, entries, args.select, args.top, args.optimize, args.variant, options,
+        backend=args.backend,
+    )  # fmt: skip
     report_choice(choice)
-    loops = solve_all(arm, loop, choice.entries, options, progress=not args.quiet)
+    loops = solve_all(
+        arm, loop, choice.entries, options, progress=not args.quiet, backend=args.backend
+    )
     run = SolveRun(
         robot=arm.describe(),
         loop=loop.describe(),
@@ -334,6 +337,8 @@ def run(args: argparse.Namespace) -> int:
     if run.shortest is None:
         print("error: no loop converged, nothing to play back", file=sys.stderr)
         return 1
+    from ..viz import play_live, playback_entries, write_html  # meshcat only when playing
+
     played = playback_entries(run.candidates)
     if args.html is not None:
         write_html(args.html, arm, loop, played)

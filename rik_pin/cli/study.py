@@ -26,6 +26,7 @@ from pathlib import Path
 from ..errors import InvalidOptionError
 from ..kinematics import ArmSpec, TaskMapKind
 from ..loops import TOOL_KINDS, LoopKind
+from ..solver import Backend
 from ..study import (
     CustomTask,
     StudyOptions,
@@ -36,7 +37,7 @@ from ..study import (
     study_units,
     write_outputs,
 )
-from .arguments import parse_lock, run_guarded
+from .arguments import add_backend_argument, parse_lock, run_guarded
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -132,6 +133,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--seed", type=int, default=0, help="seed of the random sampling (default: %(default)s)"
     )
+    add_backend_argument(parser)
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
 
@@ -184,6 +186,7 @@ def run(args: argparse.Namespace, argv: list[str]) -> int:
         pend5_grid_deg=args.pend5_grid,
         arm22_samples=args.arm22_samples,
         seed=args.seed,
+        backend=Backend(args.backend),
     )
     executor = _executor(args.scheduler)
     start = time.perf_counter()

@@ -16,13 +16,12 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import minimize
 
 from .._values import ArrayValue
 from ..errors import InvalidOptionError, RikError
 from ..kinematics import Arm
 from ..loops import XLoop
-from ..solver import BandOptions, NewtonOptions, QLoop, newton_solve, solve
+from ..solver import Backend, BandOptions, NewtonOptions, QLoop, newton_solve, solve
 from .jacobian import Score
 from .variants import EntryScores, Variant, entry_scores
 
@@ -49,6 +48,7 @@ def rank_candidates(
     score: Score | str = Score.LHAT,
     variant: Variant | str = Variant.Q0,
     options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
+    backend: Backend | str = Backend.NATIVE,
 ) -> Ranking:
     """Candidates ordered by ``score`` of ``variant`` (best first).
 
@@ -56,7 +56,7 @@ def rank_candidates(
     of a coarse band. Candidates with a NaN score (a band step failed) go last.
     """
     score, variant = Score.parse(score), Variant.parse(variant)
-    scores = entry_scores(arm, loop, configurations, variant, options)
+    scores = entry_scores(arm, loop, configurations, variant, options, backend=backend)
     values = scores.column(score, variant)
     order = np.argsort(np.where(np.isnan(values), np.inf, values), kind="stable")
     return Ranking(order, values, scores, score, variant)
@@ -101,12 +101,13 @@ def select_and_solve(
     variant: Variant | str = Variant.Q0,
     top_k: int = 1,
     options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
+    backend: Backend | str = Backend.NATIVE,
 ) -> Selection:
     """Rank candidates by ``score`` and solve only the best ``top_k``."""
     start = time.perf_counter()
-    ranking = rank_candidates(arm, loop, configurations, score, variant, options)
+    ranking = rank_candidates(arm, loop, configurations, score, variant, options, backend)
     solved = ranking.order[: max(1, top_k)]
-    loops = tuple(solve(arm, loop, configurations[i], options) for i in solved)
+    loops = tuple(solve(arm, loop, configurations[i], options, backend) for i in solved)
     converged = [(r.length_rad, int(i)) for i, r in zip(solved, loops, strict=True) if r.converged]
     chosen = min(converged)[1] if converged else -1
     return Selection(ranking, solved, loops, chosen, time.perf_counter() - start)
@@ -136,10 +137,11 @@ class OptimizedEntry(ArrayValue):
 
 
 def _objective(
-    arm: Arm, loop: XLoop, score: Score, variant: Variant, options: BandOptions
+    arm: Arm, loop: XLoop, score: Score, variant: Variant, options: BandOptions, backend: Backend
 ) -> Callable[[np.ndarray], float]:
     def value(q: np.ndarray) -> float:
-        result = float(entry_scores(arm, loop, q[None], variant, options).column(score, variant)[0])
+        scores = entry_scores(arm, loop, q[None], variant, options, backend=backend)
+        result = float(scores.column(score, variant)[0])
         return result if np.isfinite(result) else float("inf")
 
     return value
@@ -153,6 +155,7 @@ def optimize_entry(
     variant: Variant | str = Variant.Q0,
     options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
     max_iterations: int = 100,
+    backend: Backend | str = Backend.NATIVE,
 ) -> OptimizedEntry:
     """Minimise ``score`` over {q : k(q) = x(0)} from each start; keep the best.
 
@@ -166,7 +169,7 @@ def optimize_entry(
     if len(starts) == 0:
         raise InvalidOptionError("optimize_entry needs at least one start configuration")
     x0 = loop.start
-    objective = _objective(arm, loop, score, variant, options)
+    objective = _objective(arm, loop, score, variant, options, Backend.parse(backend))
     polish = NewtonOptions(tolerance=options.newton.tolerance, max_step=0.05)
     best_q, best_value = starts[0], float("inf")
     start_scores = np.array([objective(q) for q in starts])
@@ -207,6 +210,8 @@ def _minimize_from(
     q = integrate(q_start, v), of size nv, so that every iterate is a valid configuration;
     the bounded one-dof joints keep their limits as bounds on v.
     """
+    from scipy.optimize import minimize  # scipy.optimize only when optimising
+
     if arm.is_vector_space:
         x_start: np.ndarray = q_start
 
@@ -274,6 +279,7 @@ def choose_entries(
     variant: Variant | str = Variant.BAND,
     options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
     optimize_starts: int = 3,
+    backend: Backend | str = Backend.NATIVE,
 ) -> EntryChoice:
     """Keep the ``top`` best entries by ``select``, and/or put the optimum of ``optimize`` first.
 
@@ -291,7 +297,7 @@ def choose_entries(
         )
     begin = time.perf_counter()
     ranking = rank_candidates(
-        arm, loop, entries, select or optimize or Score.LHAT, variant, options
+        arm, loop, entries, select or optimize or Score.LHAT, variant, options, backend
     )
     seconds = time.perf_counter() - begin
     kept = ranking.order[:top] if select is not None else None
@@ -299,6 +305,6 @@ def choose_entries(
     optimum = None
     if optimize is not None:
         starts = entries[ranking.order[:optimize_starts]]
-        optimum = optimize_entry(arm, loop, starts, optimize, variant, options)
+        optimum = optimize_entry(arm, loop, starts, optimize, variant, options, backend=backend)
         chosen = np.vstack([optimum.q0[None], chosen])
     return EntryChoice(chosen, ranking, kept, optimum, seconds)

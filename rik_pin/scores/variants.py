@@ -24,7 +24,7 @@ from .._values import ArrayValue
 from ..errors import RikError
 from ..kinematics import Arm
 from ..loops import XLoop
-from ..solver import BandOptions, newton_solve_batch
+from ..solver import Backend, BandOptions, newton_batch, scores_native
 from .jacobian import Score, jacobian_svd, score_matrix
 
 
@@ -72,6 +72,7 @@ def first_band_steps(
     loop: XLoop,
     configurations: np.ndarray,
     options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
+    backend: Backend | str = Backend.NATIVE,
 ) -> np.ndarray:
     """q_m of each entry (N, nq), batched: Newton from q0 to x(s_m) with anchors (q0, q0).
 
@@ -79,8 +80,8 @@ def first_band_steps(
     """
     configurations = np.atleast_2d(np.asarray(configurations, dtype=float))
     target = loop.point(np.array([loop.farthest_s]))[0]
-    Q, converged, _ = newton_solve_batch(
-        arm, configurations, target, options.newton, anchors=(configurations, configurations)
+    Q, converged, _ = newton_batch(
+        arm, configurations, target, options.newton, (configurations, configurations), backend
     )
     Q[~converged] = np.nan
     return Q
@@ -92,11 +93,12 @@ def coarse_band_steps(
     configurations: np.ndarray,
     options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
     q_m: np.ndarray | None = None,
+    backend: Backend | str = Backend.NATIVE,
 ) -> CoarseBand:
     """q_m (unless given) and the two half-way nodes of a three-step band, batched."""
     configurations = np.atleast_2d(np.asarray(configurations, dtype=float))
     if q_m is None:
-        q_m = first_band_steps(arm, loop, configurations, options)
+        q_m = first_band_steps(arm, loop, configurations, options, backend)
     s_m = loop.farthest_s
     s_first, s_second = 0.5 * s_m, 0.5 * (s_m + loop.s_max)
     ok = np.all(np.isfinite(q_m), axis=1)
@@ -108,8 +110,8 @@ def coarse_band_steps(
                 [arm.interpolate(x, y, 0.5) for x, y in zip(a[ok], b[ok], strict=True)]
             )
             target = loop.point(np.array([s_value]))[0]
-            Q, converged, _ = newton_solve_batch(
-                arm, starts, target, options.newton, anchors=(a[ok], b[ok])
+            Q, converged, _ = newton_batch(
+                arm, starts, target, options.newton, (a[ok], b[ok]), backend
             )
             Q[~converged] = np.nan
             out[ok] = Q
@@ -117,11 +119,16 @@ def coarse_band_steps(
     return CoarseBand(q_m, halves[0], halves[1], (s_first, s_m, s_second))
 
 
-def scores_at(arm: Arm, loop: XLoop, configurations: np.ndarray) -> np.ndarray:
+def scores_at(
+    arm: Arm, loop: XLoop, configurations: np.ndarray, backend: Backend | str = Backend.NATIVE
+) -> np.ndarray:
     """Every :class:`~.jacobian.Score` at stacked configurations (N, nq), shape (N, 5).
 
-    Rows of non-finite configurations are NaN.
+    Rows of non-finite configurations are NaN. ``native`` computes Jacobians and scores in
+    C++; ``python`` is the reference (Pinocchio's Python bindings, then :mod:`.jacobian`).
     """
+    if Backend.parse(backend) is Backend.NATIVE:
+        return scores_native(arm, loop, configurations)
     configurations = np.atleast_2d(np.asarray(configurations, dtype=float))
     out = np.full((len(configurations), len(Score)), np.nan)
     finite = np.all(np.isfinite(configurations), axis=1)
@@ -212,6 +219,7 @@ def entry_scores(
     variant: Variant | str = Variant.BAND,
     options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
     q_m: np.ndarray | None = None,
+    backend: Backend | str = Backend.NATIVE,
 ) -> EntryScores:
     """Scores of entry configurations for ``variant`` and every variant below it.
 
@@ -222,27 +230,31 @@ def entry_scores(
         variant: ``q0`` scores at q0 only; ``0m`` adds q_m; ``band`` the coarse band too.
         options: :class:`~rik_pin.solver.BandOptions` of the band steps.
         q_m: first band steps (N, nq) already known (e.g. from solved loops), else computed.
+        backend: ``native`` (C++, the default) or ``python`` (the reference).
     """
     variant = Variant.parse(variant)
     configurations = np.atleast_2d(np.asarray(configurations, dtype=float))
     begin = time.perf_counter()
-    at_q0 = scores_at(arm, loop, configurations)
+    at_q0 = scores_at(arm, loop, configurations, backend)
     score_seconds = time.perf_counter() - begin
     if variant is Variant.Q0:
         return EntryScores(configurations, at_q0, timings=ScoreTimings(score_seconds))
     begin = time.perf_counter()
     if q_m is None:
-        q_m = first_band_steps(arm, loop, configurations, options)
+        q_m = first_band_steps(arm, loop, configurations, options, backend)
     first_seconds = time.perf_counter() - begin
-    at_qm = scores_at(arm, loop, q_m)
+    at_qm = scores_at(arm, loop, q_m, backend)
     at_band = None
     band_seconds = 0.0
     if variant is Variant.BAND:
         begin = time.perf_counter()
-        coarse = coarse_band_steps(arm, loop, configurations, options, q_m=q_m)
+        coarse = coarse_band_steps(arm, loop, configurations, options, q_m, backend)
         band_seconds = time.perf_counter() - begin
         at_band = np.array(
-            [scores_at(arm, loop, coarse.q_first), scores_at(arm, loop, coarse.q_second)]
+            [
+                scores_at(arm, loop, coarse.q_first, backend),
+                scores_at(arm, loop, coarse.q_second, backend),
+            ]
         )
     timings = ScoreTimings(score_seconds, first_seconds, band_seconds)
     return EntryScores(configurations, at_q0, np.asarray(q_m, dtype=float), at_qm, at_band, timings)

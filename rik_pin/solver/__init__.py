@@ -1,6 +1,14 @@
 """Solver layer: Newton with null-space optimisation, the elastic band, sweeps and results."""
 
 from .band import solve, solve_problem
+from .native import (
+    Backend,
+    NativeUnavailableError,
+    native_available,
+    newton_batch,
+    scores_native,
+    solve_native,
+)
 from .newton import (
     NewtonOptions,
     NewtonResult,
@@ -20,10 +28,12 @@ from .sweep import solve_all, solve_each
 from .tracking import TrackingError, segment_error, tracking_error
 
 __all__ = [
+    "Backend",
     "BandOptions",
     "Criterion",
     "EntrySet",
     "NewtonOptions",
+    "NativeUnavailableError",
     "NewtonResult",
     "Problem",
     "QLoop",
@@ -35,6 +45,8 @@ __all__ = [
     "anchor_gradient",
     "check_entry",
     "check_reach",
+    "native_available",
+    "newton_batch",
     "newton_solve",
     "newton_solve_batch",
     "null_space_step",
@@ -42,10 +54,12 @@ __all__ = [
     "pseudo_inverse",
     "pseudo_inverse_batch",
     "sample_entry_configurations",
+    "scores_native",
     "segment_error",
     "solve",
     "solve_all",
     "solve_each",
+    "solve_native",
     "solve_problem",
     "tracking_error",
 ]

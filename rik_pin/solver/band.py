@@ -17,11 +17,26 @@ import numpy as np
 
 from ..kinematics import Arm
 from ..loops import XLoop
+from .native import Backend, solve_native
 from .newton import newton_solve
 from .options import BandOptions, Criterion
 from .problem import Problem
 from .qloop import QLoop, StopReason
 from .tracking import TrackingError, segment_error
+
+#: Relative and absolute [m] gaps under which two segment errors count as equal.
+TIE, TIE_ABS = 1e-9, 1e-14
+
+
+def _worst(segments: list[TrackingError]) -> int:
+    """The first segment whose error is within :data:`TIE` (or :data:`TIE_ABS`) of the largest.
+
+    The two halves of an out-and-back line are mirror images whose errors differ only by
+    rounding; the tie rule makes the choice independent of it (and of the backend).
+    """
+    largest = max(e.max_error for e in segments)
+    floor = (1.0 - TIE) * largest - TIE_ABS
+    return next(k for k, e in enumerate(segments) if e.max_error >= floor)
 
 
 def _points_for(options: BandOptions, length: float, s_max: float) -> int:
@@ -51,7 +66,7 @@ def solve_problem(problem: Problem, q0: np.ndarray) -> QLoop:
     status, message = StopReason.CONVERGED, ""
     use_max = options.criterion is Criterion.MAX
     while True:
-        worst = max(range(len(segments)), key=lambda k: segments[k].max_error)
+        worst = _worst(segments)
         measure = segments[worst].max_error if use_max else sum(e.integral_error for e in segments)
         if measure <= options.tolerance:
             message = f"tracking error {measure:.3g} within tolerance {options.tolerance:g}"
@@ -123,6 +138,7 @@ def solve(
     loop: XLoop,
     q0: np.ndarray,
     options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
+    backend: Backend | str = Backend.NATIVE,
 ) -> QLoop:
     """Solve the repeatable IK task for ``loop`` from the entry configuration ``q0``.
 
@@ -131,6 +147,7 @@ def solve(
         loop: the X-loop, of the arm's target size.
         q0: entry configuration with k(q0) = x(0) (within ``options.entry_tolerance``).
         options: solver options.
+        backend: ``native`` (C++, the default) or ``python`` (this module, the reference).
 
     Returns:
         QLoop; a loop that does not converge carries its reason in ``status``.
@@ -140,4 +157,7 @@ def solve(
         UnreachableTargetError: the loop leaves the workspace.
         OffLoopConfigurationError: q0 is not on the loop's start.
     """
-    return solve_problem(Problem(arm, loop, options), q0)
+    problem = Problem(arm, loop, options)
+    if Backend.parse(backend) is Backend.PYTHON:
+        return solve_problem(problem, q0)
+    return solve_native(arm, loop, problem.entry(q0)[None], options, threads=1)[0]

@@ -19,6 +19,7 @@ import numpy as np
 from .._values import ArrayValue
 from ..errors import InvalidOptionError, RikError, UnreachableTargetError
 from ..kinematics import Arm, TaskMapKind
+from .native import Backend, newton_batch
 from .newton import NewtonOptions, newton_solve
 
 
@@ -67,8 +68,13 @@ def sample_entry_configurations(
     count: int,
     rng: np.random.Generator,
     options: SamplingOptions = SamplingOptions(),  # noqa: B008 - frozen, immutable
+    backend: Backend | str = Backend.NATIVE,
 ) -> EntrySet:
     """Draw ``count`` entry configurations with k(q) = x0.
+
+    Random starts are drawn in batches and projected by Newton together (in C++ on the
+    native backend); they are then taken in the order drawn, exactly as one at a time, so
+    both backends keep the same configurations for the same seed.
 
     Args:
         arm: the arm.
@@ -76,6 +82,7 @@ def sample_entry_configurations(
         count: how many distinct configurations to return.
         rng: random generator (the seed makes the run reproducible).
         options: sampling options.
+        backend: ``native`` (C++, the default) or ``python`` (the reference).
 
     Returns:
         EntrySet with up to ``count`` configurations (fewer if the attempts ran out).
@@ -96,18 +103,20 @@ def sample_entry_configurations(
     failed = duplicates = attempts = 0
     max_attempts = max(count * options.max_attempts_factor, 50)
     while len(kept) < count and attempts < max_attempts:
-        attempts += 1
-        result = newton_solve(arm, arm.random_configuration(rng), x0, options.newton)
-        q = result.q
-        if result.converged:
-            q = arm.wrap(q)
-        if not result.converged or (options.within_limits and not arm.limits.contains(q)):
-            failed += 1
-            continue
-        if _is_duplicate(arm, q, kept, options.min_distance):
-            duplicates += 1
-            continue
-        kept.append(q)
+        size = min(max(count - len(kept), 8), max_attempts - attempts)
+        starts = np.array([arm.random_configuration(rng) for _ in range(size)])
+        projected, converged, _ = newton_batch(arm, starts, x0, options.newton, (), backend)
+        for q, ok in zip(projected, converged, strict=True):
+            if len(kept) == count:
+                break
+            attempts += 1
+            q = arm.wrap(q) if ok else q
+            if not ok or (options.within_limits and not arm.limits.contains(q)):
+                failed += 1
+            elif _is_duplicate(arm, q, kept, options.min_distance):
+                duplicates += 1
+            else:
+                kept.append(q)
     if not kept:
         raise UnreachableTargetError(
             f"no configuration of the arm reaches x(0) = {np.round(x0, 6).tolist()} "

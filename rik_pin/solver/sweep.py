@@ -12,19 +12,27 @@ from ..errors import RikError
 from ..kinematics import Arm
 from ..loops import XLoop
 from .band import solve_problem
+from .native import Backend, solve_native
 from .options import BandOptions
 from .problem import Problem
 from .qloop import QLoop
 
 
-def solve_each(problem: Problem, entries: Iterable[np.ndarray]) -> Iterator[tuple[QLoop, float]]:
+def solve_each(
+    problem: Problem, entries: Iterable[np.ndarray], backend: Backend | str = Backend.NATIVE
+) -> Iterator[tuple[QLoop, float]]:
     """Each entry's loop and the wall time of solving it [s], in order.
 
     A candidate that fails (its entry is rejected with a :class:`~rik_pin.errors.RikError`, or
     the kinematics raise) comes back as a ``rejected`` loop with the reason.
     """
+    native = Backend.parse(backend) is Backend.NATIVE
     for q0 in entries:
         begin = time.perf_counter()
+        if native:
+            loop = solve_native(problem.arm, problem.loop, q0, problem.options, threads=1)[0]
+            yield loop, time.perf_counter() - begin
+            continue
         try:
             result = solve_problem(problem, q0)
         except RikError as exc:
@@ -40,14 +48,30 @@ def solve_all(
     entry_configurations: np.ndarray,
     options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
     progress: bool = False,
+    backend: Backend | str = Backend.NATIVE,
+    threads: int | None = None,
 ) -> list[QLoop]:
     """Solve the loop from every entry configuration, in order.
 
     The problem (dimension, reach) is checked once, before any loop is solved. A candidate
     that fails (its entry is rejected with a :class:`~rik_pin.errors.RikError`, or the
     kinematics raise) is recorded as a ``rejected`` loop with the reason, and the sweep goes
-    on.
+    on. The native backend solves ``threads`` entries at once (default: one per core).
     """
     problem = Problem(arm, loop, options)
-    entries = tqdm(entry_configurations, desc="solving loops", unit="loop", disable=not progress)
-    return [result for result, _ in solve_each(problem, entries)]
+    if Backend.parse(backend) is Backend.PYTHON:
+        entries = tqdm(
+            entry_configurations, desc="solving loops", unit="loop", disable=not progress
+        )
+        return [result for result, _ in solve_each(problem, entries, Backend.PYTHON)]
+    Q0 = np.atleast_2d(np.asarray(entry_configurations, dtype=float))
+    results: list[QLoop] = []
+    with tqdm(total=len(Q0), desc="solving loops", unit="loop", disable=not progress) as bar:
+        for start in range(0, len(Q0), CHUNK):
+            results += solve_native(arm, loop, Q0[start : start + CHUNK], options, threads)
+            bar.update(min(CHUNK, len(Q0) - start))
+    return results
+
+
+#: Entries per native call between progress-bar updates.
+CHUNK = 64

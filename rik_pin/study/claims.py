@@ -7,9 +7,8 @@ from collections.abc import Iterable, Sequence
 from typing import Any
 
 import numpy as np
-from scipy import stats
 
-from .statistics import Correlation, Regret
+from .statistics import Correlation, Regret, scipy_stats
 
 #: The paper's tasks with a correlation study (Table 1, number 0, has none).
 PAPER_CORRELATION_TASKS = (1, 2, 3, 4, 5)
@@ -73,7 +72,7 @@ def check_claims(rows: Sequence[Correlation]) -> list[dict[str, Any]]:
             }
         )
         trend = (
-            float(stats.spearmanr(R, p0).statistic)
+            float(scipy_stats().spearmanr(R, p0).statistic)
             if len(R) > 2 and np.ptp(p0) > 0
             else float("nan")
         )

@@ -26,6 +26,7 @@ from .._values import ArrayValue
 from ..kinematics import Arm
 from ..scores import Score, ScoreTimings, Variant, combine, entry_scores, optimize_entry, scores_at
 from ..solver import (
+    Backend,
     BandOptions,
     Problem,
     StopReason,
@@ -55,6 +56,7 @@ class StudyOptions:
         top_k: the k of "solve the best k by score" in the regret table.
         optimize_score, optimize_variant: the score the optimiser minimises over the
             self-motion manifold, from the ``optimize_starts`` best-scored entries.
+        backend: ``native`` (C++) or ``python`` (the reference) for solving and scoring.
     """
 
     band: BandOptions = field(default_factory=lambda: BandOptions().without_limits())
@@ -66,6 +68,7 @@ class StudyOptions:
     optimize_score: Score = Score.LHAT
     optimize_variant: Variant = Variant.BAND
     optimize_starts: int = 3
+    backend: Backend = Backend.NATIVE
 
 
 @dataclass(frozen=True, eq=False)
@@ -193,13 +196,17 @@ def run_unit(
     arm = task.spec.build()
     loop = task.loop(R, arm)
     q0 = study_entries(task, arm, loop.start, options)
-    scores_at(arm, loop, q0[:1])  # warm-up: one-time costs of a fresh process are not timed
-    scores = entry_scores(arm, loop, q0, Variant.BAND, options.band)
+    scores_at(
+        arm, loop, q0[:1], options.backend
+    )  # warm-up: one-time costs of a fresh process are not timed
+    scores = entry_scores(arm, loop, q0, Variant.BAND, options.band, backend=options.backend)
     assert scores.q_m is not None and scores.at_qm is not None and scores.at_band is not None
     length = np.full(len(q0), np.nan)
     solve_seconds = np.zeros(len(q0))
     status = []
-    for i, (result, seconds) in enumerate(solve_each(Problem(arm, loop, options.band), q0)):
+    for i, (result, seconds) in enumerate(
+        solve_each(Problem(arm, loop, options.band), q0, options.backend)
+    ):
         solve_seconds[i] = seconds
         if result.status is StopReason.REJECTED:
             status.append(f"rejected: {result.message}")
@@ -212,9 +219,9 @@ def run_unit(
     begin = time.perf_counter()
     optimized = optimize_entry(
         arm, loop, q0[order[: options.optimize_starts]], options.optimize_score,
-        options.optimize_variant, options.band,
+        options.optimize_variant, options.band, backend=options.backend,
     )  # fmt: skip
-    optimized_loop = solve(arm, loop, optimized.q0, options.band)
+    optimized_loop = solve(arm, loop, optimized.q0, options.band, options.backend)
     optimize_seconds = time.perf_counter() - begin
     return UnitResult(
         task=task.number,

@@ -10,7 +10,6 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
-from scipy import stats
 
 from ..scores import Score, Variant
 from .runner import UnitResult
@@ -43,8 +42,8 @@ def correlations(unit: UnitResult) -> list[Correlation]:
             mask = unit.converged & np.isfinite(values) & np.isfinite(unit.length_deg)
             L, e = unit.length_deg[mask], values[mask]
             if mask.sum() >= 3 and np.ptp(L) > 0 and np.ptp(e) > 0:
-                pearson = float(stats.pearsonr(L, e).statistic)
-                spearman = float(stats.spearmanr(L, e).statistic)
+                pearson = float(scipy_stats().pearsonr(L, e).statistic)
+                spearman = float(scipy_stats().spearmanr(L, e).statistic)
             else:
                 pearson = spearman = float("nan")
             rows.append(
@@ -142,3 +141,10 @@ def table1_row(unit: UnitResult) -> Table1Row:
         float(L.std(ddof=1)),
         int(unit.converged.sum()),
     )
+
+
+def scipy_stats() -> Any:
+    """``scipy.stats``, imported on first use (it is slow to import)."""
+    import scipy.stats
+
+    return scipy.stats

@@ -1,0 +1,96 @@
+// The arm: a Pinocchio model (loaded from its serialized text), the tip frame, the task map
+// k(q) and the joint limits; and the per-thread kinematics workspace.
+//
+// Mirrors rik_pin.kinematics.{arm,task_maps,limits}: the tip placement comes from
+// forwardKinematics + updateFramePlacement, the task Jacobian from the LOCAL_WORLD_ALIGNED
+// frame Jacobian (pose: angular rows times w), and configurations are only combined through
+// Pinocchio's integrate / difference / interpolate.
+#pragma once
+
+#include "common.hpp"
+
+#include <pinocchio/multibody.hpp>
+
+#include <string>
+#include <vector>
+
+namespace rik
+{
+  enum class TaskKind : int
+  {
+    XY = 0,
+    XYZ = 1,
+    POSE = 2
+  };
+
+  /// Position limits of the one-dof joints with nq = nv = 1 (JointLimits in limits.py).
+  struct JointLimits
+  {
+    static constexpr double kAtLimit = 1e-12;
+
+    Vector lower, upper;          // (nq,), inf where unbounded
+    std::vector<Index> v_index;   // tangent index of each bounded joint
+    std::vector<Index> q_index;   // configuration index of each bounded joint
+    std::vector<std::string> names;
+
+    void clamp(Vector & q) const;
+    /// Names of the joints at (or beyond) a limit.
+    std::vector<std::string> at_limit(const Vector & q) const;
+    /// Tangent indices of joints at a limit that dq pushes further out (appended to out).
+    void blocked(const Vector & q, const Vector & dq, std::vector<Index> & out) const;
+  };
+
+  class Arm
+  {
+  public:
+    /// serialized_model: pin.Model.saveToString(); task_kind: TaskKind; w [m/rad] (pose).
+    Arm(const std::string & serialized_model, int frame_id, int task_kind, double orientation_weight);
+
+    pinocchio::Model model;
+    pinocchio::FrameIndex frame_id;
+    TaskKind kind;
+    double orientation_weight;
+    int nq, nv, m, target_size;
+    bool is_vector_space;
+    JointLimits limits;
+  };
+
+  /// Per-thread kinematics workspace: its own pinocchio::Data and frame-Jacobian buffer.
+  struct ArmWork
+  {
+    explicit ArmWork(const Arm & arm);
+    pinocchio::Data data;
+    pinocchio::Data::Matrix6x J6; // columns outside the frame's support stay zero
+  };
+
+  using SE3 = pinocchio::SE3;
+
+  /// Tip placement (forwardKinematics + updateFramePlacement), as arm.placement(q).
+  const SE3 & placement(const Arm & arm, ArmWork & work, const Vector & q);
+
+  /// Target vector of a placement: p[:m] or (p, R row by row).
+  void target_of(const Arm & arm, const SE3 & placement, Target & out);
+
+  /// e = target - k: p* - p[:m], or (p* - p, w log3(R* R^T)) for the pose map.
+  void residual(const Arm & arm, const SE3 & placement, const Target & target, TaskVector & e);
+
+  /// Task Jacobian (m x nv) from the LOCAL_WORLD_ALIGNED frame Jacobian in work.J6.
+  void task_jacobian_from_frame(const Arm & arm, const ArmWork & work, Matrix & J);
+
+  /// Residual and task Jacobian from one computeFrameJacobian pass (arm.residual_jacobian).
+  void residual_jacobian(
+    const Arm & arm, ArmWork & work, const Vector & q, const Target & target, TaskVector & e, Matrix & J);
+
+  /// Task Jacobian at q (arm.jacobian).
+  void task_jacobian(const Arm & arm, ArmWork & work, const Vector & q, Matrix & J);
+
+  /// ||target - k(q)|| in the summation order of arm.tracking_errors.
+  double tracking_error(const Arm & arm, ArmWork & work, const Vector & q, const Target & target, TaskVector & e);
+
+  // Configuration space, always through Pinocchio (continuous joints have nq != nv).
+  void integrate(const Arm & arm, const Vector & q, const Vector & v, Vector & out);
+  void difference(const Arm & arm, const Vector & q1, const Vector & q2, Vector & out);
+  void interpolate(const Arm & arm, const Vector & q1, const Vector & q2, double t, Vector & out);
+  /// ||difference(q1, q2)|| (arm.distance), v is scratch of size nv.
+  double distance(const Arm & arm, const Vector & q1, const Vector & q2, Vector & v);
+} // namespace rik

@@ -1,0 +1,282 @@
+#include "band.hpp"
+
+#include "format.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace rik
+{
+  /// Relative gap under which two segment errors count as equal.
+  constexpr double kTie = 1e-9;
+  /// Absolute gap [m] under which two segment errors count as equal.
+  constexpr double kTieAbs = 1e-14;
+
+  const char * const kStatusNames[6] = {"converged", "joint_limits", "newton_failed",
+                                        "node_cap",  "rejected",     "stalled"};
+
+  void BandOptions::validate() const
+  {
+    newton.validate();
+    for (const double value : {tolerance, entry_tolerance, min_segment})
+      if (!(std::isfinite(value) && value > 0))
+        throw std::invalid_argument("band tolerance, entry_tolerance and min_segment must be positive");
+    if (criterion != static_cast<int>(Criterion::MAX) && criterion != static_cast<int>(Criterion::INTEGRAL))
+      throw std::invalid_argument("criterion must be 0 (max) or 1 (integral)");
+    if (max_nodes < 3 || points_per_segment < 2 || resolution < 2)
+      throw std::invalid_argument(
+        "max_nodes must be at least 3, points_per_segment and resolution at least 2");
+  }
+
+  BandWork::BandWork(const Arm & arm, const BandOptions & options)
+  : kin(arm)
+  , newton(arm)
+  , grid_q(arm.nq)
+  , start(arm.nq)
+  , scratch_v(arm.nv)
+  , point(arm.target_size)
+  , e(arm.m)
+  {
+    errors.reserve(static_cast<std::size_t>(std::max(options.points_per_segment, options.resolution)) + 1);
+  }
+
+  namespace
+  {
+    struct Segment
+    {
+      double max_error, s_at_max, integral_error;
+    };
+
+    int points_for(const BandOptions & options, double length, double s_max)
+    {
+      return std::max(
+        options.points_per_segment, static_cast<int>(std::ceil(options.resolution * length / s_max)));
+    }
+
+    /// segment_error() of tracking.py: max inside the segment, its s, trapezoid integral.
+    Segment segment_error(
+      const Arm & arm,
+      const Loop & loop,
+      double s_a,
+      const Vector & q_a,
+      double s_b,
+      const Vector & q_b,
+      int points,
+      BandWork & work)
+    {
+      const double step = 1.0 / points, ds = s_b - s_a;
+      work.errors.resize(static_cast<std::size_t>(points) + 1);
+      for (int k = 0; k <= points; ++k)
+      {
+        const double t = k == points ? 1.0 : k * step;
+        if (arm.is_vector_space)
+          work.grid_q = q_a + t * (q_b - q_a);
+        else
+          interpolate(arm, q_a, q_b, t, work.grid_q);
+        loop.point(s_a + t * ds, work.point);
+        work.errors[k] = tracking_error(arm, work.kin, work.grid_q, work.point, work.e);
+      }
+      int best = 1; // np.argmax over errors[1:-1]: the first maximum, or the first NaN
+      for (int k = 2; k < points && !std::isnan(work.errors[best]); ++k)
+        if (std::isnan(work.errors[k]) || work.errors[k] > work.errors[best])
+          best = k;
+      const double sum =
+        np_sum(points, [&](Index i) { return 0.5 * (work.errors[i + 1] + work.errors[i]); });
+      const double t_best = best * step;
+      return {work.errors[best], s_a + t_best * ds, sum * ds / points};
+    }
+
+    BandResult rejected(const Arm & arm, const Loop & loop, const Vector & q0, std::string reason)
+    {
+      BandResult result;
+      result.status = Status::REJECTED;
+      result.message = std::move(reason);
+      result.s = {0.0, loop.s_max()};
+      result.q = {q0, q0};
+      result.q_m = Vector::Constant(arm.nq, kNaN);
+      return result;
+    }
+
+    /// Problem.entry: q0 checked against x(0) and polished by Newton; false if rejected.
+    bool entry(
+      const Arm & arm,
+      const Loop & loop,
+      const BandOptions & options,
+      Vector & q0,
+      BandWork & work,
+      std::string & reason)
+    {
+      if (!all_finite(q0))
+      {
+        reason = "entry configuration q0 = " + py_list(q0.data(), q0.size()) + " has non-finite values";
+        return false;
+      }
+      Target x0;
+      loop.point(0.0, x0);
+      const SE3 & tip = placement(arm, work.kin, q0);
+      residual(arm, tip, x0, work.e);
+      const double offset = std::sqrt(seq_sumsq(work.e));
+      if (offset > options.entry_tolerance)
+      {
+        Target fk;
+        target_of(arm, tip, fk);
+        const Index shown = std::min<Index>(3, fk.size());
+        reason = "entry configuration q0 = " + py_list(q0.data(), q0.size(), 6) + " puts the tip at "
+                 + py_list(fk.data(), shown, 6) + ", " + py_g(offset, 3)
+                 + " m from the loop start x(0) = " + py_list(x0.data(), shown, 6) + " (tolerance "
+                 + py_g(options.entry_tolerance) + " m)";
+        return false;
+      }
+      if (offset < options.newton.tolerance)
+        return true;
+      const double * anchors[1] = {q0.data()};
+      const NewtonResult polished =
+        newton_solve(arm, work.kin, work.newton, options.newton, q0, x0, anchors, 1);
+      if (!polished.converged)
+      {
+        reason = "entry configuration q0 = " + py_list(q0.data(), q0.size(), 6)
+                 + " could not be brought onto x(0) = " + py_list(x0.data(), x0.size(), 6) + " (error "
+                 + py_g(polished.error, 3) + " m)";
+        return false;
+      }
+      q0 = work.newton.q;
+      return true;
+    }
+
+    void failure(
+      const Arm & arm,
+      const BandOptions & options,
+      const Vector & q,
+      double error,
+      double s_star,
+      BandResult & result)
+    {
+      const std::vector<std::string> at_limit =
+        options.newton.joint_limits ? arm.limits.at_limit(q) : std::vector<std::string>{};
+      if (!at_limit.empty())
+      {
+        result.status = Status::JOINT_LIMITS;
+        result.message = "x(s*=" + py_g(s_star, 6) + ") cannot be reached inside the joint limits "
+                         + "(at a limit: " + py_join(at_limit, ", ") + "; error " + py_g(error, 3) + " m)";
+        return;
+      }
+      result.status = Status::NEWTON_FAILED;
+      result.message = "Newton did not reach x(s*=" + py_g(s_star, 6) + ") within "
+                       + std::to_string(options.newton.max_iterations) + " iterations (error "
+                       + py_g(error, 3) + " m)";
+    }
+
+    BandResult solve(
+      const Arm & arm, const Loop & loop, const BandOptions & options, const Vector & q_entry, BandWork & work)
+    {
+      Vector q0 = q_entry;
+      std::string reason;
+      if (!entry(arm, loop, options, q0, work, reason))
+        return rejected(arm, loop, q_entry, std::move(reason));
+
+      const double s_max = loop.s_max();
+      BandResult result;
+      result.s = {0.0, s_max};
+      result.q = {q0, q0};
+      result.q_m = Vector::Constant(arm.nq, kNaN);
+      std::vector<double> & s_nodes = result.s;
+      std::vector<Vector> & q_nodes = result.q;
+      std::vector<Segment> segments = {
+        segment_error(arm, loop, 0.0, q0, s_max, q0, points_for(options, s_max, s_max), work)};
+      const bool use_max = options.criterion == static_cast<int>(Criterion::MAX);
+      while (true)
+      {
+        // the worst segment: the first whose error is within TIE of the largest (the two
+        // halves of an out-and-back line are mirror images; rounding must not pick one)
+        double largest = 0.0;
+        for (const Segment & segment : segments)
+          largest = std::max(largest, segment.max_error);
+        std::size_t worst = 0;
+        const double floor = (1.0 - kTie) * largest - kTieAbs;
+        while (segments[worst].max_error < floor)
+          ++worst;
+        double measure = segments[worst].max_error;
+        if (!use_max)
+        {
+          measure = 0.0;
+          for (const Segment & segment : segments)
+            measure += segment.integral_error;
+        }
+        if (measure <= options.tolerance)
+        {
+          result.message = "tracking error " + py_g(measure, 3) + " within tolerance " + py_g(options.tolerance);
+          break;
+        }
+        if (static_cast<int>(s_nodes.size()) >= options.max_nodes)
+        {
+          result.status = Status::NODE_CAP;
+          result.message = "reached " + std::to_string(options.max_nodes) + " nodes with tracking error "
+                           + py_g(measure, 3);
+          break;
+        }
+        const double s_a = s_nodes[worst], s_b = s_nodes[worst + 1];
+        const double s_star = segments[worst].s_at_max;
+        if (std::min(s_star - s_a, s_b - s_star) < options.min_segment)
+        {
+          result.status = Status::STALLED;
+          result.message = "segment [" + py_g(s_a, 6) + ", " + py_g(s_b, 6) + "] cannot be split further";
+          break;
+        }
+        const Vector & q_a = q_nodes[worst];
+        const Vector & q_b = q_nodes[worst + 1];
+        interpolate(arm, q_a, q_b, (s_star - s_a) / (s_b - s_a), work.start);
+        Target target;
+        loop.point(s_star, target);
+        const double * anchors[2] = {q_a.data(), q_b.data()};
+        const NewtonResult newton =
+          newton_solve(arm, work.kin, work.newton, options.newton, work.start, target, anchors, 2);
+        result.newton_iterations += newton.iterations;
+        result.band_steps += 1;
+        if (!newton.converged)
+        {
+          failure(arm, options, work.newton.q, newton.error, s_star, result);
+          break;
+        }
+        if (result.band_steps == 1)
+          result.q_m = work.newton.q;
+        Vector q_star = work.newton.q;
+        const Segment left =
+          segment_error(arm, loop, s_a, q_a, s_star, q_star, points_for(options, s_star - s_a, s_max), work);
+        const Segment right =
+          segment_error(arm, loop, s_star, q_star, s_b, q_b, points_for(options, s_b - s_star, s_max), work);
+        s_nodes.insert(s_nodes.begin() + worst + 1, s_star);
+        q_nodes.insert(q_nodes.begin() + worst + 1, std::move(q_star));
+        segments[worst] = left;
+        segments.insert(segments.begin() + worst + 1, right);
+      }
+
+      double length = 0.0, max_error = segments[0].max_error, integral = 0.0;
+      for (std::size_t k = 0; k + 1 < q_nodes.size(); ++k)
+        length += distance(arm, q_nodes[k], q_nodes[k + 1], work.scratch_v);
+      for (const Segment & segment : segments)
+      {
+        if (segment.max_error > max_error)
+          max_error = segment.max_error;
+        integral += segment.integral_error;
+      }
+      result.length_rad = length;
+      result.max_error = max_error;
+      result.integral_error = integral;
+      return result;
+    }
+  } // namespace
+
+  BandResult solve_band(
+    const Arm & arm, const Loop & loop, const BandOptions & options, const Vector & q0, BandWork & work)
+  {
+    try
+    {
+      return solve(arm, loop, options, q0, work);
+    }
+    catch (const std::exception & error) // e.g. from Pinocchio; recorded like solve_each does
+    {
+      return rejected(arm, loop, q0, std::string("RuntimeError: ") + error.what());
+    }
+  }
+} // namespace rik

@@ -1,0 +1,80 @@
+// The elastic band (Algorithms 1 and 2), exactly as rik_pin.solver.band.solve_problem:
+// entry check and polish (Problem.entry), then repeatedly: the segment with the largest
+// tracking error on its even grid, Newton from L_cont(s*) = interpolate(q_a, q_b, lambda)
+// with anchors (q_a, q_b), insertion of (s*, q); stopping on the criterion (max or
+// integral), the node cap, a failed Newton run (joint limits / newton failed) or a segment
+// too short to split (stalled).
+#pragma once
+
+#include "arm.hpp"
+#include "loop.hpp"
+#include "newton.hpp"
+
+#include <string>
+#include <vector>
+
+namespace rik
+{
+  /// StopReason of qloop.py; the codes are the order of kStatusNames.
+  enum class Status : int
+  {
+    CONVERGED = 0,
+    JOINT_LIMITS = 1,
+    NEWTON_FAILED = 2,
+    NODE_CAP = 3,
+    REJECTED = 4,
+    STALLED = 5
+  };
+  extern const char * const kStatusNames[6];
+
+  enum class Criterion : int
+  {
+    MAX = 0,
+    INTEGRAL = 1
+  };
+
+  /// The fields of rik_pin.solver.BandOptions, Newton's nested.
+  struct BandOptions
+  {
+    double tolerance = 1e-3;
+    int criterion = static_cast<int>(Criterion::MAX);
+    NewtonOptions newton;
+    int max_nodes = 2000;
+    int points_per_segment = 16;
+    int resolution = 256;
+    double min_segment = 1e-7;
+    double entry_tolerance = 1e-3;
+
+    void validate() const;
+  };
+
+  struct BandResult
+  {
+    Status status = Status::CONVERGED;
+    std::string message;
+    std::vector<double> s;
+    std::vector<Vector> q;
+    double length_rad = kNaN;
+    double max_error = kNaN;
+    double integral_error = kNaN;
+    int newton_iterations = 0;
+    int band_steps = 0;
+    Vector q_m; // NaN if no band step was taken
+  };
+
+  /// Per-thread band workspace.
+  struct BandWork
+  {
+    BandWork(const Arm & arm, const BandOptions & options);
+    ArmWork kin;
+    NewtonWork newton;
+    Vector grid_q, start, scratch_v;
+    Target point;
+    TaskVector e;
+    std::vector<double> errors;
+  };
+
+  /// Solve the band from entry q0 (nq,); a rejected entry comes back with Status::REJECTED.
+  BandResult solve_band(
+    const Arm & arm, const Loop & loop, const BandOptions & options, const Vector & q0, BandWork & work);
+} // namespace rik

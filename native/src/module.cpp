@@ -1,0 +1,364 @@
+// The nanobind boundary of the native backend: a flat API of a few functions.
+//
+// Arrays come in as C-contiguous float64 numpy arrays (converted if needed) and go out as
+// new numpy arrays; the long calls release the GIL and split their N items over `threads`
+// std::threads, each with its own pinocchio::Data and workspaces.
+#include "arm.hpp"
+#include "band.hpp"
+#include "loop.hpp"
+#include "newton.hpp"
+#include "parallel.hpp"
+#include "scores.hpp"
+
+#include <pinocchio/config.hpp>
+
+#include <boost/version.hpp>
+
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/optional.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace nb = nanobind;
+using namespace nb::literals;
+
+namespace
+{
+  using rik::Index;
+  using rik::Vector;
+
+  using In1 = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+  using In2 = nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+  using InAny = nb::ndarray<const double, nb::c_contig, nb::device::cpu>;
+
+  template<typename T>
+  nb::ndarray<nb::numpy, T> to_numpy(std::vector<T> && values, std::initializer_list<std::size_t> shape)
+  {
+    auto * heap = new std::vector<T>(std::move(values));
+    nb::capsule owner(heap, [](void * p) noexcept { delete static_cast<std::vector<T> *>(p); });
+    return nb::ndarray<nb::numpy, T>(heap->data(), shape, owner);
+  }
+
+  void require(bool condition, const std::string & message)
+  {
+    if (!condition)
+      throw nb::value_error(message.c_str());
+  }
+
+  void check_configurations(const rik::Arm & arm, const In2 & Q, const char * name)
+  {
+    require(
+      static_cast<int>(Q.shape(1)) == arm.nq,
+      std::string(name) + " must have shape (N, nq) with nq = " + std::to_string(arm.nq) + ", got (N, "
+        + std::to_string(Q.shape(1)) + ")");
+  }
+
+  Vector row(const In2 & A, std::size_t i)
+  {
+    return Eigen::Map<const Vector>(A.data() + i * A.shape(1), static_cast<Index>(A.shape(1)));
+  }
+
+  rik::Matrix matrix(const In2 & A)
+  {
+    using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+    return Eigen::Map<const RowMajor>(A.data(), static_cast<Index>(A.shape(0)), static_cast<Index>(A.shape(1)));
+  }
+
+  Vector vector(const In1 & a)
+  {
+    return Eigen::Map<const Vector>(a.data(), static_cast<Index>(a.shape(0)));
+  }
+
+  // --- fk_batch ---------------------------------------------------------------------------
+  nb::tuple fk_batch(const rik::Arm & arm, const In2 & Q, int threads)
+  {
+    check_configurations(arm, Q, "Q");
+    const std::size_t n = Q.shape(0);
+    std::vector<double> translations(n * 3), rotations(n * 9);
+    {
+      nb::gil_scoped_release release;
+      rik::parallel_for(
+        n, threads, [&] { return std::make_unique<rik::ArmWork>(arm); },
+        [&](rik::ArmWork & work, std::size_t i) {
+          const rik::SE3 & M = rik::placement(arm, work, row(Q, i));
+          for (int r = 0; r < 3; ++r)
+          {
+            translations[3 * i + r] = M.translation()[r];
+            for (int c = 0; c < 3; ++c)
+              rotations[9 * i + 3 * r + c] = M.rotation()(r, c);
+          }
+        });
+    }
+    return nb::make_tuple(to_numpy(std::move(translations), {n, 3}), to_numpy(std::move(rotations), {n, 3, 3}));
+  }
+
+  // --- solve_band -------------------------------------------------------------------------
+  struct EntryOutput
+  {
+    rik::BandResult result;
+    std::vector<double> x; // loop points at the nodes, (K, target_size)
+  };
+
+  nb::list solve_band(
+    const rik::Arm & arm, const rik::Loop & loop, const In2 & Q0, const rik::BandOptions & band_options, int threads)
+  {
+    const rik::BandOptions options = band_options; // a copy: Python may edit its object meanwhile
+    check_configurations(arm, Q0, "Q0");
+    require(
+      loop.dim() == arm.target_size, "the loop's points have " + std::to_string(loop.dim())
+                                       + " coordinates but the task map takes targets of "
+                                       + std::to_string(arm.target_size));
+    options.validate();
+    const std::size_t n = Q0.shape(0);
+    std::vector<EntryOutput> outputs(n);
+    {
+      nb::gil_scoped_release release;
+      rik::parallel_for(
+        n, threads, [&] { return std::make_unique<rik::BandWork>(arm, options); },
+        [&](rik::BandWork & work, std::size_t i) {
+          EntryOutput & out = outputs[i];
+          out.result = rik::solve_band(arm, loop, options, row(Q0, i), work);
+          const std::size_t K = out.result.s.size(), t = static_cast<std::size_t>(arm.target_size);
+          out.x.resize(K * t);
+          for (std::size_t k = 0; k < K; ++k)
+          {
+            loop.point(out.result.s[k], work.point);
+            for (std::size_t c = 0; c < t; ++c)
+              out.x[k * t + c] = work.point[static_cast<Index>(c)];
+          }
+        });
+    }
+    nb::list results;
+    const std::size_t nq = static_cast<std::size_t>(arm.nq);
+    for (EntryOutput & out : outputs)
+    {
+      rik::BandResult & r = out.result;
+      const std::size_t K = r.s.size();
+      std::vector<double> q(K * nq);
+      for (std::size_t k = 0; k < K; ++k)
+        Eigen::Map<Vector>(q.data() + k * nq, arm.nq) = r.q[k];
+      std::vector<double> q_m(r.q_m.data(), r.q_m.data() + nq);
+      results.append(nb::make_tuple(
+        static_cast<int>(r.status), r.message, to_numpy(std::move(r.s), {K}), to_numpy(std::move(q), {K, nq}),
+        r.length_rad, r.max_error, r.integral_error, r.newton_iterations, r.band_steps,
+        to_numpy(std::move(q_m), {nq}),
+        to_numpy(std::move(out.x), {K, static_cast<std::size_t>(arm.target_size)})));
+    }
+    return results;
+  }
+
+  // --- newton_batch -----------------------------------------------------------------------
+  nb::tuple newton_batch(
+    const rik::Arm & arm,
+    const In2 & starts,
+    const InAny & targets,
+    const std::vector<In2> & anchors,
+    const rik::NewtonOptions & newton_options,
+    int threads)
+  {
+    const rik::NewtonOptions options = newton_options;
+    check_configurations(arm, starts, "starts");
+    options.validate();
+    const std::size_t n = starts.shape(0), t = static_cast<std::size_t>(arm.target_size);
+    const bool one_target = targets.ndim() == 1;
+    require(
+      (one_target && targets.shape(0) == t) || (targets.ndim() == 2 && targets.shape(0) == n && targets.shape(1) == t),
+      "targets must have shape (target_size,) or (N, target_size) with target_size = " + std::to_string(t));
+    require(anchors.size() <= static_cast<std::size_t>(rik::kMaxAnchors), "at most 4 anchor arrays");
+    for (const In2 & a : anchors)
+    {
+      check_configurations(arm, a, "anchors");
+      require(a.shape(0) == n, "each anchor array must have one row per start");
+    }
+    const std::size_t nq = static_cast<std::size_t>(arm.nq);
+    std::vector<double> Q(n * nq), errors(n);
+    std::unique_ptr<bool[]> converged(new bool[n]);
+    std::vector<std::int64_t> iterations(n);
+    {
+      nb::gil_scoped_release release;
+      struct Work
+      {
+        explicit Work(const rik::Arm & arm) : kin(arm), newton(arm) {}
+        rik::ArmWork kin;
+        rik::NewtonWork newton;
+        rik::Target target;
+      };
+      rik::parallel_for(
+        n, threads, [&] { return std::make_unique<Work>(arm); },
+        [&](Work & work, std::size_t i) {
+          work.target = Eigen::Map<const Vector>(targets.data() + (one_target ? 0 : i * t), static_cast<Index>(t));
+          const double * anchor_rows[rik::kMaxAnchors];
+          for (std::size_t a = 0; a < anchors.size(); ++a)
+            anchor_rows[a] = anchors[a].data() + i * nq;
+          const rik::NewtonResult result = rik::newton_solve(
+            arm, work.kin, work.newton, options, row(starts, i), work.target, anchor_rows,
+            static_cast<int>(anchors.size()));
+          Eigen::Map<Vector>(Q.data() + i * nq, arm.nq) = work.newton.q;
+          converged[i] = result.converged;
+          errors[i] = result.error;
+          iterations[i] = result.iterations;
+        });
+    }
+    bool * flags = converged.release();
+    nb::capsule owner(flags, [](void * p) noexcept { delete[] static_cast<bool *>(p); });
+    return nb::make_tuple(
+      to_numpy(std::move(Q), {n, nq}), nb::ndarray<nb::numpy, bool>(flags, {n}, owner),
+      to_numpy(std::move(errors), {n}), to_numpy(std::move(iterations), {n}));
+  }
+
+  // --- scores -----------------------------------------------------------------------------
+  nb::ndarray<nb::numpy, double> scores(
+    const rik::Arm & arm,
+    const In2 & Q,
+    const In2 & directions,
+    const In1 & dweights,
+    const In2 & tangents,
+    const In1 & qweights,
+    double s_max,
+    int threads)
+  {
+    check_configurations(arm, Q, "Q");
+    rik::ScoreInputs inputs;
+    inputs.directions = matrix(directions);
+    inputs.dweights = vector(dweights);
+    inputs.tangents = matrix(tangents);
+    inputs.qweights = vector(qweights);
+    inputs.s_max = s_max;
+    if (inputs.directions.rows() == 0)
+      inputs.directions.resize(0, arm.m);
+    inputs.validate(arm.m);
+    const std::size_t n = Q.shape(0), nq = static_cast<std::size_t>(arm.nq);
+    std::vector<double> out(n * rik::kScoreCount);
+    {
+      nb::gil_scoped_release release;
+      rik::parallel_for(
+        n, threads, [&] { return std::make_unique<rik::ScoreWork>(arm); },
+        [&](rik::ScoreWork & work, std::size_t i) {
+          rik::score_row(arm, inputs, Q.data() + i * nq, work, out.data() + i * rik::kScoreCount);
+        });
+    }
+    return to_numpy(std::move(out), {n, static_cast<std::size_t>(rik::kScoreCount)});
+  }
+} // namespace
+
+NB_MODULE(_native, m)
+{
+  m.doc() = "Native backend of rik_pin: band solver, Newton and Jacobian scores on Pinocchio's C++ API";
+
+  // Build and run against the same Pinocchio: the model crosses the boundary as its boost
+  // archive, and the kinematics must be the library the Python reference calls.
+  const std::string built = PINOCCHIO_VERSION;
+  const std::string running = nb::cast<std::string>(nb::module_::import_("pinocchio").attr("__version__"));
+  if (running != built)
+    throw nb::import_error(
+      ("rik_pin._native was built against Pinocchio " + built + " but Pinocchio " + running
+       + " is installed; rebuild the extension")
+        .c_str());
+
+  m.attr("PINOCCHIO_VERSION") = built;
+  m.attr("EIGEN_VERSION") = std::to_string(EIGEN_WORLD_VERSION) + "." + std::to_string(EIGEN_MAJOR_VERSION) + "."
+                            + std::to_string(EIGEN_MINOR_VERSION);
+  m.attr("BOOST_VERSION") = BOOST_VERSION;
+  nb::list status;
+  for (const char * name : rik::kStatusNames)
+    status.append(name);
+  m.attr("STATUS_NAMES") = nb::tuple(status);
+  m.attr("TASK_KINDS") = nb::make_tuple("xy", "xyz", "pose");
+
+  nb::class_<rik::Arm>(m, "Arm", "A Pinocchio model with its tip frame and task map.")
+    .def(
+      nb::init<const std::string &, int, int, double>(), "serialized_model"_a, "frame_id"_a, "task_kind"_a,
+      "orientation_weight"_a = 0.1,
+      "Arm(model.saveToString(), frame_id, task_kind (0 xy, 1 xyz, 2 pose), orientation_weight)")
+    .def_prop_ro("nq", [](const rik::Arm & a) { return a.nq; })
+    .def_prop_ro("nv", [](const rik::Arm & a) { return a.nv; })
+    .def_prop_ro("m", [](const rik::Arm & a) { return a.m; })
+    .def_prop_ro("target_size", [](const rik::Arm & a) { return a.target_size; })
+    .def_prop_ro("frame_id", [](const rik::Arm & a) { return static_cast<int>(a.frame_id); })
+    .def_prop_ro("task_kind", [](const rik::Arm & a) { return static_cast<int>(a.kind); })
+    .def_prop_ro("orientation_weight", [](const rik::Arm & a) { return a.orientation_weight; })
+    .def_prop_ro("is_vector_space", [](const rik::Arm & a) { return a.is_vector_space; })
+    .def_prop_ro("bounded_joints", [](const rik::Arm & a) { return a.limits.names; });
+
+  nb::class_<rik::Loop>(m, "Loop", "An X-loop by arc length: polygon or circle, optionally with orientation.")
+    .def_static(
+      "polygon", [](const In2 & vertices) { return rik::Loop::polygon(matrix(vertices)); }, "vertices"_a,
+      "Closed polygon through vertices (K, d) at unit speed, x(0) = vertices[0].")
+    .def_static(
+      "circle",
+      [](const In1 & center, double radius, const In1 & u, const In1 & v) {
+        return rik::Loop::circle(vector(center), radius, vector(u), vector(v));
+      },
+      "center"_a, "radius"_a, "u"_a, "v"_a, "Circle c + r (cos(s/r) u + sin(s/r) v).")
+    .def_static(
+      "pose",
+      [](const rik::Loop & position, const In1 & keyframe_s, const In2 & keyframe_rotations) {
+        return rik::Loop::pose(position, vector(keyframe_s), matrix(keyframe_rotations));
+      },
+      "position"_a, "keyframe_s"_a, "keyframe_rotations"_a,
+      "Pose loop: a 3-D position loop with keyframes s (K,) and rotations (K, 9) row by row.")
+    .def_prop_ro("s_max", &rik::Loop::s_max)
+    .def_prop_ro("dim", &rik::Loop::dim)
+    .def_prop_ro("is_pose", &rik::Loop::is_pose)
+    .def(
+      "point",
+      [](const rik::Loop & loop, const In1 & s) {
+        const std::size_t n = s.shape(0), d = static_cast<std::size_t>(loop.dim());
+        std::vector<double> out(n * d);
+        rik::Target x;
+        for (std::size_t i = 0; i < n; ++i)
+        {
+          loop.point(s.data()[i], x);
+          for (std::size_t c = 0; c < d; ++c)
+            out[i * d + c] = x[static_cast<Index>(c)];
+        }
+        return to_numpy(std::move(out), {n, d});
+      },
+      "s"_a, "Points x(s), shape (len(s), dim).");
+
+  nb::class_<rik::NewtonOptions>(m, "NewtonOptions", "The fields of rik_pin.solver.NewtonOptions.")
+    .def(nb::init<>())
+    .def_rw("tolerance", &rik::NewtonOptions::tolerance)
+    .def_rw("max_iterations", &rik::NewtonOptions::max_iterations)
+    .def_rw("xi", &rik::NewtonOptions::xi)
+    .def_rw("eta", &rik::NewtonOptions::eta)
+    .def_rw("eta_decay", &rik::NewtonOptions::eta_decay)
+    .def_rw("max_step", &rik::NewtonOptions::max_step, nb::arg().none())
+    .def_rw("damping", &rik::NewtonOptions::damping)
+    .def_rw("joint_limits", &rik::NewtonOptions::joint_limits)
+    .def("validate", &rik::NewtonOptions::validate);
+
+  nb::class_<rik::BandOptions>(
+    m, "BandOptions", "The fields of rik_pin.solver.BandOptions (criterion: 0 max, 1 integral).")
+    .def(nb::init<>())
+    .def_rw("tolerance", &rik::BandOptions::tolerance)
+    .def_rw("criterion", &rik::BandOptions::criterion)
+    .def_rw("newton", &rik::BandOptions::newton)
+    .def_rw("max_nodes", &rik::BandOptions::max_nodes)
+    .def_rw("points_per_segment", &rik::BandOptions::points_per_segment)
+    .def_rw("resolution", &rik::BandOptions::resolution)
+    .def_rw("min_segment", &rik::BandOptions::min_segment)
+    .def_rw("entry_tolerance", &rik::BandOptions::entry_tolerance)
+    .def("validate", &rik::BandOptions::validate);
+
+  m.def(
+    "fk_batch", &fk_batch, "arm"_a, "Q"_a, "threads"_a = 1,
+    "Tip placements at configurations Q (N, nq): translations (N, 3), rotations (N, 3, 3).");
+  m.def(
+    "solve_band", &solve_band, "arm"_a, "loop"_a, "Q0"_a, "options"_a, "threads"_a = 1,
+    "Solve the band from each entry Q0[i]; one tuple per entry: (status code, message, s (K,), "
+    "q (K, nq), length_rad, max_error, integral_error, newton_iterations, band_steps, q_m (nq,), "
+    "x (K, target_size)).");
+  m.def(
+    "newton_batch", &newton_batch, "arm"_a, "starts"_a, "targets"_a, "anchors"_a, "options"_a, "threads"_a = 1,
+    "newton_solve from each start: (Q (N, nq), converged (N,), errors (N,), iterations (N,)).");
+  m.def(
+    "scores", &scores, "arm"_a, "Q"_a, "directions"_a, "dweights"_a, "tangents"_a, "qweights"_a, "s_max"_a,
+    "threads"_a = 1, "Scores (N, 5): e1, e2, e3, e4, L_hat at each configuration; NaN rows for non-finite q.");
+}

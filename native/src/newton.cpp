@@ -1,0 +1,224 @@
+#include "newton.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace rik
+{
+  void NewtonOptions::validate() const
+  {
+    if (!(std::isfinite(tolerance) && tolerance > 0))
+      throw std::invalid_argument("Newton tolerance must be positive [m]");
+    if (max_iterations < 1)
+      throw std::invalid_argument("Newton max_iterations must be at least 1");
+    if (max_step && !(*max_step > 0))
+      throw std::invalid_argument("Newton max_step must be positive [rad]");
+  }
+
+  NewtonWork::NewtonWork(const Arm & arm)
+  : q(arm.nq)
+  , q_next(arm.nq)
+  , dq(arm.nv)
+  , grad(arm.nv)
+  , g(arm.nv)
+  , v(arm.nv)
+  , projected(arm.nv)
+  , e(arm.m)
+  , Jg(arm.m)
+  , J(arm.m, arm.nv)
+  , Jf(arm.m, arm.nv)
+  , Jpinv(arm.nv, arm.m)
+  , JJt(arm.m, arm.m)
+  , adjugate(arm.m, arm.m)
+  , frozen(arm.nv)
+  {
+    for (auto & a : anchor)
+      a.resize(arm.nq);
+    svd.resize(arm.m, arm.nv);
+    blocked.reserve(arm.nv);
+  }
+
+  void pseudo_inverse(const Matrix & J, double damping, NewtonWork & work, Matrix & out)
+  {
+    const Index m = J.rows();
+    if (m == 2 || m == 3)
+    {
+      SmallMatrix & JJt = work.JJt;
+      SmallMatrix & adj = work.adjugate;
+      JJt.noalias() = J * J.transpose();
+      if (damping != 0.0)
+        JJt.diagonal().array() += damping * damping;
+      double trace = 0.0;
+      for (Index i = 0; i < m; ++i)
+        trace += JJt(i, i);
+      const double scale = std::pow(trace, static_cast<double>(m));
+      double determinant;
+      if (m == 2)
+      {
+        const double a = JJt(0, 0), b = JJt(0, 1), d = JJt(1, 1);
+        determinant = a * d - b * b;
+        adj << d, -b, -b, a;
+      }
+      else
+      {
+        const auto cross = [&](Index i, Index j, Index row) {
+          adj(row, 0) = JJt(i, 1) * JJt(j, 2) - JJt(i, 2) * JJt(j, 1);
+          adj(row, 1) = JJt(i, 2) * JJt(j, 0) - JJt(i, 0) * JJt(j, 2);
+          adj(row, 2) = JJt(i, 0) * JJt(j, 1) - JJt(i, 1) * JJt(j, 0);
+        };
+        cross(1, 2, 0);
+        cross(2, 0, 1);
+        cross(0, 1, 2);
+        determinant = JJt(0, 0) * adj(0, 0) + JJt(0, 1) * adj(0, 1) + JJt(0, 2) * adj(0, 2);
+      }
+      if (determinant > 1e-13 * scale)
+      {
+        adj /= determinant;
+        out.noalias() = J.transpose() * adj;
+        return;
+      }
+    }
+    // m > 3, or (near-)singular J J^T: the damped SVD pseudo-inverse, as _svd_pseudo_inverse.
+    work.svd.compute(J);
+    work.svd.pseudo_inverse(1e-12, damping, out);
+  }
+
+  namespace
+  {
+    /// Eq. (5) for one (possibly column-frozen) Jacobian; g is null without anchors.
+    void null_space_step(
+      const Matrix & J,
+      const Matrix & J_pinv,
+      const TaskVector & error,
+      const Vector * g,
+      double eta,
+      const NewtonOptions & options,
+      NewtonWork & work)
+    {
+      Vector & dq = work.dq;
+      dq.noalias() = J_pinv * error;
+      dq *= options.xi;
+      if (g)
+      {
+        work.Jg.noalias() = J * (*g);
+        work.projected.noalias() = J_pinv * work.Jg;
+        dq -= eta * (*g - work.projected);
+      }
+      if (options.max_step)
+      {
+        const double cap = *options.max_step;
+        const double norm = std::sqrt(np_sum(dq.size(), [&](Index i) { return dq[i] * dq[i]; }));
+        if (norm > cap)
+          dq *= cap / std::max(norm, 1e-300);
+      }
+    }
+
+    /// One step of eq. (5) with the active set of joints blocked at their limits.
+    void limited_step(
+      const Arm & arm,
+      const Vector & q,
+      const Vector * grad,
+      double eta,
+      const NewtonOptions & options,
+      NewtonWork & work)
+    {
+      std::fill(work.frozen.begin(), work.frozen.end(), 0);
+      bool any_frozen = false;
+      for (int pass = 0; pass < arm.nv + 1; ++pass)
+      {
+        const Matrix * Jf = &work.J;
+        if (any_frozen)
+        {
+          work.Jf = work.J;
+          for (Index j = 0; j < arm.nv; ++j)
+            if (work.frozen[j])
+              work.Jf.col(j).setZero();
+          Jf = &work.Jf;
+        }
+        const Vector * g = nullptr;
+        if (grad)
+        {
+          work.g = *grad;
+          for (Index j = 0; j < arm.nv; ++j)
+            if (work.frozen[j])
+              work.g[j] = 0.0;
+          g = &work.g;
+        }
+        pseudo_inverse(*Jf, options.damping, work, work.Jpinv);
+        null_space_step(*Jf, work.Jpinv, work.e, g, eta, options, work);
+        if (!options.joint_limits)
+          return;
+        work.blocked.clear();
+        arm.limits.blocked(q, work.dq, work.blocked);
+        bool newly = false;
+        for (const Index j : work.blocked)
+          if (!work.frozen[j])
+          {
+            work.frozen[j] = 1;
+            newly = true;
+          }
+        if (!newly)
+          return;
+        any_frozen = true;
+      }
+    }
+
+    /// grad f for f(q) = sum_a ||q - a||; terms with q = a are dropped.
+    void anchor_gradient(const Arm & arm, NewtonWork & work, int n_anchors)
+    {
+      work.grad.setZero();
+      for (int a = 0; a < n_anchors; ++a)
+      {
+        if (arm.is_vector_space)
+          work.v = work.q - work.anchor[a];
+        else
+          difference(arm, work.anchor[a], work.q, work.v);
+        const double norm = std::sqrt(lane_sumsq(work.v));
+        if (norm > 1e-12)
+          work.grad += work.v / norm;
+      }
+    }
+  } // namespace
+
+  NewtonResult newton_solve(
+    const Arm & arm,
+    ArmWork & kin,
+    NewtonWork & work,
+    const NewtonOptions & options,
+    const Vector & q_start,
+    const Target & target,
+    const double * const * anchors,
+    int n_anchors)
+  {
+    if (n_anchors > kMaxAnchors)
+      throw std::invalid_argument("at most 4 anchor configurations");
+    for (int a = 0; a < n_anchors; ++a)
+      work.anchor[a] = Eigen::Map<const Vector>(anchors[a], arm.nq);
+    work.q = q_start;
+    double eta = options.eta;
+    double error_norm = kInf;
+    for (int iteration = 0; iteration <= options.max_iterations; ++iteration)
+    {
+      residual_jacobian(arm, kin, work.q, target, work.e, work.J);
+      error_norm = std::sqrt(seq_sumsq(work.e));
+      if (error_norm < options.tolerance)
+        return {true, iteration, error_norm};
+      if (iteration == options.max_iterations)
+        break;
+      const bool use_anchors = n_anchors > 0 && eta > 0.0;
+      if (use_anchors)
+        anchor_gradient(arm, work, n_anchors);
+      limited_step(arm, work.q, use_anchors ? &work.grad : nullptr, eta, options, work);
+      if (use_anchors)
+        eta *= options.eta_decay;
+      if (!all_finite(work.dq))
+        break;
+      integrate(arm, work.q, work.dq, work.q_next);
+      work.q.swap(work.q_next);
+      if (options.joint_limits)
+        arm.limits.clamp(work.q);
+    }
+    return {false, options.max_iterations, error_norm};
+  }
+} // namespace rik

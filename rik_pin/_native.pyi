@@ -1,0 +1,75 @@
+"""Type stub of the compiled extension (native/src/module.cpp)."""
+
+from typing import Any
+
+import numpy as np
+
+PINOCCHIO_VERSION: str
+EIGEN_VERSION: str
+BOOST_VERSION: str
+STATUS_NAMES: tuple[str, ...]
+TASK_KINDS: tuple[str, ...]
+
+class Arm:
+    nq: int
+    nv: int
+    m: int
+    target_size: int
+    is_vector_space: bool
+    def __init__(
+        self, serialized_model: str, frame_id: int, task_kind: int, orientation_weight: float = ...
+    ) -> None: ...
+
+class Loop:
+    s_max: float
+    dim: int
+    @staticmethod
+    def polygon(vertices: np.ndarray) -> Loop: ...
+    @staticmethod
+    def circle(center: np.ndarray, radius: float, u: np.ndarray, v: np.ndarray) -> Loop: ...
+    @staticmethod
+    def pose(position: Loop, keyframe_s: np.ndarray, keyframe_rotations: np.ndarray) -> Loop: ...
+    def point(self, s: np.ndarray) -> np.ndarray: ...
+
+class NewtonOptions:
+    tolerance: float
+    max_iterations: int
+    xi: float
+    eta: float
+    eta_decay: float
+    max_step: float | None
+    damping: float
+    joint_limits: bool
+
+class BandOptions:
+    tolerance: float
+    criterion: int
+    newton: NewtonOptions
+    max_nodes: int
+    points_per_segment: int
+    resolution: int
+    min_segment: float
+    entry_tolerance: float
+
+def fk_batch(arm: Arm, Q: np.ndarray, threads: int = ...) -> tuple[np.ndarray, np.ndarray]: ...
+def solve_band(
+    arm: Arm, loop: Loop, Q0: np.ndarray, options: BandOptions, threads: int = ...
+) -> list[tuple[Any, ...]]: ...
+def newton_batch(
+    arm: Arm,
+    starts: np.ndarray,
+    targets: np.ndarray,
+    anchors: list[np.ndarray],
+    options: NewtonOptions,
+    threads: int = ...,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]: ...
+def scores(
+    arm: Arm,
+    Q: np.ndarray,
+    directions: np.ndarray,
+    dweights: np.ndarray,
+    tangents: np.ndarray,
+    qweights: np.ndarray,
+    s_max: float,
+    threads: int = ...,
+) -> np.ndarray: ...

@@ -1,0 +1,222 @@
+"""The native backend: the band, Newton and FK of the solver layer in C++ (``rik_pin._native``).
+
+The extension (``native/``, C++ on Pinocchio's C++ library, built by ``pip install``) runs
+the same algorithm as the Python modules of this layer, step for step; the tests hold the two
+together (same stop reasons, node counts and node parameters, configurations within 1e-8
+rad). The arm crosses the boundary as Pinocchio's own text archive of its model
+(``model.saveToString()``), so both sides use the identical, possibly reduced, model.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from enum import Enum
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+from .._enums import parse_choice
+from ..errors import RikError
+from ..kinematics import Arm, TaskMapKind
+from ..loops import CircleLoop, PolygonLoop, PoseLoop, XLoop
+from .newton import NewtonOptions, newton_solve_batch
+from .options import BandOptions, Criterion
+from .qloop import QLoop, StopReason
+
+
+class Backend(str, Enum):
+    """Which implementation runs the hot loops."""
+
+    NATIVE = "native"
+    PYTHON = "python"
+
+    @classmethod
+    def parse(cls, value: Backend | str) -> Backend:
+        """The member named by ``value``, or an error listing them."""
+        return parse_choice(cls, value, "backend")
+
+
+class NativeUnavailableError(RikError, ImportError):
+    """The compiled extension cannot be imported (not built, or built for another pin)."""
+
+
+_TASK_KIND = {TaskMapKind.XY: 0, TaskMapKind.XYZ: 1, TaskMapKind.POSE: 2}
+
+
+def native_module() -> ModuleType:
+    """The compiled extension ``rik_pin._native``.
+
+    Raises:
+        NativeUnavailableError: it cannot be imported; the message says why and names the
+            Python backend as the alternative.
+    """
+    try:
+        import rik_pin._native as _native
+    except ImportError as exc:
+        raise NativeUnavailableError(
+            f"the native backend is not available ({exc}); reinstall rik_pin with "
+            "'pip install .' to build it, or use backend='python' (--backend python)"
+        ) from exc
+    return _native
+
+
+def native_available() -> bool:
+    """Whether the compiled extension imports."""
+    try:
+        native_module()
+    except NativeUnavailableError:
+        return False
+    return True
+
+
+def default_threads(count: int) -> int:
+    """Threads for ``count`` items: one per core, at most one per item."""
+    return max(1, min(count, os.cpu_count() or 1))
+
+
+def native_arm(arm: Arm) -> Any:
+    """The native twin of ``arm`` (built once per arm and kept on it)."""
+    cached = arm.__dict__.get("_native_arm")
+    if cached is None:
+        cached = native_module().Arm(
+            arm.model.saveToString(), arm.frame_id, _TASK_KIND[arm.kind], arm.orientation_weight
+        )
+        arm.__dict__["_native_arm"] = cached
+    return cached
+
+
+def native_loop(loop: XLoop) -> Any:
+    """The native twin of a polygon, circle or pose loop.
+
+    Raises:
+        NativeUnavailableError: the loop type has no native form.
+    """
+    native = native_module()
+    if isinstance(loop, PoseLoop):
+        rotations = np.array(loop.keyframe_rotations, dtype=float).reshape(-1, 9)
+        keys = np.array(loop.keyframe_s, dtype=float)
+        return native.Loop.pose(native_loop(loop.position), keys, rotations)
+    if isinstance(loop, PolygonLoop):
+        return native.Loop.polygon(loop.vertex_array)
+    if isinstance(loop, CircleLoop):
+        center, u, v = np.array(loop.center), np.array(loop.u), np.array(loop.v)
+        return native.Loop.circle(center, loop.radius, u, v)
+    raise NativeUnavailableError(f"no native form of a {type(loop).__name__}; use backend='python'")
+
+
+def native_newton_options(options: NewtonOptions) -> Any:
+    """The Newton options as the extension's struct."""
+    out = native_module().NewtonOptions()
+    for name in ("tolerance", "max_iterations", "xi", "eta", "eta_decay", "max_step", "damping"):
+        setattr(out, name, getattr(options, name))
+    out.joint_limits = bool(options.joint_limits)
+    return out
+
+
+def native_options(options: BandOptions) -> Any:
+    """The band options as the extension's struct (the one object that crosses)."""
+    out = native_module().BandOptions()
+    out.tolerance = options.tolerance
+    out.criterion = 0 if options.criterion is Criterion.MAX else 1
+    out.newton = native_newton_options(options.newton)
+    for name in ("max_nodes", "points_per_segment", "resolution"):
+        setattr(out, name, int(getattr(options, name)))
+    out.min_segment = options.min_segment
+    out.entry_tolerance = options.entry_tolerance
+    return out
+
+
+def _qloop(record: tuple[Any, ...]) -> QLoop:
+    status, message, s, q, length, max_error, integral, iterations, steps, q_m, x = record
+    return QLoop(
+        s=s, q=q, x=x, length_rad=float(length), max_error=float(max_error),
+        integral_error=float(integral), newton_iterations=int(iterations),
+        band_steps=int(steps), status=StopReason(native_module().STATUS_NAMES[status]),
+        message=str(message), q_m=q_m,
+    )  # fmt: skip
+
+
+def solve_native(
+    arm: Arm,
+    loop: XLoop,
+    entries: np.ndarray,
+    options: BandOptions,
+    threads: int | None = None,
+) -> list[QLoop]:
+    """The band from every entry in C++ (the problem already checked), ``threads`` at once.
+
+    A rejected entry comes back as a ``rejected`` loop with the reason, as in Python.
+    """
+    Q0 = np.atleast_2d(np.asarray(entries, dtype=float))
+    count = default_threads(len(Q0)) if threads is None else threads
+    records = native_module().solve_band(
+        native_arm(arm), native_loop(loop), Q0, native_options(options), count
+    )
+    return [_qloop(r) for r in records]
+
+
+def newton_batch_native(
+    arm: Arm,
+    starts: np.ndarray,
+    targets: np.ndarray,
+    options: NewtonOptions,
+    anchors: Sequence[np.ndarray] = (),
+    threads: int | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """N Newton runs in C++: final configurations (N, nq), convergence (N,), errors (N,) [m]."""
+    Q = np.atleast_2d(np.asarray(starts, dtype=float))
+    count = default_threads(len(Q)) if threads is None else threads
+    out = native_module().newton_batch(
+        native_arm(arm),
+        Q,
+        np.broadcast_to(np.asarray(targets, dtype=float), (len(Q), arm.target_size)).copy(),
+        [np.atleast_2d(np.asarray(a, dtype=float)) for a in anchors],
+        native_newton_options(options),
+        count,
+    )
+    return np.asarray(out[0]), np.asarray(out[1], dtype=bool), np.asarray(out[2])
+
+
+def fk_native(arm: Arm, configurations: np.ndarray, threads: int = 1) -> np.ndarray:
+    """k(q) of stacked configurations in C++, (N, target_size)."""
+    translations, rotations = native_module().fk_batch(
+        native_arm(arm), np.atleast_2d(np.asarray(configurations, dtype=float)), threads
+    )
+    return arm.task_map.targets(np.asarray(translations), np.asarray(rotations))
+
+
+def scores_native(arm: Arm, loop: XLoop, configurations: np.ndarray) -> np.ndarray:
+    """e1, e2, e3, e4, L_hat at stacked configurations in C++, (N, 5); NaN rows stay NaN."""
+    Q = np.atleast_2d(np.asarray(configurations, dtype=float))
+    out = np.full((len(Q), 5), np.nan)
+    finite = np.all(np.isfinite(Q), axis=1)
+    if not np.any(finite):
+        return out
+    tangents, weights = loop.quadrature()
+    out[finite] = native_module().scores(
+        native_arm(arm),
+        Q[finite],
+        np.asarray(loop.directions, dtype=float).reshape(-1, arm.m),
+        np.asarray(loop.weights, dtype=float),
+        np.asarray(tangents, dtype=float),
+        np.asarray(weights, dtype=float),
+        float(loop.s_max),
+        default_threads(int(finite.sum())),
+    )
+    return out
+
+
+def newton_batch(
+    arm: Arm,
+    starts: np.ndarray,
+    targets: np.ndarray,
+    options: NewtonOptions,
+    anchors: Sequence[np.ndarray] = (),
+    backend: Backend | str = Backend.NATIVE,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """N Newton runs on ``backend``: :func:`newton_batch_native` or ``newton_solve_batch``."""
+    if Backend.parse(backend) is Backend.NATIVE:
+        return newton_batch_native(arm, starts, targets, options, anchors)
+    return newton_solve_batch(arm, starts, targets, options, anchors)
