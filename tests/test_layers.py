@@ -17,7 +17,7 @@ import rik_pin
 
 PACKAGE = Path(rik_pin.__file__).resolve().parent
 
-BASE = ("errors", "_enums", "_io", "_values")
+BASE = ("errors", "_enums", "_io", "_values", "_native")  # _native: the compiled core
 LAYERS = ("kinematics", "loops", "solver", "scores", "study", "viz", "cli")
 EXEMPT = ("rik_pin", "rik_pin.__main__")
 
@@ -110,7 +110,7 @@ def violations() -> dict[str, list[str]]:
 def test_the_layer_test_sees_the_package():
     names = {module_name(p) for p in modules()}
     for unit in BASE + LAYERS:
-        assert f"rik_pin.{unit}" in names
+        assert f"rik_pin.{unit}" in names or unit == "_native"  # compiled: no .py source
     assert "rik_pin.loops.spec" in names and "rik_pin.kinematics.arm" in names
     assert module_name(PACKAGE / "loops" / "__init__.py") == "rik_pin.loops"
     spec = {name for _, name in imported_modules(PACKAGE / "loops" / "spec.py")}

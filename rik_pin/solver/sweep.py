@@ -64,13 +64,23 @@ def solve_all(
             entry_configurations, desc="solving loops", unit="loop", disable=not progress
         )
         return [result for result, _ in solve_each(problem, entries, Backend.PYTHON)]
-    Q0 = np.atleast_2d(np.asarray(entry_configurations, dtype=float))
-    results: list[QLoop] = []
-    with tqdm(total=len(Q0), desc="solving loops", unit="loop", disable=not progress) as bar:
-        for start in range(0, len(Q0), CHUNK):
-            results += solve_native(arm, loop, Q0[start : start + CHUNK], options, threads)
-            bar.update(min(CHUNK, len(Q0) - start))
-    return results
+    results: list[QLoop | None] = []
+    valid: list[np.ndarray] = []
+    for q0 in entry_configurations:  # wrong sizes are rejected here, as the Python band does
+        q = np.asarray(q0, dtype=float)
+        try:
+            valid.append(arm.check_configuration(q))
+            results.append(None)
+        except RikError as exc:
+            results.append(QLoop.rejected(loop, q, str(exc)))
+    solved: list[QLoop] = []
+    with tqdm(total=len(valid), desc="solving loops", unit="loop", disable=not progress) as bar:
+        for start in range(0, len(valid), CHUNK):
+            chunk = np.array(valid[start : start + CHUNK])
+            solved += solve_native(arm, loop, chunk, options, threads)
+            bar.update(len(chunk))
+    filled = iter(solved)
+    return [r if r is not None else next(filled) for r in results]
 
 
 #: Entries per native call between progress-bar updates.

@@ -42,11 +42,12 @@ def installed(tmp_path_factory):
     source.mkdir()
     for name in ("pyproject.toml", "README.md"):
         shutil.copy2(REPOSITORY / name, source / name)
-    shutil.copytree(
-        REPOSITORY / "rik_pin",
-        source / "rik_pin",
-        ignore=shutil.ignore_patterns("__pycache__", "*.pyc"),
-    )
+    for folder in ("rik_pin", "native"):  # the package and the C++ core it builds
+        shutil.copytree(
+            REPOSITORY / folder,
+            source / folder,
+            ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "*.so", "build"),
+        )
     environment = base / "venv"
     venv.EnvBuilder(with_pip=False, system_site_packages=True).create(environment)
     python = environment / "bin" / "python"
@@ -60,8 +61,8 @@ def installed(tmp_path_factory):
     outer = [p for p in sys.path if p.startswith(ours) and Path(p).is_dir()]
     assert outer, sys.path
     (site / "_outer_environment.pth").write_text("\n".join(outer) + "\n")
-    # without build isolation the build uses this environment's setuptools; it needs
-    # bdist_wheel (setuptools >= 70.1 or wheel), else pip builds in isolation
+    # without build isolation the build uses the test extra's scikit-build-core, nanobind,
+    # cmeel-eigen and pin (through the .pth above); else pip builds in isolation
     done = _pip(python, "--no-build-isolation", str(source))
     if done.returncode != 0:
         shutil.rmtree(source / "build", ignore_errors=True)

@@ -3,6 +3,7 @@
 import runpy
 import shutil
 import sys
+import types
 from pathlib import Path
 
 import pytest
@@ -21,8 +22,9 @@ def console_script():
     return found
 
 
-def test_the_package_exports_main():
-    assert cli_main is main
+def test_the_package_exports_main(capsys):
+    assert cli_main(["--help"]) == 0  # rik_pin.cli.main runs the command
+    assert capsys.readouterr().out.startswith(USAGE_LINE)
     assert set(COMMANDS) == {"solve", "study", "view"}
 
 
@@ -51,7 +53,10 @@ def test_unknown_command_exits_2_naming_the_valid_ones(capsys):
 
 def test_commands_dispatch_with_the_rest_of_the_arguments(monkeypatch):
     calls = []
-    monkeypatch.setitem(COMMANDS, "solve", lambda argv: calls.append(argv) or 7)
+    fake = types.ModuleType("fake_solve")
+    fake.main = lambda argv: calls.append(argv) or 7
+    monkeypatch.setitem(sys.modules, "fake_solve", fake)
+    monkeypatch.setitem(COMMANDS, "solve", "fake_solve")
     assert main(["solve", "--robot", "pend3", "--quiet"]) == 7
     assert calls == [["--robot", "pend3", "--quiet"]]
 

@@ -100,7 +100,9 @@ def test_nan_scores_go_last(task, monkeypatch):
     arm, loop, Q = task
     table = np.tile(np.array([[3.0, 3.0, 3.0, 3.0, 3.0]]), (4, 1))
     table[:, Score.LHAT.column] = [2.0, np.nan, 1.0, 3.0]
-    monkeypatch.setattr(selection_module, "entry_scores", lambda *args: EntryScores(Q[:4], table))
+    monkeypatch.setattr(
+        selection_module, "entry_scores", lambda *args, **kwargs: EntryScores(Q[:4], table)
+    )
     ranking = rank_candidates(arm, loop, Q[:4], "lhat")
     np.testing.assert_array_equal(ranking.order, [2, 0, 3, 1])
 

@@ -74,7 +74,7 @@ def test_q0_variant_runs_no_band_step(task, monkeypatch):
     def forbidden(*args, **kwargs):
         raise AssertionError("a band step ran for the q0 variant")
 
-    monkeypatch.setattr(variants_module, "newton_solve_batch", forbidden)
+    monkeypatch.setattr(variants_module, "newton_batch", forbidden)
     scores = entry_scores(arm, loop, Q, "q0")
     assert scores.q_m is None and scores.at_qm is None and scores.at_band is None
     np.testing.assert_array_equal(scores.table("q0"), scores.at_q0)

@@ -57,7 +57,7 @@ def test_an_exception_from_the_kinematics_is_recorded(task, monkeypatch):
         return solve(problem.arm, problem.loop, q0, problem.options)
 
     monkeypatch.setattr(sweep_module, "solve_problem", exploding)
-    loops = solve_all(arm, loop, entries)
+    loops = solve_all(arm, loop, entries, backend="python")
     assert [r.status for r in loops] == [
         StopReason.CONVERGED,
         StopReason.REJECTED,

@@ -33,8 +33,14 @@ def wait_gone(pid: int, timeout: float = 10.0) -> bool:
 
 
 def server_children(pid: int) -> list[psutil.Process]:
-    children = psutil.Process(pid).children(recursive=True)
-    return [p for p in children if SERVER in " ".join(p.cmdline())]
+    found = []
+    for child in psutil.Process(pid).children(recursive=True):
+        try:
+            if SERVER in " ".join(child.cmdline()):
+                found.append(child)
+        except (psutil.ZombieProcess, psutil.NoSuchProcess):  # ended meanwhile: not serving
+            continue
+    return found
 
 
 def test_the_server_module_is_the_viz_one():
