@@ -4,8 +4,10 @@ Cases: pend3 lines from (2, 0.1) along +y with R = 0.5 and 1.5; pend5 lines of l
 (2.5, 0.1); arm22 lines from (1, 0, 0.5) shifted by (0.5, 0.5, 0.5); ur5 (xyz) a 10 cm square
 and panda (pose, fingers locked) a 10 cm line, both in the tool frame at the ready posture.
 Each case solves the loop from ``--entries`` sampled entry configurations (seed 0) at a
-1e-3 m tolerance, one loop at a time on one core, and reports the median and 90th
-percentile time per loop, nodes and Newton iterations.
+1e-3 m tolerance, one loop at a time on one core, on the Python reference and the native
+core interleaved, and reports the median time per loop of each, their ratio, the native
+sweep's time per loop on every core (``solve_all``), nodes and Newton iterations. The main
+job's pend5 line ((3.5, 0.1) to (3.5, 1.1) and back) is the first case.
 
 Example:
     python benchmarks/bench_solve.py --entries 100
@@ -28,6 +30,7 @@ import numpy as np  # noqa: E402
 
 import rik_pin as rk  # noqa: E402
 from rik_pin._io import write_json_atomic  # noqa: E402
+from rik_pin.kinematics import robot_name  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -39,6 +42,11 @@ def _tool_loop(kind: str, **parameters):
 def cases() -> list[tuple[str, rk.ArmSpec, object]]:
     """(name, arm, loop builder) of every benchmark case."""
     return [
+        (
+            "pend5 main job line (3.5, 0.1) +1 y",
+            rk.ArmSpec(robot="pend5"),
+            lambda arm: rk.line([3.5, 0.1], [0.0, 1.0]),
+        ),
         (
             "pend3 line R=0.5",
             rk.ArmSpec(robot="pend3"),
@@ -73,34 +81,43 @@ def cases() -> list[tuple[str, rk.ArmSpec, object]]:
 
 
 def run_case(arm: rk.Arm, loop: rk.XLoop, entries: int, repeats: int) -> dict:
-    """Solve every entry ``repeats`` times; per-loop time is the best of the repeats.
+    """Solve every entry on both backends, interleaved; per-loop time is the best of repeats.
 
-    The paper's pendula ignore joint limits (as the paper does); the real arms keep them.
+    Also the native sweep (``solve_all`` on every core) per loop. The paper's pendula
+    ignore joint limits (as the paper does); the real arms keep them.
     """
     options = rk.BandOptions(tolerance=1e-3)
-    if arm.source is not None and not arm.source.startswith("robot:"):
+    if robot_name(arm) in rk.BUNDLED_ARMS:
         options = options.without_limits()
     configurations = rk.sample_entry_configurations(
         arm, loop.start, entries, np.random.default_rng(0)
     ).configurations
-    times, nodes, iterations, lengths, converged = [], [], [], [], 0
+    times: dict[str, list[float]] = {"python": [], "native": []}
+    nodes, iterations, lengths, converged = [], [], [], 0
     for q0 in configurations:
-        best = np.inf
-        for _ in range(repeats):
-            start = time.perf_counter()
-            result = rk.solve(arm, loop, q0, options)
-            best = min(best, time.perf_counter() - start)
-        times.append(best)
+        for backend in ("python", "native"):
+            best = np.inf
+            for _ in range(repeats):
+                start = time.perf_counter()
+                result = rk.solve(arm, loop, q0, options, backend=backend)
+                best = min(best, time.perf_counter() - start)
+            times[backend].append(best)
         nodes.append(result.node_count)
         iterations.append(result.newton_iterations)
         lengths.append(result.length_deg)
         converged += result.converged
-    times_ms = np.array(times) * 1e3
+    start = time.perf_counter()
+    rk.solve_all(arm, loop, configurations, options, backend="native")
+    sweep_ms = (time.perf_counter() - start) / len(configurations) * 1e3
+    python_ms, native_ms = (np.array(times[b]) * 1e3 for b in ("python", "native"))
     return {
         "loops": len(configurations),
         "converged": converged,
-        "median_ms": float(np.median(times_ms)),
-        "p90_ms": float(np.percentile(times_ms, 90)),
+        "python_median_ms": float(np.median(python_ms)),
+        "native_median_ms": float(np.median(native_ms)),
+        "native_p90_ms": float(np.percentile(native_ms, 90)),
+        "ratio_python_over_native": float(np.median(python_ms / native_ms)),
+        "native_sweep_ms_per_loop": sweep_ms,
         "median_nodes": float(np.median(nodes)),
         "median_newton_iterations": float(np.median(iterations)),
         "median_length_deg": float(np.median(lengths)),
@@ -118,14 +135,16 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     results = {}
     print(
-        f"{'case':<40} {'median ms':>10} {'p90 ms':>8} {'nodes':>6} {'Newton it':>10} {'conv':>6}"
+        f"{'case':<40} {'python ms':>10} {'native ms':>10} {'ratio':>6} {'sweep ms':>9} "
+        f"{'nodes':>6} {'Newton it':>10} {'conv':>6}"
     )
     for name, spec, make_loop in cases():
         arm = spec.build()
         row = run_case(arm, make_loop(arm), args.entries, args.repeats)
         results[name] = row
         print(
-            f"{name:<40} {row['median_ms']:>10.2f} {row['p90_ms']:>8.2f} "
+            f"{name:<40} {row['python_median_ms']:>10.2f} {row['native_median_ms']:>10.3f} "
+            f"{row['ratio_python_over_native']:>6.1f} {row['native_sweep_ms_per_loop']:>9.3f} "
             f"{row['median_nodes']:>6.0f} "
             f"{row['median_newton_iterations']:>10.0f} {row['converged']:>3}/{row['loops']}"
         )

@@ -83,6 +83,11 @@ class XLoop(ABC):
         s = np.linspace(0.0, self.s_max, 2001)
         return float(s[np.argmax(np.linalg.norm(self.point(s) - self.start, axis=1))])
 
+    @cached_property
+    def even_samples(self) -> np.ndarray:
+        """x(s) at 256 evenly spaced s from 0 to s_max [m] (for cheap whole-loop checks)."""
+        return self.point(np.linspace(0.0, self.s_max, 256))
+
     def quadrature(self, samples: int = 256) -> tuple[np.ndarray, np.ndarray]:
         """Unit tangents t_k and weights w_k [m]: integral g(x'(s)) ds ~ sum_k w_k g(t_k).
 

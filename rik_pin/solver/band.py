@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import OffLoopConfigurationError
 from ..kinematics import Arm
 from ..loops import XLoop
 from .native import Backend, solve_native
@@ -160,4 +161,7 @@ def solve(
     problem = Problem(arm, loop, options)
     if Backend.parse(backend) is Backend.PYTHON:
         return solve_problem(problem, q0)
-    return solve_native(arm, loop, problem.entry(q0)[None], options, threads=1)[0]
+    result = solve_native(arm, loop, arm.check_configuration(q0)[None], options, threads=1)[0]
+    if result.status is StopReason.REJECTED:  # the native entry check, same message
+        raise OffLoopConfigurationError(result.message)
+    return result

@@ -9,6 +9,7 @@ rad). The arm crosses the boundary as Pinocchio's own text archive of its model
 
 from __future__ import annotations
 
+import functools
 import os
 from collections.abc import Sequence
 from enum import Enum
@@ -88,11 +89,18 @@ def native_arm(arm: Arm) -> Any:
 
 
 def native_loop(loop: XLoop) -> Any:
-    """The native twin of a polygon, circle or pose loop.
+    """The native twin of a polygon, circle or pose loop (built once per loop, kept on it).
 
     Raises:
         NativeUnavailableError: the loop type has no native form.
     """
+    cached = loop.__dict__.get("_native_loop")
+    if cached is None:
+        cached = loop.__dict__["_native_loop"] = _build_native_loop(loop)
+    return cached
+
+
+def _build_native_loop(loop: XLoop) -> Any:
     native = native_module()
     if isinstance(loop, PoseLoop):
         rotations = np.array(loop.keyframe_rotations, dtype=float).reshape(-1, 9)
@@ -106,8 +114,9 @@ def native_loop(loop: XLoop) -> Any:
     raise NativeUnavailableError(f"no native form of a {type(loop).__name__}; use backend='python'")
 
 
+@functools.lru_cache(maxsize=64)
 def native_newton_options(options: NewtonOptions) -> Any:
-    """The Newton options as the extension's struct."""
+    """The Newton options as the extension's struct (one per options value, not edited)."""
     out = native_module().NewtonOptions()
     for name in ("tolerance", "max_iterations", "xi", "eta", "eta_decay", "max_step", "damping"):
         setattr(out, name, getattr(options, name))
@@ -115,6 +124,7 @@ def native_newton_options(options: NewtonOptions) -> Any:
     return out
 
 
+@functools.lru_cache(maxsize=64)
 def native_options(options: BandOptions) -> Any:
     """The band options as the extension's struct (the one object that crosses)."""
     out = native_module().BandOptions()

@@ -73,7 +73,7 @@ class Problem:
         return polished.q
 
 
-def check_reach(arm: Arm, loop: XLoop, samples: int = 256) -> None:
+def check_reach(arm: Arm, loop: XLoop) -> None:
     """Raise if a loop point is farther from the arm's first joint than the arm can reach.
 
     A necessary condition only (the sum of link offsets bounds the reach), so it never
@@ -82,9 +82,9 @@ def check_reach(arm: Arm, loop: XLoop, samples: int = 256) -> None:
     Raises:
         UnreachableTargetError: the loop leaves the workspace (names the point and the reach).
     """
-    s = np.linspace(0.0, loop.s_max, samples)
+    s = np.linspace(0.0, loop.s_max, len(loop.even_samples))
     base = arm.base_position[: min(3, arm.target_size)]
-    positions = loop.point(s)[:, : len(base)]
+    positions = loop.even_samples[:, : len(base)]
     distance = np.linalg.norm(positions - base, axis=1)
     k = int(np.argmax(distance))
     if distance[k] > arm.reach + 1e-9:
