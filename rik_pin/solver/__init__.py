@@ -8,6 +8,7 @@ from .native import (
     newton_batch,
     scores_native,
     solve_native,
+    use_threads,
 )
 from .newton import (
     NewtonOptions,
@@ -62,4 +63,5 @@ __all__ = [
     "solve_native",
     "solve_problem",
     "tracking_error",
+    "use_threads",
 ]

@@ -9,9 +9,10 @@ rad). The arm crosses the boundary as Pinocchio's own text archive of its model
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from enum import Enum
 from types import ModuleType
 from typing import Any
@@ -72,9 +73,26 @@ def native_available() -> bool:
     return True
 
 
+_THREADS: list[int | None] = [None]
+
+
 def default_threads(count: int) -> int:
-    """Threads for ``count`` items: one per core, at most one per item."""
-    return max(1, min(count, os.cpu_count() or 1))
+    """Threads for ``count`` items: one per core or as :func:`use_threads` says, <= count."""
+    limit = _THREADS[-1] or os.cpu_count() or 1
+    return max(1, min(count, limit))
+
+
+@contextlib.contextmanager
+def use_threads(count: int | None) -> Iterator[None]:
+    """Run the native calls inside with at most ``count`` threads (None: one per core).
+
+    A sweep that already runs one process per core uses ``use_threads(1)`` in each.
+    """
+    _THREADS.append(count)
+    try:
+        yield
+    finally:
+        _THREADS.pop()
 
 
 def native_arm(arm: Arm) -> Any:

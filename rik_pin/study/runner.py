@@ -24,7 +24,7 @@ from tqdm.auto import tqdm
 from .._io import from_json_array, from_json_float, write_json_atomic, write_text_atomic
 from .._values import ArrayValue
 from ..kinematics import Arm
-from ..scores import Score, ScoreTimings, Variant, combine, entry_scores, optimize_entry, scores_at
+from ..scores import Score, ScoreTimings, Variant, combine, entry_scores, optimize_entry
 from ..solver import (
     Backend,
     BandOptions,
@@ -34,6 +34,7 @@ from ..solver import (
     sample_entry_configurations,
     solve,
     solve_each,
+    use_threads,
 )
 from .tasks import CustomTask, StudyTask, resolve_task
 
@@ -190,15 +191,19 @@ def run_unit(
 ) -> UnitResult:
     """Sample, score and solve one (task, R); picklable, so it runs in any executor.
 
-    ``task`` is a paper task number (1..5, 0 for Table 1) or a :class:`CustomTask`.
+    ``task`` is a paper task number (1..5, 0 for Table 1) or a :class:`CustomTask`. The
+    native calls of a unit run on one thread: the sweep runs one unit per core.
     """
-    task = resolve_task(task)
+    with use_threads(1):
+        return _run_unit(resolve_task(task), R, options)
+
+
+def _run_unit(task: StudyTask, R: float, options: StudyOptions) -> UnitResult:
     arm = task.spec.build()
     loop = task.loop(R, arm)
     q0 = study_entries(task, arm, loop.start, options)
-    scores_at(
-        arm, loop, q0[:1], options.backend
-    )  # warm-up: one-time costs of a fresh process are not timed
+    # warm-up: one-time costs of a fresh process are not timed
+    entry_scores(arm, loop, q0[:2], Variant.BAND, options.band, backend=options.backend)
     scores = entry_scores(arm, loop, q0, Variant.BAND, options.band, backend=options.backend)
     assert scores.q_m is not None and scores.at_qm is not None and scores.at_band is not None
     length = np.full(len(q0), np.nan)
