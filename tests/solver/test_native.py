@@ -249,3 +249,23 @@ def test_bad_inputs_raise():
         )  # fmt: skip
     with pytest.raises(ValueError):
         _native.Arm(arm.model.saveToString(), 10_000, 0, 0.1)
+
+
+def test_use_threads_caps_the_native_threads():
+    import os
+
+    assert backend.default_threads(1000) == (os.cpu_count() or 1)
+    with backend.use_threads(1):
+        assert backend.default_threads(1000) == 1
+        with backend.use_threads(None):
+            assert backend.default_threads(1000) == (os.cpu_count() or 1)
+        assert backend.default_threads(1000) == 1
+    assert backend.default_threads(0) == 1  # never zero threads
+
+
+def test_backend_names_are_validated():
+    from rik_pin.errors import UnknownChoiceError
+
+    arm, loop, entries = problem("pend3")
+    with pytest.raises(UnknownChoiceError, match="unknown backend 'gpu'.*native, python"):
+        solver.solve(arm, loop, entries[0], backend="gpu")
