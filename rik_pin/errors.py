@@ -76,6 +76,16 @@ class UnknownScoreError(UnknownChoiceError):
         super().__init__("score", value, valid)
 
 
+class ToolFrameError(RikError, ValueError):
+    """No tool frame was given and several could be, or the given one does not move."""
+
+    def __init__(self, reason: str, candidates: Iterable[str]):
+        self.reason = reason
+        self.candidates = sorted(candidates)
+        listed = ", ".join(self.candidates) or "none found"
+        super().__init__(f"{reason}; choose the tool frame with --frame (frame=...): {listed}")
+
+
 class InvalidOptionError(RikError, ValueError):
     """An option value is outside its valid range (the message names the option and range)."""
 
@@ -98,6 +108,10 @@ class OffLoopConfigurationError(RikError, ValueError):
 
 class UnreachableTargetError(RikError, ValueError):
     """No configuration of the arm reaches a task-space point."""
+
+
+class UnreachableLoopError(UnreachableTargetError):
+    """Part of an X-loop is out of the arm's reach (the message names the s ranges)."""
 
 
 class InvalidBasisError(RikError, ValueError):

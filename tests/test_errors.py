@@ -39,9 +39,17 @@ EXAMPLES = {
     "RedundancyError": (errors.RedundancyError("n = 3 joints, m = 3"), {}),
     "OffLoopConfigurationError": (errors.OffLoopConfigurationError("k(q0) != x(0)"), {}),
     "UnreachableTargetError": (errors.UnreachableTargetError("leaves the workspace"), {}),
+    "UnreachableLoopError": (
+        errors.UnreachableLoopError("the loop is out of reach for s in [0.1, 0.2] m"),
+        {},
+    ),
     "InvalidBasisError": (errors.InvalidBasisError("B is not orthonormal"), {}),
     "SingularJacobianError": (errors.SingularJacobianError("rank 1 < 2"), {}),
     "ResultsFileError": (errors.ResultsFileError("not JSON"), {}),
+    "ToolFrameError": (
+        errors.ToolFrameError("two arms and no known tool frame", ["right_hand", "left_hand"]),
+        {"reason": "two arms and no known tool frame", "candidates": ["left_hand", "right_hand"]},
+    ),
 }
 
 

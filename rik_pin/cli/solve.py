@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InvalidOptionError
+from ..errors import InvalidOptionError, UnreachableLoopError
 from ..kinematics import Arm
 from ..loops import LoopFrame, LoopKind, LoopSpec, XLoop
 from ..loops.spec import REQUIRED
@@ -33,12 +33,14 @@ from ..scores import EntryChoice, Score, Variant, choose_entries
 from ..solver import (
     BandOptions,
     Problem,
+    ReachReport,
     SolveRun,
+    check_loop_reach,
     pendulum_grid,
     sample_entry_configurations,
     solve_all,
 )
-from ..study import default_loop
+from ..study import DEFAULT_TOOL_LOOP, default_loop, default_loop_checked
 from .arguments import add_arm_arguments, add_backend_argument, arm_spec, run_guarded
 
 
@@ -92,6 +94,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="Q",
         help="start posture for --relative [rad per joint] (default: the robot's "
         "ready posture, else mid-range joints)",
+    )
+    loop.add_argument(
+        "--allow-unreachable",
+        action="store_true",
+        help="solve a given loop even if the reach check finds part of it out of reach "
+        "(IK residual above 1e-4 m inside the joint limits)",
     )
     entries = parser.add_argument_group("entry configurations")
     entries.add_argument(
@@ -236,6 +244,66 @@ def build_loop(args: argparse.Namespace, arm: Arm) -> XLoop:
     return spec.build(arm, q_start)
 
 
+def build_checked_loop(
+    args: argparse.Namespace, arm: Arm, joint_limits: bool = True
+) -> tuple[XLoop, ReachReport | None, int]:
+    """The X-loop from the options, the default loop's reach report and its halvings.
+
+    The default loop is checked (and its tool-frame square halved until reachable) here;
+    a given loop is checked by :func:`check_user_loop` once :class:`Problem` has validated
+    its size, so its report is None.
+    """
+    q_start = None if args.q_start is None else arm.configuration_from_angles(args.q_start)
+    spec = loop_spec(args, arm)
+    if spec is None:
+        return default_loop_checked(arm, q_start, joint_limits=joint_limits)
+    return spec.build(arm, q_start), None, 0
+
+
+def report_default_reach(arm: Arm, report: ReachReport, halvings: int) -> None:
+    """Print that the default square was shrunk (and why), or that it is still out of reach."""
+    if halvings == 0 and report.reachable:
+        return
+    first = 100 * float(DEFAULT_TOOL_LOOP.width or 0.0)
+    size = first * 0.5**halvings
+    if report.reachable:
+        print(
+            f"default loop: the {first:g} cm square is out of reach of {arm.source or 'the arm'} "
+            f"at its start posture; shrunk to a {size:g} cm square ({halvings} halving"
+            f"{'s' if halvings != 1 else ''})"
+        )
+    else:
+        print(
+            f"warning: the default loop is out of reach even as a {size:g} cm square: "
+            f"{report.message()}; solving it anyway",
+            file=sys.stderr,
+        )
+
+
+def check_user_loop(
+    args: argparse.Namespace, arm: Arm, loop: XLoop, joint_limits: bool = True
+) -> ReachReport:
+    """The reach report of a given loop.
+
+    Raises:
+        UnreachableLoopError: part of the loop is out of reach and --allow-unreachable
+            is not given.
+    """
+    q_start = None if args.q_start is None else arm.configuration_from_angles(args.q_start)
+    report = check_loop_reach(arm, loop, q_start=q_start, joint_limits=joint_limits)
+    if not report.reachable:
+        if not args.allow_unreachable:
+            raise UnreachableLoopError(
+                f"{report.message()} (reach check in {report.seconds:.3f} s); choose a "
+                "smaller or closer loop, or pass --allow-unreachable to solve it anyway"
+            )
+        print(
+            f"warning: {report.message()}; solving it anyway (--allow-unreachable)",
+            file=sys.stderr,
+        )
+    return report
+
+
 def entry_configurations(args: argparse.Namespace, arm: Arm, loop: XLoop) -> np.ndarray:
     """Entry configurations from --q0, --grid or random sampling."""
     if args.q0 is not None:
@@ -305,13 +373,25 @@ def band_options(args: argparse.Namespace) -> BandOptions:
 def run(args: argparse.Namespace) -> int:
     """The solve job."""
     arm = arm_spec(args).build()
-    loop = build_loop(args, arm)
+    for note in arm.notes:
+        print(f"note: {note}")
     options = band_options(args)
-    problem = Problem(arm, loop, options)
+    limits = options.newton.joint_limits
+    loop, reach, halvings = build_checked_loop(args, arm, limits)
+    problem = Problem(arm, loop, options)  # the loop's size and the crude reach bound
+    if reach is None:
+        reach = check_user_loop(args, arm, loop, limits)
+    else:
+        report_default_reach(arm, reach, halvings)
     entries = entry_configurations(args, arm, loop)
     if args.q0 is not None:
         entries = problem.entry(entries[0])[None]
     print(f"{arm}\nloop: {loop.record_kind} {loop.parameters()} (s_max = {loop.s_max:.4g} m)")
+    print(
+        f"reach check: {'within reach' if reach.reachable else 'out of reach'} at "
+        f"{len(reach.s)} samples (largest IK residual {reach.worst:.2g} m) in "
+        f"{reach.seconds:.3f} s"
+    )
     print(f"{len(entries)} entry configurations; tolerance {options.tolerance:g} m")
     choice = choose_entries(
         arm, loop, entries, args.select, args.top, args.optimize, args.variant, options,

@@ -18,6 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import DimensionError, RedundancyError, UnknownFrameError
+from .chain import frame_index
 from .limits import JointLimits
 from .task_maps import ORIENTATION_WEIGHT, TaskMap, TaskMapKind, task_map
 
@@ -66,12 +67,14 @@ class Arm:
         self._data = model.createData()
         self.visual_model = visual_model
         self.frame_name = frame
-        self.frame_id = model.getFrameId(frame)
+        self.frame_id = frame_index(model, frame)
         self.source = source
         self.locked = dict(locked or {})
         self.package_dirs = [str(d) for d in package_dirs]
         #: absolute path of the URDF file the model was read from (set by the loaders)
         self.urdf_file: str | None = None
+        #: what the loader decided for the user (locked joints off the chain, ...)
+        self.notes: tuple[str, ...] = ()
         self.limits = JointLimits.from_model(model)
         self.is_vector_space = all(j.nq == j.nv for j in model.joints)
         if check_redundancy and self.redundancy <= 0:

@@ -19,8 +19,9 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ..errors import UnknownChoiceError, UrdfNotFoundError
+from ..errors import ToolFrameError, UnknownChoiceError, UnknownFrameError, UrdfNotFoundError
 from .arm import Arm
+from .chain import frame_index, frame_moves, off_chain_joints, tool_frame_candidates
 from .task_maps import ORIENTATION_WEIGHT, TaskMap, TaskMapKind
 
 #: The arms shipped inside the package (``rik_pin/data/urdf/<name>.urdf``).
@@ -69,6 +70,10 @@ ROBOT_DEFAULTS: dict[str, RobotDefaults] = {
 }
 
 Lock = Sequence[str] | Mapping[str, float | None]
+
+#: Without a known tool frame, a model whose longest chain leaves more joints than this
+#: (a gripper's fingers) off is not guessed at: the user names the tool frame.
+MAX_GUESSED_OFF_CHAIN = 3
 
 
 def bundled_urdf(name: str) -> Path:
@@ -142,6 +147,7 @@ def load_urdf(
         )
     except (RuntimeError, ValueError):
         visual_model = None  # meshes that cannot be found: the playback draws sticks
+    frame, lock, notes = _tool_chain(model, frame, lock)
     model, visual_model, locked = _lock_joints(model, visual_model, lock)
     name = bundled_name(path)
     arm = Arm(
@@ -156,7 +162,55 @@ def load_urdf(
         package_dirs=[str(d) for d in package_dirs],
     )
     arm.urdf_file = str(path.resolve())
+    arm.notes = tuple(notes)
     return arm
+
+
+def _tool_chain(model: pin.Model, frame: str | None, lock: Lock) -> tuple[str, Lock, list[str]]:
+    """The tool frame (given, or the one candidate) and the locks that keep only its chain.
+
+    Raises:
+        UnknownFrameError: the frame is not in the model.
+        ToolFrameError: no frame was given and the model has several candidates, or the
+            frame's Jacobian is zero (a fixed sensor frame).
+    """
+    names = [f.name for f in model.frames]
+    if frame is None:
+        candidates = tool_frame_candidates(model)
+        if len(candidates) > 1:
+            raise ToolFrameError(
+                f"the model has {len(candidates)} arms of equal length and no known tool frame",
+                candidates,
+            )
+        if candidates:
+            off, _ = off_chain_joints(model, frame_index(model, candidates[0]))
+            if len(off) > MAX_GUESSED_OFF_CHAIN:  # a head, a base, ...: do not guess
+                raise ToolFrameError(
+                    f"the model has {model.njoints - 1} joints, {len(off)} of them off the "
+                    f"chain to its longest arm's tip, and no known tool frame",
+                    candidates,
+                )
+        frame = candidates[0] if candidates else names[-1]
+    if frame not in names:
+        raise UnknownFrameError(frame, names)
+    frame_id = frame_index(model, frame)
+    if not frame_moves(model, frame_id):
+        raise ToolFrameError(
+            f"no joint moves the frame {frame!r} (its Jacobian is zero)",
+            tool_frame_candidates(model),
+        )
+    off, bases = off_chain_joints(model, frame_id)
+    given: dict[str, float | None] = (
+        dict(lock) if isinstance(lock, Mapping) else dict.fromkeys(lock)
+    )
+    notes = []
+    if bases:
+        notes.append(f"the base joint {', '.join(bases)} is locked: the base is fixed here")
+    extra = [j for j in off + bases if j not in given]
+    if extra:
+        shown = ", ".join(extra[:6]) + (", ..." if len(extra) > 6 else "")
+        notes.append(f"{len(extra)} joints not on the chain to {frame!r} are locked: {shown}")
+    return frame, {**given, **dict.fromkeys(extra)}, notes
 
 
 def load_robot(
@@ -222,20 +276,22 @@ def robot_name(arm: Arm) -> str | None:
     return bundled_name(source) if source else None
 
 
-def start_posture(arm: Arm, name: str | None = None) -> np.ndarray:
-    """A start configuration: the known arm's posture, else the middle of the joint limits.
+def start_posture(arm: Arm, name: str | None = None, samples: int = 256) -> np.ndarray:
+    """A start configuration with room to move.
 
+    A known arm's ready posture (clamped into the limits); for any other arm, among
+    ``samples`` configurations drawn inside the limits (seed 0, so the choice is
+    reproducible) the one whose task Jacobian has the largest smallest singular value d_min
+    [m/rad]: the posture that moves the tool most easily along its weakest task direction.
     ``name`` defaults to the robot name of an arm loaded by :func:`load_robot`.
     """
     defaults = ROBOT_DEFAULTS.get(name or robot_name(arm) or "")
     if defaults is not None and len(defaults.start) == arm.nv:
         return arm.limits.clamp(arm.configuration_from_angles(np.array(defaults.start)))
-    middle = np.zeros(arm.nv)
-    limits = arm.limits
-    lower, upper = limits.lower[limits.q_index], limits.upper[limits.q_index]
-    finite = np.isfinite(lower) & np.isfinite(upper)
-    middle[limits.v_index[finite]] = 0.5 * (lower[finite] + upper[finite])
-    return arm.configuration_from_angles(middle)
+    rng = np.random.default_rng(0)
+    candidates = np.array([arm.random_configuration(rng) for _ in range(samples)])
+    d_min = np.linalg.svd(arm.jacobian_batch(candidates), compute_uv=False)[:, -1]
+    return np.asarray(candidates[int(np.argmax(d_min))])
 
 
 @dataclass(frozen=True)

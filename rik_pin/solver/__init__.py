@@ -23,6 +23,7 @@ from .newton import (
 from .options import BandOptions, Criterion
 from .problem import Problem, check_entry, check_reach
 from .qloop import QLoop, StopReason
+from .reach import REACH_TOLERANCE, ReachReport, check_loop_reach, shrink_until_reachable
 from .run import SCHEMA_VERSION, SolveRun
 from .sampling import EntrySet, SamplingOptions, pendulum_grid, sample_entry_configurations
 from .sweep import solve_all, solve_each
@@ -38,6 +39,8 @@ __all__ = [
     "NewtonResult",
     "Problem",
     "QLoop",
+    "REACH_TOLERANCE",
+    "ReachReport",
     "SCHEMA_VERSION",
     "SamplingOptions",
     "SolveRun",
@@ -45,6 +48,7 @@ __all__ = [
     "TrackingError",
     "anchor_gradient",
     "check_entry",
+    "check_loop_reach",
     "check_reach",
     "native_available",
     "newton_batch",
@@ -57,6 +61,7 @@ __all__ = [
     "sample_entry_configurations",
     "scores_native",
     "segment_error",
+    "shrink_until_reachable",
     "solve",
     "solve_all",
     "solve_each",

@@ -25,6 +25,7 @@ from .tasks import (
     StudyTask,
     all_tasks,
     default_loop,
+    default_loop_checked,
     paper_task,
     resolve_task,
 )
@@ -47,6 +48,7 @@ __all__ = [
     "check_claims",
     "correlations",
     "default_loop",
+    "default_loop_checked",
     "load_unit",
     "paper_task",
     "regret_summary",

@@ -26,6 +26,7 @@ from rik_pin import (
     robot_names,
     start_posture,
 )
+from rik_pin.errors import ToolFrameError
 from rik_pin.kinematics import (
     BUNDLED_ARMS,
     ROBOT_DEFAULTS,
@@ -213,14 +214,16 @@ def test_bundled_start_postures_are_bent_and_nonsingular(pend3, pend5, arm22):
         assert np.linalg.norm(arm.fk(q)[:2]) < 0.95 * arm.reach  # not stretched
 
 
-def test_start_posture_fallback_is_the_middle_of_the_limits(pend5, kinova):
-    np.testing.assert_array_equal(start_posture(pend5, "no-such-robot"), np.zeros(5))
-    # an arm of unknown name: bounded joints mid-range, continuous joints at angle 0
-    q = start_posture(kinova, "no-such-robot")
-    limits = kinova.limits
-    middle = 0.5 * (limits.lower + limits.upper)[limits.q_index]
-    np.testing.assert_allclose(q[limits.q_index], middle)
-    np.testing.assert_allclose(kinova.difference(kinova.neutral(), q)[[0, 3, 5]], 0.0)
+def test_start_posture_of_an_unknown_arm_maximises_the_smallest_singular_value(pend5, kinova):
+    for arm in (pend5, kinova):
+        q = start_posture(arm, "no-such-robot")
+        assert arm.limits.contains(q)
+        best = np.linalg.svd(arm.jacobian(q), compute_uv=False).min()
+        rng = np.random.default_rng(123)  # other draws do not beat the chosen one by much
+        others = [np.linalg.svd(arm.jacobian(arm.random_configuration(rng)), compute_uv=False).min()
+                  for _ in range(64)]  # fmt: skip
+        assert best >= np.percentile(others, 95)
+        np.testing.assert_array_equal(q, start_posture(arm, "no-such-robot"))  # reproducible
 
 
 def test_arm_spec_rebuilds_the_same_arm(panda):
@@ -274,3 +277,29 @@ def test_arm_spec_lock_none_takes_the_robot_defaults(panda):
 def test_arm_spec_needs_a_source():
     with pytest.raises(UnknownChoiceError, match="arm source"):
         ArmSpec().build()
+
+
+def test_off_chain_joints_are_locked_and_noted():
+    arm = load_robot("baxter", frame="left_gripper")
+    assert arm.nv == 7 and all(name.startswith("left_") for name in arm.joint_names)
+    assert "right_s0" in arm.locked and "head_pan" in arm.locked
+    assert any("not on the chain" in note for note in arm.notes)
+
+
+@pytest.mark.parametrize("name", ["baxter", "tiago"])
+def test_a_robot_without_a_known_tool_frame_names_the_candidates(name):
+    with pytest.raises(ToolFrameError, match="--frame") as raised:
+        load_robot(name)
+    assert raised.value.candidates  # the tool frames to choose from
+    for frame in raised.value.candidates:  # each one is a real, moving tool frame
+        assert load_robot(name, frame=frame).redundancy > 0
+
+
+def test_a_frame_no_joint_moves_is_refused():
+    with pytest.raises(ToolFrameError, match="sonar_ring.*Jacobian is zero"):
+        load_robot("baxter", frame="sonar_ring")
+
+
+def test_frame_candidates_of_single_arms():
+    assert load_robot("xarm7").frame_name == "link_eef"
+    assert load_robot("so100").frame_name == "jaw"
