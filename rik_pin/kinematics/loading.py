@@ -55,6 +55,11 @@ ROBOT_DEFAULTS: dict[str, RobotDefaults] = {
     "ur5": RobotDefaults("tool0", TaskMapKind.XYZ, (), _UR_START),
     "ur10": RobotDefaults("tool0", TaskMapKind.XYZ, (), _UR_START),
     "ur3": RobotDefaults("tool0", TaskMapKind.XYZ, (), _UR_START),
+    **{
+        f"ur{size}_{variant}": RobotDefaults("tool0", TaskMapKind.XYZ, (), _UR_START)
+        for size in (3, 5, 10)
+        for variant in ("gripper", "limited")
+    },
     "panda": RobotDefaults(
         "panda_hand_tcp",
         TaskMapKind.XYZ,
