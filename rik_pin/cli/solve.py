@@ -40,7 +40,7 @@ from ..solver import (
     sample_entry_configurations,
     solve_all,
 )
-from ..study import DEFAULT_TOOL_LOOP, default_loop, default_loop_checked
+from ..study import DEFAULT_TOOL_LOOP, default_loop_checked
 from .arguments import add_arm_arguments, add_backend_argument, arm_spec, run_guarded
 
 
@@ -235,13 +235,9 @@ def loop_spec(args: argparse.Namespace, arm: Arm) -> LoopSpec | None:
     )
 
 
-def build_loop(args: argparse.Namespace, arm: Arm) -> XLoop:
-    """The X-loop from the options (or the arm's default loop)."""
-    q_start = None if args.q_start is None else arm.configuration_from_angles(args.q_start)
-    spec = loop_spec(args, arm)
-    if spec is None:
-        return default_loop(arm, q_start)
-    return spec.build(arm, q_start)
+def start_configuration(args: argparse.Namespace, arm: Arm) -> np.ndarray | None:
+    """--q-start as a configuration, or None for the arm's start posture."""
+    return None if args.q_start is None else arm.configuration_from_angles(args.q_start)
 
 
 def build_checked_loop(
@@ -253,7 +249,7 @@ def build_checked_loop(
     a given loop is checked by :func:`check_user_loop` once :class:`Problem` has validated
     its size, so its report is None.
     """
-    q_start = None if args.q_start is None else arm.configuration_from_angles(args.q_start)
+    q_start = start_configuration(args, arm)
     spec = loop_spec(args, arm)
     if spec is None:
         return default_loop_checked(arm, q_start, joint_limits=joint_limits)
@@ -289,7 +285,7 @@ def check_user_loop(
         UnreachableLoopError: part of the loop is out of reach and --allow-unreachable
             is not given.
     """
-    q_start = None if args.q_start is None else arm.configuration_from_angles(args.q_start)
+    q_start = start_configuration(args, arm)
     report = check_loop_reach(arm, loop, q_start=q_start, joint_limits=joint_limits)
     if not report.reachable:
         if not args.allow_unreachable:

@@ -1,6 +1,6 @@
 """Kinematics layer: task maps, joint limits, the arm, and loading arms."""
 
-from .arm import Arm
+from .arm import Arm, Chart
 from .limits import JointLimits
 from .loading import (
     BUNDLED_ARMS,
@@ -29,6 +29,7 @@ __all__ = [
     "Arm",
     "ArmSpec",
     "BUNDLED_ARMS",
+    "Chart",
     "JointLimits",
     "ORIENTATION_WEIGHT",
     "PoseMap",

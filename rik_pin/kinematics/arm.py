@@ -11,18 +11,43 @@ so that joints whose nq differs from nv (continuous joints) stay right.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from typing import Any
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
 from ..errors import DimensionError, RedundancyError, UnknownFrameError
 from .chain import frame_index
-from .limits import JointLimits
-from .task_maps import ORIENTATION_WEIGHT, TaskMap, TaskMapKind, task_map
+from .limits import JointLimits, scipy_bounds
+from .task_maps import ORIENTATION_WEIGHT, TaskMap, TaskMapKind
+from .task_maps import task_map as make_task_map
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+class Chart(NamedTuple):
+    """Coordinates x of configurations near q_ref for an optimiser, with box bounds.
+
+    On a Euclidean configuration space x is q itself, bounded by the joint limits; else x
+    is the tangent v of q = integrate(q_ref, v) (size nv), every iterate a valid
+    configuration, with the bounded one-dof joints' limits shifted by q_ref. The task
+    Jacobian is d k / d x in both.
+
+    Attributes:
+        x0: the coordinates of q_ref.
+        lower, upper: bounds of x, -inf / inf where unbounded.
+        to_q: the configuration of coordinates x.
+    """
+
+    x0: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    to_q: Callable[[np.ndarray], np.ndarray]
+
+    def bounds(self) -> list[tuple[float | None, float | None]]:
+        """The bounds as scipy.optimize.minimize takes them (None where infinite)."""
+        return scipy_bounds(self.lower, self.upper)
 
 
 class Arm:
@@ -57,7 +82,7 @@ class Arm:
         locked: Mapping[str, float] | None = None,
         package_dirs: Sequence[str] = (),
     ):
-        self.task_map: TaskMap = _task_map(task_map, orientation_weight)
+        self.task_map: TaskMap = make_task_map(task_map, orientation_weight)
         frame_names = [f.name for f in model.frames]
         if frame is None:
             frame = frame_names[-1]
@@ -342,6 +367,23 @@ class Arm:
                 q[i : i + joint.nq] = pin.randomConfiguration(self.model)[i : i + joint.nq]
         return q
 
+    def chart(self, q_ref: np.ndarray, bounded: bool = True) -> Chart:
+        """Optimiser coordinates around ``q_ref`` (:class:`Chart`).
+
+        ``bounded`` False drops the joint limits.
+        """
+        q_ref = np.asarray(q_ref, dtype=float)
+        limits = self.limits
+        if self.is_vector_space:
+            lower = limits.lower if bounded else np.full(self.nq, -np.inf)
+            upper = limits.upper if bounded else np.full(self.nq, np.inf)
+            return Chart(q_ref.copy(), lower.copy(), upper.copy(), lambda x: x)
+        lower, upper = np.full(self.nv, -np.inf), np.full(self.nv, np.inf)
+        if bounded:
+            vi, qi = limits.v_index, limits.q_index
+            lower[vi], upper[vi] = limits.lower[qi] - q_ref[qi], limits.upper[qi] - q_ref[qi]
+        return Chart(np.zeros(self.nv), lower, upper, lambda v: self.integrate(q_ref, v))
+
     def wrap(self, q: np.ndarray) -> np.ndarray:
         """Revolute angles shifted by multiples of 2 pi into [-pi, pi) where the limits allow."""
         out = np.array(q, dtype=float)
@@ -359,7 +401,3 @@ class Arm:
             f"Arm(source={self.source!r}, frame={self.frame_name!r}, "
             f"task_map={self.kind.value!r}, nq={self.nq}, nv={self.nv}, m={self.m})"
         )
-
-
-def _task_map(kind: TaskMap | TaskMapKind | str, orientation_weight: float) -> TaskMap:
-    return task_map(kind, orientation_weight)

@@ -13,6 +13,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from .limits import JointLimits
+
 #: Joint models whose configuration is a free or planar base (locked for a fixed base).
 BASE_JOINTS = ("JointModelFreeFlyer", "JointModelPlanar")
 
@@ -37,14 +39,18 @@ def frame_index(model: pin.Model, name: str) -> int:
     return matches[0]
 
 
-def chain_joints(model: pin.Model, frame_id: int) -> list[int]:
-    """Ids of the joints from the root to the frame's parent joint (root first)."""
-    joint = int(model.frames[frame_id].parentJoint)
+def _ancestors(model: pin.Model, joint: int) -> list[int]:
+    """Ids of the joint and its ancestors up to the root's first joint (root first)."""
     chain = []
     while joint > 0:
         chain.append(joint)
         joint = int(model.parents[joint])
     return chain[::-1]
+
+
+def chain_joints(model: pin.Model, frame_id: int) -> list[int]:
+    """Ids of the joints from the root to the frame's parent joint (root first)."""
+    return _ancestors(model, int(model.frames[frame_id].parentJoint))
 
 
 def off_chain_joints(model: pin.Model, frame_id: int) -> tuple[list[str], list[str]]:
@@ -56,12 +62,9 @@ def off_chain_joints(model: pin.Model, frame_id: int) -> tuple[list[str], list[s
 
 
 def _movable_depth(model: pin.Model, joint: int) -> int:
-    depth = 0
-    while joint > 0:
-        if model.joints[joint].shortname() not in BASE_JOINTS:
-            depth += 1
-        joint = int(model.parents[joint])
-    return depth
+    """Joints from the root to ``joint``, base joints not counted."""
+    chain = _ancestors(model, joint)
+    return sum(model.joints[j].shortname() not in BASE_JOINTS for j in chain)
 
 
 #: Name parts that mark a tool frame, most telling first.
@@ -127,13 +130,11 @@ def frame_moves(model: pin.Model, frame_id: int, samples: int = 4, seed: int = 0
     """Whether the frame's Jacobian is non-zero at any of a few random configurations."""
     data = model.createData()
     rng = np.random.default_rng(seed)
-    lower = np.where(np.isfinite(model.lowerPositionLimit), model.lowerPositionLimit, -np.pi)
-    upper = np.where(np.isfinite(model.upperPositionLimit), model.upperPositionLimit, np.pi)
+    limits = JointLimits.from_model(model)
+    low, high = limits.sampling_box()
     for _ in range(samples):
         q = pin.neutral(model)
-        vector = [j for j in model.joints[1:] if j.nq == 1]
-        for joint in vector:
-            q[joint.idx_q] = rng.uniform(lower[joint.idx_q], upper[joint.idx_q])
+        q[limits.q_index] = rng.uniform(low, high)
         J = pin.computeFrameJacobian(
             model, data, q, frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         )

@@ -88,7 +88,12 @@ class JointLimits:
 
     def bounds(self) -> list[tuple[float | None, float | None]]:
         """Per configuration coordinate (lower, upper), None where unbounded (for scipy)."""
-        return [
-            (float(lo) if np.isfinite(lo) else None, float(hi) if np.isfinite(hi) else None)
-            for lo, hi in zip(self.lower, self.upper, strict=True)
-        ]
+        return scipy_bounds(self.lower, self.upper)
+
+
+def scipy_bounds(lower: np.ndarray, upper: np.ndarray) -> list[tuple[float | None, float | None]]:
+    """(lower, upper) pairs as scipy.optimize.minimize takes them: None where infinite."""
+    return [
+        (float(lo) if np.isfinite(lo) else None, float(hi) if np.isfinite(hi) else None)
+        for lo, hi in zip(lower, upper, strict=True)
+    ]

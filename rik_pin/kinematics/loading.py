@@ -171,6 +171,11 @@ def load_urdf(
     return arm
 
 
+def _lock_values(lock: Lock) -> dict[str, float | None]:
+    """Joints to lock as name -> value (None: neutral), from names or a mapping."""
+    return dict(lock) if isinstance(lock, Mapping) else dict.fromkeys(lock)
+
+
 def _tool_chain(model: pin.Model, frame: str | None, lock: Lock) -> tuple[str, Lock, list[str]]:
     """The tool frame (given, or the one candidate) and the locks that keep only its chain.
 
@@ -180,34 +185,30 @@ def _tool_chain(model: pin.Model, frame: str | None, lock: Lock) -> tuple[str, L
             frame's Jacobian is zero (a fixed sensor frame).
     """
     names = [f.name for f in model.frames]
+    candidates = tool_frame_candidates(model) if frame is None else []
+    if len(candidates) > 1:
+        raise ToolFrameError(
+            f"the model has {len(candidates)} arms of equal length and no known tool frame",
+            candidates,
+        )
     if frame is None:
-        candidates = tool_frame_candidates(model)
-        if len(candidates) > 1:
-            raise ToolFrameError(
-                f"the model has {len(candidates)} arms of equal length and no known tool frame",
-                candidates,
-            )
-        if candidates:
-            off, _ = off_chain_joints(model, frame_index(model, candidates[0]))
-            if len(off) > MAX_GUESSED_OFF_CHAIN:  # a head, a base, ...: do not guess
-                raise ToolFrameError(
-                    f"the model has {model.njoints - 1} joints, {len(off)} of them off the "
-                    f"chain to its longest arm's tip, and no known tool frame",
-                    candidates,
-                )
         frame = candidates[0] if candidates else names[-1]
     if frame not in names:
         raise UnknownFrameError(frame, names)
     frame_id = frame_index(model, frame)
+    off, bases = off_chain_joints(model, frame_id)
+    if candidates and len(off) > MAX_GUESSED_OFF_CHAIN:  # a head, a base, ...: do not guess
+        raise ToolFrameError(
+            f"the model has {model.njoints - 1} joints, {len(off)} of them off the "
+            f"chain to its longest arm's tip, and no known tool frame",
+            candidates,
+        )
     if not frame_moves(model, frame_id):
         raise ToolFrameError(
             f"no joint moves the frame {frame!r} (its Jacobian is zero)",
             tool_frame_candidates(model),
         )
-    off, bases = off_chain_joints(model, frame_id)
-    given: dict[str, float | None] = (
-        dict(lock) if isinstance(lock, Mapping) else dict.fromkeys(lock)
-    )
+    given = _lock_values(lock)
     notes = []
     if bases:
         notes.append(f"the base joint {', '.join(bases)} is locked: the base is fixed here")
@@ -385,9 +386,7 @@ def _lock_joints(
     """Pinocchio's reduced model with the ``lock`` joints fixed (neutral or given values)."""
     if not lock:
         return model, visual_model, {}
-    values: dict[str, float | None] = (
-        dict(lock) if isinstance(lock, Mapping) else dict.fromkeys(lock)
-    )
+    values = _lock_values(lock)
     names = list(model.names)[1:]
     reference = pin.neutral(model)
     ids = []

@@ -205,34 +205,14 @@ def _minimize_from(
 ) -> np.ndarray:
     """SLSQP on {q : k(q) = x0} from ``q_start``; the configuration it ends at.
 
-    On a Euclidean configuration space the variables are q itself, bounded by the joint
-    limits. Otherwise (continuous joints, nq != nv) they are the tangent v of
-    q = integrate(q_start, v), of size nv, so that every iterate is a valid configuration;
-    the bounded one-dof joints keep their limits as bounds on v.
+    The variables are the coordinates of :meth:`~rik_pin.kinematics.Arm.chart` (q itself,
+    or the tangent v of q = integrate(q_start, v) when nq != nv), bounded by the limits.
     """
     from scipy.optimize import minimize  # scipy.optimize only when optimising
 
-    if arm.is_vector_space:
-        x_start: np.ndarray = q_start
-
-        def to_q(x: np.ndarray) -> np.ndarray:
-            return x
-
-        bounds: list[tuple[float | None, float | None]] = arm.limits.bounds()
-    else:
-        x_start = np.zeros(arm.nv)
-
-        def to_q(x: np.ndarray) -> np.ndarray:
-            return arm.integrate(q_start, x)
-
-        limits = arm.limits
-        bounds = [(None, None)] * arm.nv
-        for v_index, q_index in zip(limits.v_index, limits.q_index, strict=True):
-            low, high = limits.lower[q_index], limits.upper[q_index]
-            bounds[v_index] = (
-                float(low - q_start[q_index]) if np.isfinite(low) else None,
-                float(high - q_start[q_index]) if np.isfinite(high) else None,
-            )
+    chart = arm.chart(q_start)
+    x_start, to_q = chart.x0, chart.to_q
+    bounds = chart.bounds()
     constraint = {
         "type": "eq",
         "fun": lambda x: -arm.residual(to_q(x), x0),

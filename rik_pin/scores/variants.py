@@ -127,13 +127,17 @@ def scores_at(
     Rows of non-finite configurations are NaN. ``native`` computes Jacobians and scores in
     C++; ``python`` is the reference (Pinocchio's Python bindings, then :mod:`.jacobian`).
     """
-    if Backend.parse(backend) is Backend.NATIVE:
-        return scores_native(arm, loop, configurations)
+    native = Backend.parse(backend) is Backend.NATIVE
     configurations = np.atleast_2d(np.asarray(configurations, dtype=float))
     out = np.full((len(configurations), len(Score)), np.nan)
     finite = np.all(np.isfinite(configurations), axis=1)
-    if np.any(finite):
-        out[finite] = score_matrix(jacobian_svd(arm.jacobian_batch(configurations[finite])), loop)
+    if not np.any(finite):
+        return out
+    Q = configurations[finite]
+    if native:
+        out[finite] = scores_native(arm, loop, Q)
+    else:
+        out[finite] = score_matrix(jacobian_svd(arm.jacobian_batch(Q)), loop)
     return out
 
 

@@ -216,24 +216,19 @@ def fk_native(arm: Arm, configurations: np.ndarray, threads: int = 1) -> np.ndar
 
 
 def scores_native(arm: Arm, loop: XLoop, configurations: np.ndarray) -> np.ndarray:
-    """e1, e2, e3, e4, L_hat at stacked configurations in C++, (N, 5); NaN rows stay NaN."""
+    """e1, e2, e3, e4, L_hat at stacked finite configurations in C++, (N, 5)."""
     Q = np.atleast_2d(np.asarray(configurations, dtype=float))
-    out = np.full((len(Q), 5), np.nan)
-    finite = np.all(np.isfinite(Q), axis=1)
-    if not np.any(finite):
-        return out
     tangents, weights = loop.quadrature()
-    out[finite] = native_module().scores(
+    return native_module().scores(
         native_arm(arm),
-        Q[finite],
+        Q,
         np.asarray(loop.directions, dtype=float).reshape(-1, arm.m),
         np.asarray(loop.weights, dtype=float),
         np.asarray(tangents, dtype=float),
         np.asarray(weights, dtype=float),
         float(loop.s_max),
-        default_threads(int(finite.sum())),
+        default_threads(len(Q)),
     )
-    return out
 
 
 def newton_batch(

@@ -21,8 +21,7 @@ this finds loops that joint limits or the arm's geometry put partly out of reach
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -99,19 +98,7 @@ class _IK:
     def __init__(self, arm: Arm, joint_limits: bool):
         self.arm = arm
         self.joint_limits = joint_limits
-        self.newton = NewtonOptions(
-            tolerance=_SWEEP_NEWTON.tolerance,
-            max_iterations=_SWEEP_NEWTON.max_iterations,
-            eta=0.0,
-            max_step=_SWEEP_NEWTON.max_step,
-            joint_limits=joint_limits,
-        )
-        limits = arm.limits
-        self.lower = np.where(np.isfinite(limits.lower), limits.lower, -np.inf)
-        self.upper = np.where(np.isfinite(limits.upper), limits.upper, np.inf)
-        if not joint_limits:
-            self.lower = np.full(arm.nq, -np.inf)
-            self.upper = np.full(arm.nq, np.inf)
+        self.newton = replace(_SWEEP_NEWTON, joint_limits=joint_limits)
 
     def clamp(self, q: np.ndarray) -> np.ndarray:
         return self.arm.limits.clamp(q) if self.joint_limits else np.array(q, dtype=float)
@@ -132,27 +119,12 @@ class _IK:
 
     def least_squares(self, q: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, float]:
         arm = self.arm
-        q = self.clamp(q)
-        if arm.is_vector_space:
-            lower, upper = self.lower, self.upper
-            x0 = np.clip(q, lower, upper)
-            fun: Callable[[np.ndarray], np.ndarray] = lambda x: arm.residual(x, target)  # noqa: E731
-            jac: Callable[[np.ndarray], np.ndarray] = lambda x: -arm.jacobian(x)  # noqa: E731
-            to_q: Callable[[np.ndarray], np.ndarray] = lambda x: x  # noqa: E731
-        else:  # the tangent v of q = integrate(q_ref, v); bounded joints add v to q
-            lower = np.full(arm.nv, -np.inf)
-            upper = np.full(arm.nv, np.inf)
-            vi, qi = arm.limits.v_index, arm.limits.q_index
-            lower[vi], upper[vi] = self.lower[qi] - q[qi], self.upper[qi] - q[qi]
-            x0 = np.zeros(arm.nv)
-            to_q = lambda v: arm.integrate(q, v)  # noqa: E731
-            fun = lambda v: arm.residual(to_q(v), target)  # noqa: E731
-            jac = lambda v: -arm.jacobian(to_q(v))  # noqa: E731
+        x0, lower, upper, to_q = arm.chart(self.clamp(q), bounded=self.joint_limits)
         bounded = bool(np.isfinite(lower).any() or np.isfinite(upper).any())
         result = least_squares(
-            fun,
-            x0,
-            jac=jac,
+            lambda x: arm.residual(to_q(x), target),
+            np.clip(x0, lower, upper),
+            jac=lambda x: -arm.jacobian(to_q(x)),
             bounds=(lower, upper) if bounded else (-np.inf, np.inf),
             method="trf",
             x_scale=1.0,
