@@ -43,7 +43,6 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse  # noqa: E402
-import platform  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from collections.abc import Callable  # noqa: E402
@@ -53,6 +52,7 @@ from typing import Any  # noqa: E402
 
 import numpy as np  # noqa: E402
 import pinocchio as pin  # noqa: E402
+from machine import machine  # noqa: E402
 
 import rik_pin as rk  # noqa: E402
 from rik_pin._io import write_json_atomic  # noqa: E402
@@ -589,11 +589,7 @@ def main(argv: list[str] | None = None) -> None:
                 "pinocchio": pin.__version__,
                 "rik_pin": rk.__version__,
             },
-            "machine": {
-                "python": platform.python_version(),
-                "processor": platform.machine(),
-                "cpus": os.cpu_count(),
-            },
+            "machine": machine(),
             "cases": results,
         },
     )

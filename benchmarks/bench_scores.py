@@ -13,8 +13,6 @@ Example:
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import shutil
 import subprocess
 import sys
@@ -23,6 +21,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from machine import machine
 
 import rik_pin as rk
 from rik_pin._io import write_json_atomic
@@ -128,11 +127,7 @@ def main(argv: list[str] | None = None) -> None:
             )
             results["study_all_seconds"] = time.perf_counter() - start
         print(f"study.py --all: {results['study_all_seconds']:.1f} s")
-    results["machine"] = {
-        "python": platform.python_version(),
-        "processor": platform.machine(),
-        "cpus": os.cpu_count(),
-    }
+    results["machine"] = machine()
     write_json_atomic(args.out, results)
     print(f"wrote {args.out}")
 

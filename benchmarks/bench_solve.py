@@ -22,11 +22,11 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse  # noqa: E402
-import platform  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
+from machine import machine  # noqa: E402
 
 import rik_pin as rk  # noqa: E402
 from rik_pin._io import write_json_atomic  # noqa: E402
@@ -153,11 +153,7 @@ def main(argv: list[str] | None = None) -> None:
         {
             "benchmark": "bench_solve",
             "tolerance_m": 1e-3,
-            "machine": {
-                "python": platform.python_version(),
-                "processor": platform.machine(),
-                "cpus": os.cpu_count(),
-            },
+            "machine": machine(),
             "cases": results,
         },
     )
