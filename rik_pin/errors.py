@@ -90,6 +90,18 @@ class InvalidOptionError(RikError, ValueError):
     """An option value is outside its valid range (the message names the option and range)."""
 
 
+class OutputPathError(InvalidOptionError):
+    """An output file cannot be written there, or would overwrite one of the inputs."""
+
+
+class JointValueError(InvalidOptionError):
+    """A joint value is not finite or lies outside the joint's limits (names joint and range)."""
+
+
+class StudyFolderError(RikError, ValueError):
+    """A study folder holds units of other parameters (resume refused; --force starts fresh)."""
+
+
 class InvalidLoopError(RikError, ValueError):
     """The parameters of an X-loop do not describe a closed path."""
 

@@ -46,6 +46,9 @@ EXAMPLES = {
     "InvalidBasisError": (errors.InvalidBasisError("B is not orthonormal"), {}),
     "SingularJacobianError": (errors.SingularJacobianError("rank 1 < 2"), {}),
     "ResultsFileError": (errors.ResultsFileError("not JSON"), {}),
+    "OutputPathError": (errors.OutputPathError("--out x/: the folder x does not exist"), {}),
+    "JointValueError": (errors.JointValueError("joint1 = 9 outside [-3.14, 3.14]"), {}),
+    "StudyFolderError": (errors.StudyFolderError("study holds units of other parameters"), {}),
     "ToolFrameError": (
         errors.ToolFrameError("two arms and no known tool frame", ["right_hand", "left_hand"]),
         {"reason": "two arms and no known tool frame", "candidates": ["left_hand", "right_hand"]},

@@ -3,15 +3,21 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Callable, Sequence
 
 from ..errors import InvalidOptionError, RikError
 from ..kinematics import ORIENTATION_WEIGHT, ArmSpec, TaskMapKind
 from ..solver import Backend
+from .checks import POSITIVE
 
-#: Exit code of a run stopped by bad input.
+#: Exit code of a run where no loop converged (or an output could not be written).
+NOT_CONVERGED = 1
+#: Exit code of a run stopped by bad input (before any work).
 BAD_INPUT = 2
+#: Exit code of a run stopped by Ctrl-C (128 + SIGINT), after saving what was finished.
+INTERRUPTED = 130
 
 
 def add_arm_arguments(parser: argparse.ArgumentParser, lock_values: bool = True) -> None:
@@ -56,10 +62,10 @@ def add_arm_arguments(parser: argparse.ArgumentParser, lock_values: bool = True)
     )
     arm.add_argument(
         "--orientation-weight",
-        type=float,
-        default=ORIENTATION_WEIGHT,
-        help="pose task map: metres one radian of orientation error counts for "
-        "(default: %(default)s m/rad)",
+        type=POSITIVE,
+        default=None,
+        help="pose task map: metres one radian of orientation error counts for, > 0 "
+        f"(default: {ORIENTATION_WEIGHT} m/rad)",
     )
 
 
@@ -101,6 +107,7 @@ def arm_spec(args: argparse.Namespace) -> ArmSpec:
     """The arm the arguments name (default: the bundled pend5)."""
     lock = parse_lock(args.lock)
     task_map = TaskMapKind(args.task_space) if args.task_space else None
+    weight = ORIENTATION_WEIGHT if args.orientation_weight is None else args.orientation_weight
     if args.urdf is not None:
         return ArmSpec(
             urdf=args.urdf,
@@ -108,21 +115,35 @@ def arm_spec(args: argparse.Namespace) -> ArmSpec:
             task_map=task_map,
             package_dirs=tuple(args.package_dir),
             lock=lock or (),
-            orientation_weight=args.orientation_weight,
+            orientation_weight=weight,
         )
     return ArmSpec(
         robot=args.robot or "pend5",
         frame=args.frame,
         task_map=task_map,
         lock=lock,
-        orientation_weight=args.orientation_weight,
+        orientation_weight=weight,
     )
 
 
 def run_guarded(job: Callable[[], int]) -> int:
-    """Run ``job``; a :class:`RikError` prints ``error: ...`` and exits with code 2."""
+    """Run ``job`` and turn its ends into exit codes, with no traceback.
+
+    A :class:`RikError` prints ``error: ...`` and gives 2; Ctrl-C gives 130 (the job saves
+    what it finished first); a closed pipe on stdout (``| head``) ends the run quietly.
+    """
     try:
-        return job()
+        code = job()
+        sys.stdout.flush()
+        return code
     except RikError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return BAD_INPUT
+    except KeyboardInterrupt:
+        print("\ninterrupted", file=sys.stderr)
+        return INTERRUPTED
+    except BrokenPipeError:
+        # the reader has gone: send what is still buffered nowhere, and stop quietly
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return NOT_CONVERGED

@@ -20,13 +20,16 @@ Examples:
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import tempfile
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import InvalidOptionError, UnreachableLoopError
-from ..kinematics import Arm
+from ..kinematics import Arm, TaskMapKind
 from ..loops import LoopFrame, LoopKind, LoopSpec, XLoop
 from ..loops.spec import REQUIRED
 from ..scores import EntryChoice, Score, Variant, choose_entries
@@ -35,13 +38,39 @@ from ..solver import (
     Problem,
     ReachReport,
     SolveRun,
+    SweepInterrupted,
     check_loop_reach,
     pendulum_grid,
     sample_entry_configurations,
     solve_all,
 )
 from ..study import DEFAULT_TOOL_LOOP, default_loop_checked
-from .arguments import add_arm_arguments, add_backend_argument, arm_spec, run_guarded
+from .arguments import (
+    INTERRUPTED,
+    NOT_CONVERGED,
+    add_arm_arguments,
+    add_backend_argument,
+    arm_spec,
+    run_guarded,
+)
+from .checks import (
+    FINITE,
+    MAX_NODES,
+    MAX_SAMPLES,
+    POSITIVE,
+    Range,
+    check_outputs,
+    integer,
+    joint_values,
+    number,
+    output_path,
+    refuse_unused,
+)
+
+#: Defaults of the options whose absence matters (an option given with no effect is refused).
+SAMPLES, SEED, TOP, VARIANT = 100, 0, 5, Variant.BAND
+#: Loop options, and which loop kinds use them (x0: every kind in the world frame but csv).
+LOOP_OPTIONS = ("x0", "delta", "width", "height", "side1", "side2", "radius", "csv", "close")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -56,7 +85,7 @@ def build_parser() -> argparse.ArgumentParser:
     loop.add_argument("--loop", choices=[k.value for k in REQUIRED], default=None, help="loop kind")
     loop.add_argument(
         "--x0",
-        type=float,
+        type=FINITE,
         nargs="+",
         metavar="X",
         help="loop start x(0) [m]: line start, rectangle lower-left corner, "
@@ -64,21 +93,33 @@ def build_parser() -> argparse.ArgumentParser:
     )
     loop.add_argument(
         "--delta",
-        type=float,
+        type=FINITE,
         nargs="+",
         metavar="D",
         help="line: displacement to the far end [m]; the loop goes out and back",
     )
-    loop.add_argument("--width", type=float, help="rectangle: side along x [m]")
-    loop.add_argument("--height", type=float, help="rectangle: side along y [m]")
+    loop.add_argument("--width", type=POSITIVE, help="rectangle: side along x [m]")
+    loop.add_argument("--height", type=POSITIVE, help="rectangle: side along y [m]")
     loop.add_argument(
-        "--side1", type=float, nargs="+", metavar="D", help="parallelogram: first side [m]"
+        "--side1", type=FINITE, nargs="+", metavar="D", help="parallelogram: first side [m]"
     )
     loop.add_argument(
-        "--side2", type=float, nargs="+", metavar="D", help="parallelogram: second side [m]"
+        "--side2", type=FINITE, nargs="+", metavar="D", help="parallelogram: second side [m]"
     )
-    loop.add_argument("--radius", type=float, help="circle: radius [m] (center at x0 - radius e_x)")
-    loop.add_argument("--csv", type=Path, help="csv: waypoint file, one point [m] per row")
+    loop.add_argument(
+        "--radius", type=POSITIVE, help="circle: radius [m] (center at x0 - radius e_x)"
+    )
+    loop.add_argument(
+        "--csv",
+        type=Path,
+        help="csv: waypoint file, one point [m] per row, the last row repeating the first",
+    )
+    loop.add_argument(
+        "--close",
+        action="store_true",
+        help="csv: close an open waypoint path back to its first point (else an open path "
+        "is an error)",
+    )
     loop.add_argument(
         "--relative",
         action="store_true",
@@ -88,7 +129,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     loop.add_argument(
         "--q-start",
-        type=float,
+        type=FINITE,
         nargs="+",
         default=None,
         metavar="Q",
@@ -104,7 +145,7 @@ def build_parser() -> argparse.ArgumentParser:
     entries = parser.add_argument_group("entry configurations")
     entries.add_argument(
         "--q0",
-        type=float,
+        type=FINITE,
         nargs="+",
         metavar="Q",
         help="solve from this one entry configuration [rad] only; it must "
@@ -112,19 +153,23 @@ def build_parser() -> argparse.ArgumentParser:
     )
     entries.add_argument(
         "--samples",
-        type=int,
-        default=100,
-        help="random entry configurations on the self-motion manifold (default: %(default)s)",
+        type=integer(1, MAX_SAMPLES),
+        default=None,
+        help=f"random entry configurations on the self-motion manifold, 1 to {MAX_SAMPLES} "
+        f"(default: {SAMPLES})",
     )
     entries.add_argument(
         "--grid",
-        type=float,
+        type=number(Range(0.0, 360.0, low_open=True)),
         default=None,
         metavar="DEG",
         help="planar pendula: use the grid of this step [deg] instead of random samples",
     )
     entries.add_argument(
-        "--seed", type=int, default=0, help="seed of the sampling (default: %(default)s)"
+        "--seed",
+        type=integer(0),
+        default=None,
+        help=f"seed of the random sampling, >= 0 (default: {SEED})",
     )
     choose = parser.add_argument_group("choosing the entry by score (before solving)")
     choose.add_argument(
@@ -136,7 +181,10 @@ def build_parser() -> argparse.ArgumentParser:
         "solve only the best --top",
     )
     choose.add_argument(
-        "--top", type=int, default=5, help="entries solved with --select (default: %(default)s)"
+        "--top",
+        type=integer(1),
+        default=None,
+        help=f"entries solved with --select (default: {TOP})",
     )
     choose.add_argument(
         "--optimize",
@@ -149,29 +197,30 @@ def build_parser() -> argparse.ArgumentParser:
     choose.add_argument(
         "--variant",
         choices=[v.value for v in Variant],
-        default="band",
-        help="score at q0 alone (q0), the mean with q_m, the first band step (0m, the paper's), "
-        "or the mean over a coarse three-step band (band) (default: %(default)s)",
+        default=None,
+        help="with --select or --optimize: score at q0 alone (q0), the mean with q_m, the first "
+        "band step (0m, the paper's), or the mean over a coarse three-step band (band) "
+        f"(default: {VARIANT.value})",
     )
     solver = parser.add_argument_group("solver")
     add_backend_argument(solver)
     solver.add_argument(
         "--tolerance",
-        type=float,
+        type=number(Range(0.0, 1.0, low_open=True)),
         default=BandOptions().tolerance,
-        help="largest tracking error [m] (default: %(default)s)",
+        help="largest tracking error [m], in (0, 1] (default: %(default)s)",
     )
     solver.add_argument(
         "--entry-tolerance",
-        type=float,
+        type=number(Range(0.0, 1.0, low_open=True)),
         default=BandOptions().entry_tolerance,
-        help="largest ||k(q0) - x(0)|| [m] accepted for --q0 (default: %(default)s)",
+        help="largest ||k(q0) - x(0)|| [m] accepted for --q0, in (0, 1] (default: %(default)s)",
     )
     solver.add_argument(
         "--max-nodes",
-        type=int,
+        type=integer(3, MAX_NODES),
         default=BandOptions().max_nodes,
-        help="node cap of one loop (default: %(default)s)",
+        help=f"node cap of one loop, 3 to {MAX_NODES} (default: %(default)s)",
     )
     solver.add_argument(
         "--faithful",
@@ -184,12 +233,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="let the loop leave the joint limits, as the paper does",
     )
     output = parser.add_argument_group("output")
-    output.add_argument("--out", type=Path, default=None, help="write every loop to this JSON file")
+    output.add_argument(
+        "--out", type=output_path, default=None, help="write every loop to this JSON file"
+    )
     output.add_argument(
         "--show",
-        type=int,
+        type=integer(0),
         default=10,
-        help="rows of the ranked table at each end (default: %(default)s)",
+        help="rows of the ranked table at each end, >= 0 (default: %(default)s)",
     )
     output.add_argument("--quiet", action="store_true", help="no progress bar")
     output.add_argument(
@@ -199,11 +250,49 @@ def build_parser() -> argparse.ArgumentParser:
     )
     output.add_argument(
         "--html",
-        type=Path,
+        type=output_path,
         default=None,
         help="write the same playback as one self-contained HTML file",
     )
     return parser
+
+
+def check_arguments(args: argparse.Namespace) -> None:
+    """Refuse options that have no effect with the others given, before any work.
+
+    Raises:
+        InvalidOptionError: naming the option and the one it needs (or conflicts with).
+    """
+    kinds = ", ".join(k.value for k in REQUIRED)
+    if args.loop is None:
+        if args.relative:
+            unused = [n for n in LOOP_OPTIONS if n not in ("width", "height")]
+            refuse_unused(args, unused, "with --relative alone (a --width x --height rectangle)")
+        else:
+            refuse_unused(args, LOOP_OPTIONS, f"without --loop ({kinds})")
+            refuse_unused(
+                args, ["allow_unreachable"], "without --loop (the default loop is shrunk)"
+            )
+    else:
+        kind = LoopKind(args.loop)
+        uses = set(REQUIRED[kind])
+        if kind is LoopKind.CSV:
+            uses.add("close")
+        elif not args.relative:
+            uses.add("x0")
+        refuse_unused(args, [n for n in LOOP_OPTIONS if n not in uses], f"with --loop {kind.value}")
+    if args.q0 is not None:
+        refuse_unused(args, ["samples", "grid", "seed"], "with --q0 (it is the one entry)")
+    elif args.grid is not None:
+        refuse_unused(args, ["samples", "seed"], "with --grid (the grid is not random)")
+    if args.select is None:
+        refuse_unused(args, ["top"], "without --select")
+        if args.optimize is None:
+            refuse_unused(args, ["variant"], "without --select or --optimize")
+    if args.faithful:
+        refuse_unused(args, ["ignore_limits"], "with --faithful (it ignores the limits already)")
+    if args.robot is not None:
+        refuse_unused(args, ["package_dir"], "with --robot (its meshes are found by name)")
 
 
 def _vector(values: list[float] | None) -> tuple[float, ...] | None:
@@ -231,13 +320,21 @@ def loop_spec(args: argparse.Namespace, arm: Arm) -> LoopSpec | None:
         side2=_vector(args.side2),
         radius=args.radius,
         csv=None if args.csv is None else str(args.csv),
+        close=args.close,
         **sizes,
     )
 
 
+def limits_on(args: argparse.Namespace) -> bool:
+    """Whether the solver keeps the joint limits (not --ignore-limits, not --faithful)."""
+    return not (args.ignore_limits or args.faithful)
+
+
 def start_configuration(args: argparse.Namespace, arm: Arm) -> np.ndarray | None:
-    """--q-start as a configuration, or None for the arm's start posture."""
-    return None if args.q_start is None else arm.configuration_from_angles(args.q_start)
+    """--q-start as a configuration (checked against the limits), or None for the default."""
+    if args.q_start is None:
+        return None
+    return joint_values(arm, "--q-start", args.q_start, limits_on(args))
 
 
 def build_checked_loop(
@@ -303,11 +400,12 @@ def check_user_loop(
 def entry_configurations(args: argparse.Namespace, arm: Arm, loop: XLoop) -> np.ndarray:
     """Entry configurations from --q0, --grid or random sampling."""
     if args.q0 is not None:
-        return arm.configuration_from_angles(args.q0)[None]
+        return joint_values(arm, "--q0", args.q0, limits_on(args))[None]
     if args.grid is not None:
         return pendulum_grid(arm, loop.start, args.grid)
-    rng = np.random.default_rng(args.seed)
-    return sample_entry_configurations(arm, loop.start, args.samples, rng).configurations
+    rng = np.random.default_rng(SEED if args.seed is None else args.seed)
+    count = SAMPLES if args.samples is None else args.samples
+    return sample_entry_configurations(arm, loop.start, count, rng).configurations
 
 
 def report_choice(choice: EntryChoice) -> None:
@@ -367,8 +465,18 @@ def band_options(args: argparse.Namespace) -> BandOptions:
 
 
 def run(args: argparse.Namespace) -> int:
-    """The solve job."""
+    """The solve job: exit code 0, or 1 when no loop converged or an output was not written.
+
+    Every check of the options comes before the arm is loaded; on Ctrl-C the loops solved so
+    far are written to --out and the exit code is 130.
+    """
+    check_arguments(args)
+    check_outputs(
+        {"--out": args.out, "--html": args.html},
+        {"--urdf": None if args.urdf is None else Path(args.urdf), "--csv": args.csv},
+    )
     arm = arm_spec(args).build()
+    check_arm_options(args, arm)
     for note in arm.notes:
         print(f"note: {note}")
     options = band_options(args)
@@ -390,38 +498,78 @@ def run(args: argparse.Namespace) -> int:
     )
     print(f"{len(entries)} entry configurations; tolerance {options.tolerance:g} m")
     choice = choose_entries(
-        arm, loop, entries, args.select, args.top, args.optimize, args.variant, options,
-        backend=args.backend,
+        arm, loop, entries, args.select, args.top or TOP, args.optimize, args.variant or VARIANT,
+        options, backend=args.backend,
     )  # fmt: skip
     report_choice(choice)
-    loops = solve_all(
-        arm, loop, choice.entries, options, progress=not args.quiet, backend=args.backend
-    )
+    interrupted = False
+    try:
+        loops = solve_all(
+            arm, loop, choice.entries, options, progress=not args.quiet, backend=args.backend
+        )
+    except SweepInterrupted as stop:
+        loops, interrupted = stop.finished, True
+        print(
+            f"\ninterrupted: {len(loops)} of {len(choice.entries)} loops were solved",
+            file=sys.stderr,
+        )
     run = SolveRun(
         robot=arm.describe(),
         loop=loop.describe(),
         options=options.to_dict(),
         candidates=tuple(loops),
-        seed=None if args.q0 is not None or args.grid is not None else args.seed,
+        seed=None if args.q0 is not None or args.grid is not None else (args.seed or SEED),
     )
     print_table(run, args.show)
-    if args.out is not None:
-        run.write(args.out)
-        print(f"wrote {args.out}")
-    if not (args.view or args.html):
-        return 0
+    saved = args.out is None or save(args.out, "--out", run.write)
+    if interrupted:
+        return INTERRUPTED
     if run.shortest is None:
-        print("error: no loop converged, nothing to play back", file=sys.stderr)
-        return 1
-    from ..viz import play_live, playback_entries, write_html  # meshcat only when playing
+        print(
+            f"error: none of the {len(run.candidates)} loops converged (statuses above); "
+            "try other entries, a larger --max-nodes or a looser --tolerance",
+            file=sys.stderr,
+        )
+        return NOT_CONVERGED
+    if args.html is not None or args.view:
+        from ..viz import play_live, playback_entries, write_html  # meshcat only when playing
 
-    played = playback_entries(run.candidates)
-    if args.html is not None:
-        write_html(args.html, arm, loop, played)
-        print(f"wrote {args.html}")
-    if args.view:
-        play_live(arm, loop, played)
-    return 0
+        played = playback_entries(run.candidates)
+        if args.html is not None:
+            saved = save(args.html, "--html", lambda p: write_html(p, arm, loop, played)) and saved
+        if args.view:
+            play_live(arm, loop, played)
+    return 0 if saved else NOT_CONVERGED
+
+
+def check_arm_options(args: argparse.Namespace, arm: Arm) -> None:
+    """Options that need the arm: --orientation-weight only for a pose task map."""
+    if arm.kind is not TaskMapKind.POSE:
+        refuse_unused(
+            args, ["orientation_weight"], f"with the {arm.kind.value} task map (pose only)"
+        )
+
+
+def save(path: Path, option: str, write: Callable[[Path], object]) -> bool:
+    """Write an output; if that fails, write it to the temporary folder instead and say where.
+
+    Returns:
+        Whether ``path`` was written.
+    """
+    try:
+        write(path)
+    except OSError as exc:
+        fallback = Path(tempfile.gettempdir()) / f"rik-pin-{os.getpid()}-{Path(path).name}"
+        try:
+            write(fallback)
+            kept = f"written to {fallback} instead"
+        except OSError:
+            kept = "nothing could be saved"
+        print(f"error: cannot write {option} {path} ({exc.strerror or exc}); {kept}",
+              file=sys.stderr)  # fmt: skip
+        return False
+    print(f"wrote {path}")
+    return True
 
 
 def main(argv: list[str] | None = None) -> int:

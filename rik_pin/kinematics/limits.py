@@ -63,6 +63,16 @@ class JointLimits:
             np.all(values >= self.lower[i] + margin) & np.all(values <= self.upper[i] - margin)
         )
 
+    def outside(self, q: np.ndarray) -> list[str]:
+        """``name = value outside [lower, upper]`` for every bounded joint beyond its limits."""
+        values = np.asarray(q, dtype=float)[self.q_index]
+        low, high = self.lower[self.q_index], self.upper[self.q_index]
+        return [
+            f"{name} = {v:.6g} outside [{lo:.6g}, {hi:.6g}]"
+            for name, v, lo, hi in zip(self.names, values, low, high, strict=True)
+            if not lo <= v <= hi
+        ]
+
     def _at_lower_upper(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         values = np.asarray(q)[self.q_index]
         i = self.q_index

@@ -19,7 +19,13 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ..errors import ToolFrameError, UnknownChoiceError, UnknownFrameError, UrdfNotFoundError
+from ..errors import (
+    JointValueError,
+    ToolFrameError,
+    UnknownChoiceError,
+    UnknownFrameError,
+    UrdfNotFoundError,
+)
 from .arm import Arm
 from .chain import frame_index, frame_moves, off_chain_joints, tool_frame_candidates
 from .task_maps import ORIENTATION_WEIGHT, TaskMap, TaskMapKind
@@ -399,9 +405,17 @@ def _lock_joints(
         i = joint.idx_q
         continuous = joint.nq == 2 and joint.nv == 1  # (cos, sin) of its angle
         if value is not None:
+            if not np.isfinite(value):
+                raise JointValueError(f"joint {name!r} cannot be locked at {value}: not finite")
             if continuous:
                 reference[i : i + 2] = np.cos(float(value)), np.sin(float(value))
             elif joint.nq == 1:
+                low, high = model.lowerPositionLimit[i], model.upperPositionLimit[i]
+                if not low <= value <= high:
+                    raise JointValueError(
+                        f"joint {name!r} cannot be locked at {value:g}: outside its limits "
+                        f"[{low:g}, {high:g}]"
+                    )
                 reference[i] = float(value)
             else:
                 raise UnknownChoiceError(

@@ -205,10 +205,15 @@ def rectangle(corner: Any, width: float, height: float) -> PolygonLoop:
     return PolygonLoop(tuple(as_tuple(c) for c in corners), LoopKind.RECTANGLE)
 
 
-def waypoints_csv(path: str | Path) -> PolygonLoop:
+def waypoints_csv(path: str | Path, close: bool = False) -> PolygonLoop:
     """Closed polygon through waypoints read from a CSV file, one point [m] per row.
 
-    A header row of non-numbers is skipped; the loop closes back to the first point.
+    A header row of non-numbers is skipped. The last row must repeat the first (a closed
+    path), unless ``close`` is True: then an open path is closed back to its first point.
+
+    Raises:
+        InvalidLoopError: no such file, a row that is not numeric or not finite, rows of
+            different lengths, or an open path without ``close``.
     """
     path = Path(path)
     if not path.is_file():
@@ -221,15 +226,24 @@ def waypoints_csv(path: str | Path) -> PolygonLoop:
                 if not cells:
                     continue
                 try:
-                    rows.append([float(c) for c in cells])
+                    values = [float(c) for c in cells]
                 except ValueError:
                     if i == 0 and not rows:
                         continue
                     raise InvalidLoopError(f"{path}: row {i + 1} is not numeric: {row!r}") from None
+                if not all(np.isfinite(values)):
+                    raise InvalidLoopError(f"{path}: row {i + 1} is not finite: {row!r}")
+                rows.append(values)
     except UnicodeDecodeError:
         raise InvalidLoopError(f"{path}: not a text CSV file") from None
     if len({len(r) for r in rows}) > 1:
         raise InvalidLoopError(f"{path}: rows have different numbers of coordinates")
     if not rows:
         raise InvalidLoopError(f"{path}: no waypoints")
+    if not close and not np.allclose(rows[0], rows[-1]):
+        raise InvalidLoopError(
+            f"{path}: the path is open (first row {rows[0]}, last row {rows[-1]}); repeat the "
+            "first point as the last row, or close it back to the first point (close=True, "
+            "--close on the command line)"
+        )
     return PolygonLoop(tuple(tuple(r) for r in rows), LoopKind.CSV, source=str(path))

@@ -71,5 +71,5 @@ def _from_parameters(kind: str, parameters: dict[str, Any]) -> XLoop:
     if shape is LoopKind.PARALLELOGRAM:
         return parallelogram(parameters["start"], parameters["side1"], parameters["side2"])
     if shape is LoopKind.CSV:
-        return waypoints_csv(parameters["path"])
+        return waypoints_csv(parameters["path"], close=True)  # as older releases read it
     raise InvalidLoopError(f"a {kind} loop record needs its vertices")

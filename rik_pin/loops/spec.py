@@ -66,6 +66,7 @@ class LoopSpec:
         side1, side2: parallelogram sides [m].
         radius: circle radius [m].
         csv: waypoint file, one point [m] per row.
+        close: close an open waypoint path back to its first point (else it is an error).
     """
 
     kind: LoopKind
@@ -78,6 +79,7 @@ class LoopSpec:
     side2: tuple[float, ...] | None = None
     radius: float | None = None
     csv: str | None = None
+    close: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "kind", _spec_kind(self.kind))
@@ -146,7 +148,7 @@ class LoopSpec:
             assert self.radius is not None
             return circle(start, self.radius)
         assert self.csv is not None
-        return waypoints_csv(self.csv)
+        return waypoints_csv(self.csv, close=self.close)
 
     def _tool_loop(self, arm: Arm, q_start: np.ndarray) -> XLoop:
         placement = arm.placement(arm.check_configuration(q_start))

@@ -26,7 +26,7 @@ from .qloop import QLoop, StopReason
 from .reach import REACH_TOLERANCE, ReachReport, check_loop_reach, shrink_until_reachable
 from .run import SCHEMA_VERSION, SolveRun
 from .sampling import EntrySet, SamplingOptions, pendulum_grid, sample_entry_configurations
-from .sweep import solve_all, solve_each
+from .sweep import SweepInterrupted, solve_all, solve_each
 from .tracking import TrackingError, segment_error, tracking_error
 
 __all__ = [
@@ -45,6 +45,7 @@ __all__ = [
     "SamplingOptions",
     "SolveRun",
     "StopReason",
+    "SweepInterrupted",
     "TrackingError",
     "anchor_gradient",
     "check_entry",

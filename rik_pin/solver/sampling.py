@@ -147,6 +147,10 @@ def planar_pendulum_lengths(arm: Arm) -> np.ndarray:
     return np.array(lengths)
 
 
+#: Largest number of grid points over the first n - 2 joints that :func:`pendulum_grid` builds.
+MAX_GRID_HEADS = 1_000_000
+
+
 def pendulum_grid(
     arm: Arm,
     x0: np.ndarray,
@@ -174,6 +178,14 @@ def pendulum_grid(
     x0 = np.asarray(x0, dtype=float)
     if not (np.isfinite(step_deg) and 0 < step_deg <= 360):
         raise InvalidOptionError(f"grid step must be in (0, 360] degrees, got {step_deg}")
+    per_joint = int(np.ceil(360.0 / step_deg))
+    if float(per_joint) ** (n - 2) > MAX_GRID_HEADS:
+        smallest = 360.0 / MAX_GRID_HEADS ** (1.0 / (n - 2))
+        raise InvalidOptionError(
+            f"grid step {step_deg:g} deg gives {per_joint}^{n - 2} grid points for this "
+            f"{n}-link pendulum, more than {MAX_GRID_HEADS:,}; choose a step of at least "
+            f"{smallest:.3g} deg"
+        )
     grid = np.radians(np.arange(-180.0, 180.0, step_deg))
     elbow_joint = arm.model.njoints - 2  # Pinocchio index of joint n-1
     out: list[np.ndarray] = []

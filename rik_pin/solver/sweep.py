@@ -63,7 +63,13 @@ def solve_all(
         entries = tqdm(
             entry_configurations, desc="solving loops", unit="loop", disable=not progress
         )
-        return [result for result, _ in solve_each(problem, entries, Backend.PYTHON)]
+        done: list[QLoop] = []
+        try:
+            for result, _ in solve_each(problem, entries, Backend.PYTHON):
+                done.append(result)
+        except KeyboardInterrupt:
+            raise SweepInterrupted(done) from None
+        return done
     results: list[QLoop | None] = []
     valid: list[np.ndarray] = []
     for q0 in entry_configurations:  # wrong sizes are rejected here, as the Python band does
@@ -75,12 +81,38 @@ def solve_all(
             results.append(QLoop.rejected(loop, q, str(exc)))
     solved: list[QLoop] = []
     with tqdm(total=len(valid), desc="solving loops", unit="loop", disable=not progress) as bar:
-        for start in range(0, len(valid), CHUNK):
-            chunk = np.array(valid[start : start + CHUNK])
-            solved += solve_native(arm, loop, chunk, options, threads)
-            bar.update(len(chunk))
+        try:
+            for start in range(0, len(valid), CHUNK):
+                chunk = np.array(valid[start : start + CHUNK])
+                solved += solve_native(arm, loop, chunk, options, threads)
+                bar.update(len(chunk))
+        except KeyboardInterrupt:
+            raise SweepInterrupted(_merge(results, solved)) from None
+    return _merge(results, solved)
+
+
+def _merge(rejected: list[QLoop | None], solved: list[QLoop]) -> list[QLoop]:
+    """The candidates in entry order, up to the first entry not solved yet."""
     filled = iter(solved)
-    return [r if r is not None else next(filled) for r in results]
+    out: list[QLoop] = []
+    for result in rejected:
+        if result is None:
+            result = next(filled, None)
+            if result is None:
+                break
+        out.append(result)
+    return out
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """Ctrl-C during :func:`solve_all`; ``finished`` holds the loops solved before it.
+
+    The finished loops are the first ``len(finished)`` candidates, in entry order.
+    """
+
+    def __init__(self, finished: list[QLoop]) -> None:
+        super().__init__(f"interrupted after {len(finished)} loops")
+        self.finished = finished
 
 
 #: Entries per native call between progress-bar updates.

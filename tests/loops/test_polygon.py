@@ -118,15 +118,17 @@ def test_a_repeated_first_vertex_is_dropped():
 
 def test_csv_waypoints(tmp_path):
     path = tmp_path / "square.csv"
-    path.write_text("x,y\n1,0\n1.2,0\n\n1.2,0.2\n1,0.2\n")
+    path.write_text("x,y\n1,0\n1.2,0\n\n1.2,0.2\n1,0.2\n1,0\n")
     loop = waypoints_csv(path)
     assert loop.kind is LoopKind.CSV and loop.source == str(path)
     assert loop.s_max == pytest.approx(0.8)
     np.testing.assert_allclose(loop.start, [1, 0])
     np.testing.assert_allclose(loop.vertex_array, [[1, 0], [1.2, 0], [1.2, 0.2], [1, 0.2]])
     headless = tmp_path / "headless.csv"
-    headless.write_text("1,0\n1.2,0\n1.2,0.2\n1,0.2\n")
-    assert waypoints_csv(headless).vertices == loop.vertices
+    headless.write_text("1,0\n1.2,0\n1.2,0.2\n1,0.2\n")  # open: closed only on request
+    with pytest.raises(InvalidLoopError, match="the path is open.*close=True"):
+        waypoints_csv(headless)
+    assert waypoints_csv(headless, close=True).vertices == loop.vertices
 
 
 def test_bad_csv_files(tmp_path):
@@ -136,6 +138,10 @@ def test_bad_csv_files(tmp_path):
         waypoints_csv(bad)
     with pytest.raises(InvalidLoopError, match="not found"):
         waypoints_csv(tmp_path / "none.csv")
+    for text in ("1,0\nnan,0\n1,0\n", "1,0\n2,inf\n1,0\n"):
+        bad.write_text(text)
+        with pytest.raises(InvalidLoopError, match="row 2 is not finite"):
+            waypoints_csv(bad)
     ragged = tmp_path / "ragged.csv"
     ragged.write_text("1,0\n1,0,0\n")
     with pytest.raises(InvalidLoopError, match="different numbers of coordinates"):

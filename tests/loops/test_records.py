@@ -74,7 +74,7 @@ def test_every_loop_comes_back_equal_from_its_record(name):
 def test_csv_loops_come_back_from_their_record(tmp_path):
     path = tmp_path / "waypoints.csv"
     path.write_text("x,y,z\n0.4,0,0.3\n0.5,0,0.3\n0.5,0.1,0.35\n")
-    loop = waypoints_csv(path)
+    loop = waypoints_csv(path, close=True)
     check_round_trip(loop)
     assert loop.parameters()["path"] == str(path)
     path.unlink()  # the vertices are in the record: the file is not needed any more
@@ -248,7 +248,7 @@ def test_records_without_vertices_are_rebuilt_from_the_shape_parameters(tmp_path
     path = tmp_path / "w.csv"
     path.write_text("0,0\n1,0\n1,1\n")
     assert loop_from_record({"kind": "csv", "parameters": {"path": str(path)}}) == waypoints_csv(
-        path
+        path, close=True
     )
 
 

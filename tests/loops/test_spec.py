@@ -108,7 +108,9 @@ def test_world_loops_are_the_shape_functions(tmp_path):
     assert LoopSpec("circle", start=(1, 0), radius=0.1).build() == circle([1, 0], 0.1)
     path = tmp_path / "w.csv"
     path.write_text("0,0\n1,0\n1,1\n")
-    assert LoopSpec("csv", csv=str(path)).build() == waypoints_csv(path)
+    assert LoopSpec("csv", csv=str(path), close=True).build() == waypoints_csv(path, close=True)
+    with pytest.raises(InvalidLoopError, match="open"):
+        LoopSpec("csv", csv=str(path)).build()
 
 
 def test_world_loops_of_a_pose_arm_hold_the_start_orientation(panda):

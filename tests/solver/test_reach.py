@@ -159,9 +159,11 @@ def test_cli_refuses_a_given_loop_out_of_reach(q_middle_args, capsys):
 
 def test_cli_solves_it_with_allow_unreachable(q_middle_args, capsys):
     argv = [*q_middle_args, "--relative", "--width", "0.1", "--height", "0.1", "--quiet"]
-    assert main([*argv, "--samples", "1", "--max-nodes", "20", "--allow-unreachable"]) == 0
+    # solved anyway; it does not converge, and a run where no loop converges exits with 1
+    assert main([*argv, "--samples", "1", "--max-nodes", "20", "--allow-unreachable"]) == 1
     out, err = capsys.readouterr()
     assert "warning: the loop is out of reach" in err
+    assert "none of the 1 loops converged" in err
     assert "reach check: out of reach at" in out and " s\n" in out
 
 
