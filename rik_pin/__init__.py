@@ -9,6 +9,7 @@ arm, loading), ``loops`` (X-loops), ``solver`` (Newton, the band, sweeps, result
 (meshcat playback) and ``cli`` (the ``rik-pin`` command).
 """
 
+from ._version import __version__ as __version__
 from .errors import (
     DimensionError,
     InvalidBasisError,
@@ -95,8 +96,6 @@ from .solver import (
     solve_all,
     tracking_error,
 )
-
-__version__ = "0.2.0"
 
 __all__ = [
     "Arm",

@@ -17,7 +17,7 @@ import rik_pin
 
 PACKAGE = Path(rik_pin.__file__).resolve().parent
 
-BASE = ("errors", "_enums", "_io", "_values", "_native")  # _native: the compiled core
+BASE = ("errors", "_enums", "_io", "_values", "_version", "_native")  # _native: the compiled core
 LAYERS = ("kinematics", "loops", "solver", "scores", "study", "viz", "cli")
 EXEMPT = ("rik_pin", "rik_pin.__main__")
 

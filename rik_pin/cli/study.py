@@ -23,7 +23,7 @@ import time
 from concurrent.futures import Executor
 from pathlib import Path
 
-from ..errors import InvalidOptionError
+from ..errors import InvalidOptionError, OutputPathError
 from ..kinematics import ArmSpec, TaskMapKind
 from ..loops import TOOL_KINDS, LoopKind
 from ..solver import Backend
@@ -32,12 +32,20 @@ from ..study import (
     StudyOptions,
     StudyTask,
     all_tasks,
+    failed_units,
     resolve_task,
     run_sweep,
     study_units,
     write_outputs,
 )
-from .arguments import add_backend_argument, parse_lock, run_guarded
+from .arguments import NOT_CONVERGED, add_backend_argument, parse_lock, run_guarded
+from .checks import MAX_SAMPLES, Range, integer, number, output_path, refuse_unused
+
+#: Default worker processes.
+JOBS = 2
+#: Options of a study of any arm, and the paper's grid and sample options.
+CUSTOM_OPTIONS = ("task_space", "frame", "lock", "loop", "samples")
+PAPER_OPTIONS = ("pend3_grid", "pend5_grid", "arm22_samples")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -68,8 +76,8 @@ def build_parser() -> argparse.ArgumentParser:
     custom.add_argument(
         "--task-space",
         choices=[k.value for k in TaskMapKind],
-        default="xyz",
-        help="task map (default: %(default)s)",
+        default=None,
+        help="task map (default: xyz)",
     )
     custom.add_argument("--frame", default=None, help="tool frame (default: the robot's)")
     custom.add_argument(
@@ -82,28 +90,40 @@ def build_parser() -> argparse.ArgumentParser:
     custom.add_argument(
         "--loop",
         choices=[k.value for k in TOOL_KINDS],
-        default="rectangle",
-        help="loop in the tool frame at the ready posture, of size R (default: %(default)s)",
+        default=None,
+        help="loop in the tool frame at the ready posture, of size R (default: rectangle)",
     )
     custom.add_argument(
         "--samples",
-        type=int,
-        default=200,
-        help="random entry configurations per R (default: %(default)s)",
+        type=integer(1, MAX_SAMPLES),
+        default=None,
+        help=f"random entry configurations per R, 1 to {MAX_SAMPLES} (default: 200)",
     )
     parser.add_argument(
         "--R",
-        type=float,
+        type=number(Range(0.0, 100.0, low_open=True)),
         nargs="+",
         default=None,
         help="only these values of the task parameter R [m] (any arm: the loop sizes, "
         "default 0.05 0.1 0.2)",
     )
     parser.add_argument(
-        "--out", type=Path, default=Path("study"), help="output folder (default: %(default)s)"
+        "--out",
+        type=output_path,
+        default=Path("study"),
+        help="output folder (default: %(default)s)",
     )
     parser.add_argument(
-        "--jobs", type=int, default=2, help="worker processes (default: %(default)s)"
+        "--force",
+        action="store_true",
+        help="run again (and replace) units that --out holds from other parameters, instead "
+        "of refusing to mix them",
+    )
+    parser.add_argument(
+        "--jobs",
+        type=integer(1, 256),
+        default=None,
+        help=f"worker processes, 1 to 256 (default: {JOBS})",
     )
     parser.add_argument(
         "--scheduler",
@@ -114,24 +134,27 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--pend3-grid",
-        type=float,
+        type=number(Range(0.0, 360.0, low_open=True)),
         default=StudyOptions().pend3_grid_deg,
         help="pend3 grid step [deg] (default: %(default)s)",
     )
     parser.add_argument(
         "--pend5-grid",
-        type=float,
+        type=number(Range(0.0, 360.0, low_open=True)),
         default=StudyOptions().pend5_grid_deg,
         help="pend5 grid step [deg] (default: %(default)s)",
     )
     parser.add_argument(
         "--arm22-samples",
-        type=int,
+        type=integer(1, MAX_SAMPLES),
         default=StudyOptions().arm22_samples,
         help="arm22 random entries per R (default: %(default)s)",
     )
     parser.add_argument(
-        "--seed", type=int, default=0, help="seed of the random sampling (default: %(default)s)"
+        "--seed",
+        type=integer(0),
+        default=0,
+        help="seed of the random sampling, >= 0 (default: %(default)s)",
     )
     add_backend_argument(parser)
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -145,11 +168,48 @@ def _executor(address: str | None) -> Executor | None:
         from distributed import Client
     except ImportError:
         raise InvalidOptionError("--scheduler needs dask: pip install 'rik_pin[dask]'") from None
-    return Client(address).get_executor()
+    try:
+        return Client(address, timeout=SCHEDULER_TIMEOUT).get_executor()
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise InvalidOptionError(
+            f"--scheduler {address}: cannot reach a Dask scheduler there within "
+            f"{SCHEDULER_TIMEOUT} ({type(exc).__name__}: {exc})"
+        ) from None
+
+
+#: How long to wait for a Dask scheduler.
+SCHEDULER_TIMEOUT = "10s"
+
+
+def check_arguments(args: argparse.Namespace) -> None:
+    """Refuse options with no effect, and an --out that is a file, before any work."""
+    custom = bool(args.robot or args.urdf)
+    if custom:
+        refuse_unused(args, [n for n in PAPER_OPTIONS if _changed(args, n)], "with --robot/--urdf")
+    else:
+        refuse_unused(args, CUSTOM_OPTIONS, "without --robot or --urdf (the paper's arms)")
+    if args.scheduler:
+        refuse_unused(args, ["jobs"], "with --scheduler (the cluster has its workers)")
+    if args.out.exists() and not args.out.is_dir():
+        raise OutputPathError(f"--out {args.out}: is a file; the study needs a folder")
+    parent = args.out.resolve().parent
+    if not args.out.exists() and not parent.is_dir():
+        raise OutputPathError(f"--out {args.out}: the folder {parent} does not exist")
+
+
+def _changed(args: argparse.Namespace, name: str) -> bool:
+    """Whether a paper option differs from its default (it cannot default to None: help)."""
+    defaults = {
+        "pend3_grid": StudyOptions().pend3_grid_deg,
+        "pend5_grid": StudyOptions().pend5_grid_deg,
+        "arm22_samples": StudyOptions().arm22_samples,
+    }
+    return bool(getattr(args, name) != defaults[name])
 
 
 def run(args: argparse.Namespace, argv: list[str]) -> int:
     """The study job."""
+    check_arguments(args)
     custom: dict[int, StudyTask] = {}
     R_filter = args.R
     if args.robot or args.urdf:
@@ -158,15 +218,15 @@ def run(args: argparse.Namespace, argv: list[str]) -> int:
             robot=args.robot,
             urdf=args.urdf,
             frame=args.frame,
-            task_map=TaskMapKind(args.task_space),
+            task_map=TaskMapKind(args.task_space or TaskMapKind.XYZ.value),
             lock=lock if args.robot else (lock or ()),
         )
         spec.build()  # a bad robot, URDF, frame or lock is an error here, not in every unit
         task = CustomTask(
             spec,
-            kind=LoopKind(args.loop),
+            kind=LoopKind(args.loop or LoopKind.RECTANGLE.value),
             r_values=tuple(args.R or (0.05, 0.1, 0.2)),
-            samples=args.samples,
+            samples=args.samples or CustomTask.samples,
             seed=args.seed,
         )
         custom = {task.number: task}
@@ -191,19 +251,23 @@ def run(args: argparse.Namespace, argv: list[str]) -> int:
     executor = _executor(args.scheduler)
     start = time.perf_counter()
     results = run_sweep(
-        units, args.out, executor=executor, jobs=args.jobs, options=options, progress=not args.quiet
-    )
+        units, args.out, executor=executor, jobs=args.jobs or JOBS, options=options,
+        progress=not args.quiet, force=args.force,
+    )  # fmt: skip
+    failed = failed_units(units, args.out)
     command = "rik-pin study " + " ".join(shlex.quote(a) for a in argv)
-    report = write_outputs(results, args.out, command=command, top_k=options.top_k, tasks=custom)
-    missing = len(units) - len(results)
+    report = write_outputs(
+        results, args.out, command=command, top_k=options.top_k, tasks=custom, failed=failed
+    )
     print(f"{len(results)} units in {time.perf_counter() - start:.1f} s; report: {report}")
-    if missing:
+    if failed:
+        for key, error in sorted(failed.items()):
+            print(f"error: unit {key} failed: {error}", file=sys.stderr)
         print(
-            f"{missing} units failed; see {Path(args.out) / 'units'}/*.error.txt and re-run "
-            "to retry",
+            f"{len(failed)} of {len(units)} units failed (listed in the report); re-run to retry",
             file=sys.stderr,
         )
-        return 1
+        return NOT_CONVERGED
     return 0
 
 

@@ -25,7 +25,13 @@ from .problem import Problem, check_entry, check_reach
 from .qloop import QLoop, StopReason
 from .reach import REACH_TOLERANCE, ReachReport, check_loop_reach, shrink_until_reachable
 from .run import SCHEMA_VERSION, SolveRun
-from .sampling import EntrySet, SamplingOptions, pendulum_grid, sample_entry_configurations
+from .sampling import (
+    MAX_GRID_HEADS,
+    EntrySet,
+    SamplingOptions,
+    pendulum_grid,
+    sample_entry_configurations,
+)
 from .sweep import SweepInterrupted, solve_all, solve_each
 from .tracking import TrackingError, segment_error, tracking_error
 
@@ -34,6 +40,7 @@ __all__ = [
     "BandOptions",
     "Criterion",
     "EntrySet",
+    "MAX_GRID_HEADS",
     "NativeUnavailableError",
     "NewtonOptions",
     "NewtonResult",

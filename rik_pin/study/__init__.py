@@ -6,6 +6,8 @@ from .runner import (
     SCATTER_R,
     StudyOptions,
     UnitResult,
+    failed_units,
+    fingerprint,
     load_unit,
     run_sweep,
     run_unit,
@@ -13,6 +15,7 @@ from .runner import (
     study_units,
     task_number,
     unit_key,
+    unit_parameters,
 )
 from .statistics import Correlation, Regret, Table1Row, correlations, regrets, table1_row
 from .tasks import (
@@ -49,6 +52,8 @@ __all__ = [
     "correlations",
     "default_loop",
     "default_loop_checked",
+    "failed_units",
+    "fingerprint",
     "load_unit",
     "paper_task",
     "regret_summary",
@@ -61,5 +66,6 @@ __all__ = [
     "table1_row",
     "task_number",
     "unit_key",
+    "unit_parameters",
     "write_outputs",
 ]

@@ -78,12 +78,15 @@ def write_outputs(
     command: str = "",
     top_k: Sequence[int] = (1, 5),
     tasks: Mapping[int, StudyTask] | None = None,
+    failed: Mapping[str, str] | None = None,
 ) -> Path:
     """Write every output of the study into ``out_dir``; returns the report's path.
 
     ``tasks`` maps the numbers of custom tasks (from 100 on) to their :class:`CustomTask`;
-    the paper's tasks are known already.
+    the paper's tasks are known already. ``failed`` maps the keys of units that failed to
+    their error; they are listed in the summary and named at the top of the report.
     """
+    failed = dict(failed or {})
     from . import plots
 
     tasks = {**PAPER_TASKS, **(tasks or {})}
@@ -109,6 +112,7 @@ def write_outputs(
             "correlations": [c.as_dict() for c in corr],
             "regret": [r.as_dict() for r in regret],
             "regret_rules": regret_rules,
+            "failed_units": failed,
             "optimizer": optimizer,
             "table1": {
                 "ours": [r.as_dict() for r in table1],
@@ -146,6 +150,13 @@ def write_outputs(
     text = _report(
         units, corr, table1, claims, regret_rules, optimizer, figure_names, command, tasks
     )
+    if failed:
+        listed = "\n".join(f"- `{key}`: {error}" for key, error in sorted(failed.items()))
+        title, _, rest = text.partition("\n")
+        text = (
+            f"{title}\n\n**{len(failed)} units failed and are left out of every table below** "
+            f"(re-run the same command to retry them):\n\n{listed}\n{rest}"
+        )
     return write_text_atomic(out_dir / "report.md", text)
 
 

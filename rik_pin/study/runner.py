@@ -10,11 +10,14 @@ through ``distributed.Client(...).get_executor()``); each finished unit is writt
 
 from __future__ import annotations
 
+import hashlib
 import json
+import signal
 import time
 from collections.abc import Iterable, Sequence
 from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
+from enum import Enum
 from pathlib import Path
 from typing import Any
 
@@ -23,9 +26,12 @@ from tqdm.auto import tqdm
 
 from .._io import from_json_array, from_json_float, write_json_atomic, write_text_atomic
 from .._values import ArrayValue
+from .._version import __version__
+from ..errors import InvalidOptionError, StudyFolderError
 from ..kinematics import Arm
 from ..scores import Score, ScoreTimings, Variant, combine, entry_scores, optimize_entry
 from ..solver import (
+    MAX_GRID_HEADS,
     Backend,
     BandOptions,
     Problem,
@@ -70,6 +76,26 @@ class StudyOptions:
     optimize_variant: Variant = Variant.BAND
     optimize_starts: int = 3
     backend: Backend = Backend.NATIVE
+
+    def __post_init__(self) -> None:
+        for name, value in (("pend3_grid_deg", self.pend3_grid_deg),
+                            ("pend5_grid_deg", self.pend5_grid_deg)):  # fmt: skip
+            if not (np.isfinite(value) and 0 < value <= 360):
+                raise InvalidOptionError(f"{name} must be in (0, 360] degrees, got {value}")
+        heads = np.ceil(360.0 / self.pend5_grid_deg) ** 3  # pend5 grids its first 3 joints
+        if heads > MAX_GRID_HEADS:
+            raise InvalidOptionError(
+                f"pend5_grid_deg = {self.pend5_grid_deg:g} gives {heads:.3g} grid points, more "
+                f"than {MAX_GRID_HEADS:,}; choose at least {360 / MAX_GRID_HEADS ** (1 / 3):.3g}"
+            )
+        counts = {"arm22_samples": self.arm22_samples, "optimize_starts": self.optimize_starts}
+        for name, count in counts.items():
+            if count < 1:
+                raise InvalidOptionError(f"{name} must be at least 1, got {count}")
+        if self.seed < 0:
+            raise InvalidOptionError(f"seed must be >= 0, got {self.seed}")
+        if not self.top_k or min(self.top_k) < 1:
+            raise InvalidOptionError(f"top_k must be positive integers, got {self.top_k}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -263,6 +289,87 @@ def load_unit(path: str | Path) -> UnitResult:
     return UnitResult.from_dict(json.loads(Path(path).read_text()))
 
 
+def unit_parameters(task: int | StudyTask, R: float, options: StudyOptions) -> dict[str, Any]:
+    """Everything a unit's result depends on: the task, R, the options and the code version.
+
+    A paper task is its number (its definition is the code's); a custom task records its arm,
+    loop and sampling. JSON-ready, with enums as their values.
+    """
+    definition: Any = task if isinstance(task, int) else _plain(asdict(task))
+    return {
+        "task": definition,
+        "R": round(float(R), 9),
+        "options": _plain(asdict(options)),
+        "version": __version__,
+    }
+
+
+def _plain(value: Any) -> Any:
+    """``value`` with enums as their values and tuples as lists (for JSON and comparison)."""
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, Enum):
+        return value.value
+    return value
+
+
+def fingerprint(parameters: dict[str, Any]) -> str:
+    """SHA-256 of the parameters' canonical JSON (sorted keys)."""
+    text = json.dumps(parameters, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _differences(old: Any, new: Any, prefix: str = "") -> list[str]:
+    """Dotted names of the parameters that differ between two parameter records."""
+    if isinstance(old, dict) and isinstance(new, dict):
+        found: list[str] = []
+        for key in sorted(set(old) | set(new)):
+            found += _differences(old.get(key), new.get(key), f"{prefix}{key}.")
+        return found
+    return [] if old == new else [prefix.rstrip(".")]
+
+
+def _stored_unit(
+    path: Path, expected: dict[str, Any]
+) -> tuple[UnitResult | None, list[str] | None]:
+    """The unit in ``path`` if it holds these parameters; else None and what differs.
+
+    A missing or unreadable file gives (None, None): the unit is simply run.
+    """
+    try:
+        data = json.loads(path.read_text())
+        unit = UnitResult.from_dict(data)
+    except (FileNotFoundError, KeyError, ValueError, TypeError):
+        return None, None
+    stored = data.get("parameters")
+    if stored is None or data.get("fingerprint") != fingerprint(expected):
+        return None, ["(no parameters recorded)"] if stored is None else _differences(
+            stored, expected
+        )
+    return unit, None
+
+
+def failed_units(
+    units: Sequence[tuple[int | StudyTask, float]], out_dir: str | Path
+) -> dict[str, str]:
+    """The units of ``units`` whose last run failed: unit key -> the recorded error."""
+    unit_dir = Path(out_dir) / "units"
+    failed = {}
+    for task, R in units:
+        key = unit_key(task_number(task), R)
+        error = unit_dir / f"{key}.error.txt"
+        if error.is_file() and not (unit_dir / f"{key}.json").is_file():
+            failed[key] = error.read_text().strip()
+    return failed
+
+
+def _ignore_interrupts() -> None:
+    """Worker initialiser: Ctrl-C is the parent's to handle (it cancels the pending units)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def run_sweep(
     units: Sequence[tuple[int | StudyTask, float]],
     out_dir: str | Path,
@@ -270,23 +377,48 @@ def run_sweep(
     jobs: int = 2,
     options: StudyOptions = StudyOptions(),  # noqa: B008 - frozen, immutable
     progress: bool = True,
+    force: bool = False,
 ) -> list[UnitResult]:
     """Run every unit not already in ``<out_dir>/units/``, on ``executor`` or a process pool.
 
-    A unit that raises is recorded in ``<out_dir>/units/<key>.error.txt`` and the sweep goes
-    on; re-running the sweep retries it and skips every finished unit.
+    Each unit file records its parameters (:func:`unit_parameters`) and their fingerprint; a
+    stored unit is reused only if they match. A unit that raises is recorded in
+    ``<out_dir>/units/<key>.error.txt`` with its real cause and the sweep goes on;
+    re-running the sweep retries it and skips every finished unit.
+
+    Raises:
+        StudyFolderError: the folder holds one of these units computed with other
+            parameters (unless ``force``: then it is run again and replaced).
+        InvalidOptionError: ``jobs`` < 1.
     """
+    if jobs < 1:
+        raise InvalidOptionError(f"jobs must be at least 1, got {jobs}")
     unit_dir = Path(out_dir) / "units"
     unit_dir.mkdir(parents=True, exist_ok=True)
     results: dict[str, UnitResult] = {}
     todo = []
+    conflicts: dict[str, list[str]] = {}
     for task, R in units:
         path = unit_dir / f"{unit_key(task_number(task), R)}.json"
-        try:
-            results[path.stem] = load_unit(path)
-        except (FileNotFoundError, KeyError, ValueError):  # missing, or from an older schema
-            todo.append((task, R))
-    pool = ProcessPoolExecutor(max_workers=jobs) if executor is None and todo else None
+        unit, differs = _stored_unit(path, unit_parameters(task, R, options))
+        if unit is not None:
+            results[path.stem] = unit
+            continue
+        if differs is not None:
+            conflicts[path.stem] = differs
+        todo.append((task, R))
+    if conflicts and not force:
+        first, differs = next(iter(conflicts.items()))
+        raise StudyFolderError(
+            f"{out_dir} holds {len(conflicts)} units computed with other parameters "
+            f"(e.g. {first}: {', '.join(differs[:4])} differ); write to another folder, or "
+            "pass --force (force=True) to run them again and replace them"
+        )
+    pool = (
+        ProcessPoolExecutor(max_workers=jobs, initializer=_ignore_interrupts)
+        if executor is None and todo
+        else None
+    )
     runner = executor or pool
     try:
         futures: dict[Future[UnitResult], tuple[int | StudyTask, float]] = {}
@@ -303,13 +435,18 @@ def run_sweep(
                 write_text_atomic(unit_dir / f"{key}.error.txt", f"{type(exc).__name__}: {exc}\n")
                 bar.update(1)
                 continue
-            write_json_atomic(unit_dir / f"{key}.json", unit.to_dict())
+            parameters = unit_parameters(task, R, options)
+            record = unit.to_dict() | {
+                "parameters": parameters,
+                "fingerprint": fingerprint(parameters),
+            }
+            write_json_atomic(unit_dir / f"{key}.json", record)
             (unit_dir / f"{key}.error.txt").unlink(missing_ok=True)
             results[key] = unit
             bar.update(1)
         bar.close()
     finally:
         if pool is not None:
-            pool.shutdown()
+            pool.shutdown(cancel_futures=True)  # on Ctrl-C: the running units end, no others
     keys = [unit_key(task_number(t), R) for t, R in units]
     return [results[key] for key in keys if key in results]
