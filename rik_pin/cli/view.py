@@ -19,6 +19,10 @@ from ..loops import loop_from_record
 from ..solver import SolveRun
 from ..viz import PlaybackOptions, play_live, playback_entries, write_html
 from .arguments import run_guarded
+from .checks import Range, check_outputs, integer, number, output_path
+
+#: Largest --frames-per-meter (a 10 m loop then has 100 000 frames).
+MAX_FRAMES_PER_METER = 10_000.0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -31,7 +35,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("results", type=Path, help="results file written by solve --out")
     parser.add_argument(
         "--candidates",
-        type=int,
+        type=integer(0),
         nargs="+",
         default=None,
         metavar="I",
@@ -39,21 +43,23 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--html",
-        type=Path,
+        type=output_path,
         default=None,
         help="write a self-contained HTML file instead of serving live",
     )
     parser.add_argument(
         "--frames-per-meter",
-        type=float,
+        type=number(Range(0.0, MAX_FRAMES_PER_METER, low_open=True)),
         default=PlaybackOptions().frames_per_meter,
-        help="animation frames per metre of X-loop arc length (default: %(default)s)",
+        help="animation frames per metre of X-loop arc length, in (0, "
+        f"{MAX_FRAMES_PER_METER:g}] (default: %(default)s)",
     )
     return parser
 
 
 def run(args: argparse.Namespace) -> int:
     """The view job."""
+    check_outputs({"--html": args.html}, {"results": args.results})
     results = SolveRun.read(args.results)
     arm = ArmSpec.from_record(results.robot).build()
     loop = loop_from_record(results.loop)

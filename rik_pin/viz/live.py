@@ -2,7 +2,8 @@
 
 The server runs as a child process (:mod:`rik_pin.viz.meshcat_server`, meshcat's bridge
 with its HTTP and ZMQ sockets bound to the loopback address); :class:`LiveViewer` ends it on
-``close()``, at the end of its ``with`` block and at interpreter exit.
+``close()``, at the end of its ``with`` block and at interpreter exit, and the server ends
+itself when this process dies in any other way (SIGKILL, SIGHUP of a closed terminal).
 """
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ class LiveViewer:
     """
 
     def __init__(self, timeout: float = 20.0) -> None:
-        command = [sys.executable, "-u", "-m", SERVER_MODULE]
+        command = [sys.executable, "-u", "-m", SERVER_MODULE, "--parent", str(os.getpid())]
         self.process: subprocess.Popen[bytes] = subprocess.Popen(
             command, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, start_new_session=True
         )
@@ -109,18 +110,19 @@ def play_live(
     options: PlaybackOptions = PlaybackOptions(),  # noqa: B008 - frozen, immutable
     until: Callable[[], bool] | None = None,
 ) -> None:
-    """Serve the playback on 127.0.0.1 until Ctrl-C or SIGTERM (or until ``until()`` is True).
+    """Serve the playback on 127.0.0.1 until Ctrl-C, SIGTERM or SIGHUP (or ``until()``).
 
-    Both signals end the viewer's server before returning. Call from the main thread (it
+    These signals end the viewer's server before returning. Call from the main thread (it
     installs signal handlers and restores the previous ones on return).
     """
     previous = signal.signal(signal.SIGTERM, _raise_interrupt)
+    hangup = signal.signal(signal.SIGHUP, _raise_interrupt) if hasattr(signal, "SIGHUP") else None
     interrupt = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         with LiveViewer() as viewer:
             build_scene(viewer.visualizer, arm, loop, entries, options)
-            print(f"meshcat viewer: {viewer.url}  (Ctrl-C to stop)", flush=True)
-            try:
+            try:  # a signal right after the address is printed still stops cleanly
+                print(f"meshcat viewer: {viewer.url}  (Ctrl-C to stop)", flush=True)
                 while until is None or not until():
                     time.sleep(0.2)
             except KeyboardInterrupt:
@@ -128,6 +130,8 @@ def play_live(
     finally:
         signal.signal(signal.SIGTERM, previous)
         signal.signal(signal.SIGINT, interrupt)
+        if hangup is not None:
+            signal.signal(signal.SIGHUP, hangup)
 
 
 def _raise_interrupt(signum: int, frame: FrameType | None) -> None:

@@ -18,6 +18,7 @@ import meshcat.geometry as mg
 import numpy as np
 from meshcat.animation import Animation
 
+from ..errors import InvalidOptionError
 from ..kinematics import Arm
 from ..loops import XLoop
 from ..solver import QLoop
@@ -47,6 +48,20 @@ class PlaybackOptions:
     spacing: float | None = None
     path_samples: int = 400
     repetitions: float = float("inf")
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.frames_per_meter) and self.frames_per_meter > 0):
+            raise InvalidOptionError(
+                f"frames_per_meter must be a finite number > 0, got {self.frames_per_meter}"
+            )
+        if self.fps < 1 or self.path_samples < 2:
+            raise InvalidOptionError(
+                f"fps must be >= 1 and path_samples >= 2, got {self.fps} and {self.path_samples}"
+            )
+        if self.spacing is not None and not (np.isfinite(self.spacing) and self.spacing > 0):
+            raise InvalidOptionError(f"spacing must be a finite number > 0, got {self.spacing}")
+        if not self.repetitions > 0:
+            raise InvalidOptionError(f"repetitions must be > 0, got {self.repetitions}")
 
 
 class SceneInfo(NamedTuple):

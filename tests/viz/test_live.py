@@ -1,5 +1,6 @@
 """Live playback: meshcat's server on 127.0.0.1 only, ended on close, SIGTERM or Ctrl-C."""
 
+import contextlib
 import re
 import signal
 import subprocess
@@ -142,3 +143,49 @@ def test_view_option_serves_until_terminated():
         if process.poll() is None:
             process.kill()
             process.wait()
+
+
+def start_solve_view() -> tuple[subprocess.Popen, int]:
+    """``solve.py --view`` on pend3, once its viewer serves; returns it and the server's pid."""
+    command = [sys.executable, "scripts/solve.py", "--robot", "pend3", "--samples", "3"]
+    process = subprocess.Popen(
+        [*command, "--quiet", "--view"],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    deadline = time.time() + 60
+    while time.time() < deadline:
+        line = process.stdout.readline()
+        if "meshcat viewer: http://127.0.0.1:" in line:
+            servers = server_children(process.pid)
+            assert len(servers) == 1
+            return process, servers[0].pid
+        if not line and process.poll() is not None:
+            break
+    process.kill()
+    raise AssertionError("the viewer address was never printed")
+
+
+@pytest.mark.parametrize("signum", [signal.SIGKILL, signal.SIGHUP], ids=["SIGKILL", "SIGHUP"])
+def test_the_server_ends_when_its_parent_dies(signum):
+    process, server = start_solve_view()
+    try:
+        assert psutil.Process(server).status() != psutil.STATUS_ZOMBIE
+        process.send_signal(signum)
+        code = process.wait(timeout=20)
+        assert code == (-signal.SIGKILL if signum == signal.SIGKILL else 0)
+        assert wait_gone(server, timeout=5), f"the meshcat server outlived a {signum.name}"
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+        with contextlib.suppress(psutil.NoSuchProcess):
+            psutil.Process(server).kill()
+
+
+def test_the_server_ends_itself_if_its_parent_is_gone_before_it_starts():
+    # --parent names a process that is not its parent: the server must exit at once
+    server = subprocess.Popen([sys.executable, "-m", SERVER, "--parent", "1"])
+    assert server.wait(timeout=20) == 0
