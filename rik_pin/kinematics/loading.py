@@ -146,7 +146,8 @@ def load_urdf(
     """
     path = Path(path)
     if not path.is_file():
-        raise UrdfNotFoundError(f"URDF file not found: {str(path)!r}")
+        what = "is a directory, not a URDF file" if path.is_dir() else "not found"
+        raise UrdfNotFoundError(f"URDF file {what}: {str(path)!r}")
     try:
         model = pin.buildModelFromUrdf(str(path))
     except (RuntimeError, ValueError) as exc:

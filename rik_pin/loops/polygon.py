@@ -217,7 +217,8 @@ def waypoints_csv(path: str | Path, close: bool = False) -> PolygonLoop:
     """
     path = Path(path)
     if not path.is_file():
-        raise InvalidLoopError(f"waypoint CSV file not found: {str(path)!r}")
+        what = "is a directory, not a CSV file" if path.is_dir() else "not found"
+        raise InvalidLoopError(f"waypoint CSV file {what}: {str(path)!r}")
     rows: list[list[float]] = []
     try:
         with path.open(newline="") as handle:

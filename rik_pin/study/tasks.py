@@ -10,9 +10,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import UnknownChoiceError
+from .._enums import parse_choice
+from ..errors import InvalidOptionError, UnknownChoiceError
 from ..kinematics import Arm, ArmSpec, TaskMapKind, robot_name
-from ..loops import LoopFrame, LoopKind, LoopSpec, XLoop, line, parallelogram, rectangle
+from ..loops import (
+    TOOL_KINDS,
+    LoopFrame,
+    LoopKind,
+    LoopSpec,
+    XLoop,
+    line,
+    parallelogram,
+    rectangle,
+)
 from ..solver import ReachReport, check_loop_reach, shrink_until_reachable
 
 
@@ -187,6 +197,22 @@ class CustomTask:
     side2: tuple[float, ...] = (0.0, 1.0, 0.0)
     q_start: tuple[float, ...] | None = None
     number: int = 100
+
+    def __post_init__(self) -> None:
+        kind = parse_choice(LoopKind, self.kind, "loop kind")
+        if kind not in TOOL_KINDS:
+            valid = ", ".join(k.value for k in TOOL_KINDS)
+            raise InvalidOptionError(
+                f"a custom task's loop kind must be one of {valid}, got {kind.value}"
+            )
+        object.__setattr__(self, "kind", kind)
+        object.__setattr__(self, "r_values", tuple(float(r) for r in self.r_values))
+        if not self.r_values or not all(np.isfinite(r) and r > 0 for r in self.r_values):
+            raise InvalidOptionError(f"R values must be finite and > 0, got {self.r_values}")
+        if self.samples < 1 or self.seed < 0:
+            raise InvalidOptionError(
+                f"samples must be >= 1 and seed >= 0, got {self.samples} and {self.seed}"
+            )
 
     @property
     def title(self) -> str:

@@ -206,3 +206,66 @@ def test_process_pool_and_dask_give_the_same_table(tmp_path, small_options):
         )
     assert [u.key for u in local] == [unit_key(1, 0.1), unit_key(4, 0.2)]
     assert _table(local) == _table(dask)
+
+
+def test_a_unit_of_other_parameters_is_not_reused(tmp_path, small_options):
+    from dataclasses import replace
+
+    from rik_pin.errors import StudyFolderError
+
+    [first] = run_sweep([(1, 0.1)], tmp_path, jobs=1, options=small_options, progress=False)
+    other = replace(small_options, pend3_grid_deg=small_options.pend3_grid_deg * 2)
+    with CountingPool() as pool, pytest.raises(StudyFolderError, match="pend3_grid_deg differ"):
+        run_sweep([(1, 0.1)], tmp_path, executor=pool, options=other, progress=False)
+    assert pool.submitted == [], "a unit ran although the folder was refused"
+    assert load_unit(tmp_path / "units" / f"{first.key}.json") == first  # left as it was
+    with CountingPool() as pool:
+        [again] = run_sweep(
+            [(1, 0.1)], tmp_path, executor=pool, options=other, progress=False, force=True
+        )
+    assert pool.submitted == [(1, 0.1)]
+    assert len(again.q0) != len(first.q0)  # a coarser grid: fewer entries
+    stored = json.loads((tmp_path / "units" / f"{again.key}.json").read_text())
+    assert stored["parameters"]["options"]["pend3_grid_deg"] == other.pend3_grid_deg
+
+
+def test_a_custom_task_of_another_arm_is_not_reused(tmp_path, small_options):
+    from rik_pin.errors import StudyFolderError
+    from rik_pin.kinematics import ArmSpec
+    from rik_pin.study import CustomTask
+
+    pend5 = CustomTask(ArmSpec(robot="pend5"), kind="line", r_values=(0.1,), samples=3)
+    pend3 = CustomTask(ArmSpec(robot="pend3"), kind="line", r_values=(0.1,), samples=3)
+    run_sweep([(pend5, 0.1)], tmp_path, jobs=1, options=small_options, progress=False)
+    with pytest.raises(StudyFolderError, match=r"task\.spec\.robot"):
+        run_sweep([(pend3, 0.1)], tmp_path, jobs=1, options=small_options, progress=False)
+
+
+def test_unit_files_without_parameters_are_refused_unless_forced(tmp_path, small_options):
+    from rik_pin.errors import StudyFolderError
+
+    [unit] = run_sweep([(1, 0.1)], tmp_path, jobs=1, options=small_options, progress=False)
+    path = tmp_path / "units" / f"{unit.key}.json"
+    write_json_atomic(path, unit.to_dict())  # as an older release wrote it
+    with pytest.raises(StudyFolderError, match="no parameters recorded"):
+        run_sweep([(1, 0.1)], tmp_path, jobs=1, options=small_options, progress=False)
+    [again] = run_sweep(
+        [(1, 0.1)], tmp_path, jobs=1, options=small_options, progress=False, force=True
+    )
+    np.testing.assert_array_equal(again.q0, unit.q0)  # the same unit, computed again
+    np.testing.assert_array_equal(again.length_deg, unit.length_deg)
+    assert "parameters" in json.loads(path.read_text())
+
+
+def test_failed_units_are_listed_with_their_cause(tmp_path, small_options):
+    from rik_pin.study import failed_units, write_outputs
+
+    units = [(1, 0.1), (99, 0.1)]
+    results = run_sweep(units, tmp_path, jobs=1, options=small_options, progress=False)
+    failed = failed_units(units, tmp_path)
+    assert list(failed) == [unit_key(99, 0.1)]
+    assert "UnknownChoiceError: unknown paper task 99" in failed[unit_key(99, 0.1)]
+    report = write_outputs(results, tmp_path, failed=failed).read_text()
+    assert "**1 units failed" in report and f"`{unit_key(99, 0.1)}`: UnknownChoiceError" in report
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["failed_units"] == failed

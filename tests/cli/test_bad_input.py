@@ -1,0 +1,212 @@
+"""Every bad input of the command line: a named error, the right exit code, no traceback.
+
+One table of cases (the argument vector, the exit code, a pattern the message must match);
+``{tmp}`` in an argument is a scratch folder holding the files below, ``{out}`` a results
+file that already exists: a refused run must leave it as it was.
+"""
+
+from __future__ import annotations
+
+import re
+import shlex
+import traceback
+from pathlib import Path
+
+import pytest
+
+from rik_pin.cli.main import main
+
+ROOT = Path(__file__).resolve().parents[2]
+PEND5 = str(ROOT / "urdf" / "pend5.urdf")
+
+FILES = {
+    "closed.csv": "3.5,0.1\n3.5,0.6\n3.4,0.6\n3.5,0.1\n",
+    "open.csv": "3.5,0.1\n3.5,0.6\n3.4,0.6\n",
+    "three.csv": "3.5,0.1,0\n3.5,0.6,0\n3.5,0.1,0\n",
+    "nan.csv": "3.5,0.1\nnan,0.6\n3.5,0.1\n",
+    "inf.csv": "3.5,0.1\n3.5,inf\n3.5,0.1\n",
+    "words.csv": "x,y\n3.5,zero\n",
+    "empty.csv": "",
+    "notjson.json": "this is not JSON\n",
+    "truncated.json": '{"schema": 1, "robot": {"source": "robot:pe',
+    "nokeys.json": '{"a": 1}\n',
+    "list.json": "[]\n",
+    "file.txt": "a file, not a folder\n",
+}
+
+#: (argument vector, exit code, pattern of the message on stderr)
+CASES = [
+    # 2. a loop whose dimension does not match the task map
+    ("solve --loop csv --csv {tmp}/three.csv", 2, r"3 coordinates but the task map 'xy'"),
+    ("solve --robot ur5 --loop line --x0 0.3 0.1 --delta 0 0.1", 2, r"2 coordinates .* 'xyz'"),
+    ("solve --robot ur5 --loop csv --csv {tmp}/closed.csv", 2, r"2 coordinates .* 'xyz'"),
+    # 3. non-finite joint values
+    ("solve --q0 nan 0 0 0 0", 2, r"argument --q0: got nan; expected a finite number"),
+    ("solve --q-start inf 0 0 0 0 --relative", 2, r"argument --q-start: got inf"),
+    ("solve --lock joint1=nan", 2, r"--lock joint1=nan: the value must be finite"),
+    # 4. numbers out of range
+    ("solve --tolerance 0", 2, r"argument --tolerance: got 0; expected .* in \(0, 1\]"),
+    ("solve --tolerance -1", 2, r"argument --tolerance: got -1"),
+    ("solve --orientation-weight 0", 2, r"argument --orientation-weight: got 0; .* > 0"),
+    ("solve --orientation-weight -2", 2, r"argument --orientation-weight: got -2"),
+    ("solve --lock joint1=abc", 2, r"--lock joint1=abc: 'abc' is not a number"),
+    ("solve --grid 0", 2, r"argument --grid: got 0; expected .* in \(0, 360\]"),
+    ("solve --seed -1", 2, r"argument --seed: got -1; expected an integer >= 0"),
+    ("study --table1 --jobs 0 --out {tmp}/st", 2, r"argument --jobs: got 0; .* \[1, 256\]"),
+    # 5. outputs that cannot be written: refused before any work
+    ("solve --out /proc/rik.json", 2, r"--out /proc/rik.json: cannot write in /proc"),
+    ("solve --out {tmp}/file.txt/r.json", 2, r"the folder .*file.txt does not exist"),
+    ("solve --out {tmp}", 2, r"--out .*: is a directory; give a file name"),
+    ("solve --out ''", 2, r"argument --out: an empty file name"),
+    ("solve --html /no/such/folder/p.html", 2, r"--html .*: the folder /no/such/folder"),
+    ("solve --out {out} --html {out}", 2, r"--html .*: it is also --out"),
+    # 6. results files that are not
+    ("view {tmp}/notjson.json --html {tmp}/p.html", 2, r"notjson.json: not a results file"),
+    ("view {tmp}/truncated.json --html {tmp}/p.html", 2, r"truncated.json: not a results file"),
+    ("view {tmp}/nokeys.json --html {tmp}/p.html", 2, r"lacks the key 'robot'"),
+    ("view {tmp}/list.json --html {tmp}/p.html", 2, r"a JSON object is expected"),
+    ("view {tmp} --html {tmp}/p.html", 2, r"not a results file \(.*Is a directory"),
+    ("view {out} --html {out}", 2, r"--html .*: it is also results"),
+    ("view {out} --candidates 7 --html {tmp}/p.html", 2, r"candidate 7 does not exist"),
+    # 8. loop options without a loop, or without effect for the loop given
+    ("solve --x0 6 0", 2, r"--x0 has no effect without --loop \(circle, csv, line"),
+    ("solve --x0 nan", 2, r"argument --x0: got nan"),
+    ("solve --delta 0 0", 2, r"--delta has no effect without --loop"),
+    ("solve --loop line --x0 3.5 0.1 --delta 0 1 --radius 1", 2, r"--radius has no effect with"),
+    ("solve --loop line --x0 3.5 0.1 --delta 0 0", 2, r"delta must be non-zero|non-zero"),
+    ("solve --relative --x0 1 1", 2, r"--x0 has no effect with --relative alone"),
+    ("solve --allow-unreachable", 2, r"--allow-unreachable has no effect without --loop"),
+    ("solve --top 3", 2, r"--top has no effect without --select"),
+    ("solve --variant q0", 2, r"--variant has no effect without --select or --optimize"),
+    ("solve --q0 0 0 0 0 0 --samples 4", 2, r"--samples has no effect with --q0"),
+    ("solve --grid 30 --seed 2", 2, r"--seed has no effect with --grid"),
+    ("solve --faithful --ignore-limits", 2, r"--ignore-limits has no effect with --faithful"),
+    ("solve --orientation-weight 2", 2, r"--orientation-weight has no effect with the xy"),
+    ("solve --robot pend5 --package-dir {tmp}", 2, r"--package-dir has no effect with --robot"),
+    ("study --task 1 --samples 3 --out {tmp}/st", 2, r"--samples has no effect without --robot"),
+    ("study --robot ur5 --pend3-grid 3 --out {tmp}/st", 2, r"--pend3-grid has no effect with"),
+    # 10. an output that is an input
+    (f"solve --urdf {PEND5} --out {PEND5}", 2, r"it is also --urdf"),
+    ("solve --loop csv --csv {tmp}/closed.csv --out {tmp}/closed.csv", 2, r"it is also --csv"),
+    # 11. values accepted before, now refused
+    ("solve --tolerance nan", 2, r"argument --tolerance: got nan"),
+    ("solve --max-nodes 1", 2, r"argument --max-nodes: got 1; .* \[3, 100000\]"),
+    ("solve --max-nodes 0", 2, r"argument --max-nodes: got 0"),
+    ("solve --max-nodes -3", 2, r"argument --max-nodes: got -3"),
+    ("solve --select e1 --top 0", 2, r"argument --top: got 0; expected an integer >= 1"),
+    ("solve --select e1 --top -2", 2, r"argument --top: got -2"),
+    ("solve --entry-tolerance 0", 2, r"argument --entry-tolerance: got 0"),
+    ("solve --lock joint1=100", 2, r"joint 'joint1' cannot be locked at 100: outside its limits"),
+    ("solve --q0 9 0 0 0 0", 2, r"--q0: joint1 = 9 outside \[-3.14159, 3.14159\]"),
+    ("view {out} --frames-per-meter 0", 2, r"argument --frames-per-meter: got 0"),
+    ("view {out} --frames-per-meter -5", 2, r"argument --frames-per-meter: got -5"),
+    ("view {out} --frames-per-meter 1e6", 2, r"argument --frames-per-meter: got 1e6"),
+    ("solve --loop csv --csv {tmp}/open.csv", 2, r"the path is open .* --close"),
+    (
+        "solve --samples 1e8",
+        2,
+        r"argument --samples: got 1e8; expected an integer in \[1, 100000\]",
+    ),
+    ("solve --grid 1e-9", 2, r"grid step 1e-09 deg gives .* choose a step of at least 3.6 deg"),
+    ("study --task 3 --pend5-grid 1 --out {tmp}/st", 2, r"choose at least 3.6"),
+    # 12. no loop converges: exit 1, every loop still recorded
+    ("solve --max-nodes 3 --samples 3 --out {tmp}/none.json", 1, r"none of the 3 loops converged"),
+    ("solve --loop line --x0 6 0 --delta 0 1", 2, r"the loop leaves the workspace"),
+    # 13. messages that name the real cause
+    ("solve --loop csv --csv {tmp}/nan.csv", 2, r"nan.csv: row 2 is not finite"),
+    ("solve --loop csv --csv {tmp}/inf.csv", 2, r"inf.csv: row 2 is not finite"),
+    ("solve --loop csv --csv {tmp}/words.csv", 2, r"words.csv: row 2 is not numeric"),
+    ("solve --loop csv --csv {tmp}/empty.csv", 2, r"empty.csv: no waypoints"),
+    ("solve --loop line --x0 3.5 nan --delta 0 1", 2, r"argument --x0: got nan"),
+    ("solve --loop line --x0 3.5 0.1 --delta 0 inf", 2, r"argument --delta: got inf"),
+    ("solve --loop circle --x0 3.5 0.1 --radius nan", 2, r"argument --radius: got nan"),
+    ("solve --samples 0", 2, r"argument --samples: got 0"),
+    ("solve --samples -5", 2, r"argument --samples: got -5"),
+    ("solve --grid -10", 2, r"argument --grid: got -10"),
+    ("solve --entry-tolerance -1", 2, r"argument --entry-tolerance: got -1"),
+    # 15. a directory where a file is expected
+    ("solve --urdf {tmp}", 2, r"URDF file is a directory"),
+    ("solve --loop csv --csv {tmp}", 2, r"CSV file is a directory"),
+    # unknown names list the valid ones
+    ("solve --robot nosuch", 2, r"unknown robot 'nosuch'; valid choices: .*panda"),
+    ("solve --frame nosuch", 2, r"unknown frame 'nosuch'; frames of this model: .*tip"),
+    ("solve --lock nosuch", 2, r"unknown joint to lock 'nosuch'; valid choices: joint1"),
+    ("frobnicate", 2, r"unknown command 'frobnicate'; valid commands: solve, study, view"),
+]
+
+
+@pytest.fixture
+def scratch(tmp_path: Path) -> tuple[Path, Path]:
+    for name, text in FILES.items():
+        (tmp_path / name).write_text(text)
+    out = tmp_path / "existing.json"
+    assert main(["solve", "--robot", "pend3", "--samples", "2", "--quiet", "--out", str(out)]) == 0
+    return tmp_path, out
+
+
+def run_cli(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str]:
+    """Exit code and stderr of one in-process run; any exception but SystemExit fails."""
+    try:
+        code = main(argv)
+    except SystemExit as stop:  # argparse's own usage errors
+        code = int(stop.code or 0)
+    except BaseException:  # noqa: BLE001 - a traceback is the failure under test
+        pytest.fail(f"{argv} raised:\n{traceback.format_exc()}")
+    return code, capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("command", "code", "pattern"), CASES, ids=[c[0] for c in CASES])
+def test_bad_input_is_a_named_error(command, code, pattern, scratch, capsys):
+    tmp, out = scratch
+    before = out.read_bytes()
+    argv = [a.format(tmp=tmp, out=out) for a in shlex.split(command)]
+    got, err = run_cli(argv, capsys)
+    assert got == code, err
+    assert "Traceback" not in err
+    assert re.search(pattern, err), err
+    assert out.read_bytes() == before, "a refused run changed an existing output"
+    if code == 2:  # refused before any work: no output of its own either
+        assert not (tmp / "p.html").exists()
+
+
+def test_a_run_where_nothing_converges_still_writes_every_loop(scratch, capsys):
+    tmp, _ = scratch
+    argv = ["solve", "--max-nodes", "3", "--samples", "3", "--out", str(tmp / "none.json")]
+    assert run_cli(argv, capsys)[0] == 1
+    text = (tmp / "none.json").read_text()
+    assert text.count('"status": "node_cap"') == 3
+
+
+def test_an_output_that_fails_at_the_end_is_saved_elsewhere(scratch, capsys, monkeypatch):
+    # the disk fills up between the check and the write: the loops are kept in the temp folder
+    import errno
+
+    from rik_pin.solver import SolveRun
+
+    tmp, _ = scratch
+    target = tmp / "full.json"
+    real_write = SolveRun.write
+
+    def write(self: SolveRun, path: str | Path) -> Path:
+        if Path(path) == target:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real_write(self, path)
+
+    monkeypatch.setattr(SolveRun, "write", write)
+    monkeypatch.setattr("tempfile.tempdir", str(tmp / "fallback"))
+    (tmp / "fallback").mkdir()
+    code, err = run_cli(
+        ["solve", "--robot", "pend3", "--samples", "2", "--out", str(target)], capsys
+    )
+    assert code == 1 and not target.exists()
+    match = re.search(r"No space left on device\); written to (\S+) instead", err)
+    assert match, err
+    saved = SolveRun.read(match.group(1))
+    assert len(saved.candidates) == 2 and saved.shortest is not None
+
+
+def test_help_describes_the_real_default_loop(capsys):
+    with pytest.raises(SystemExit):
+        main(["solve", "--help"])
+    text = capsys.readouterr().out
+    assert "any other\narm a 10 cm square in the tool's x-y plane" in text

@@ -1,0 +1,59 @@
+"""Ctrl-C and closed pipes: no traceback, the finished loops saved, exit 130."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+SOLVE = [sys.executable, str(ROOT / "scripts" / "solve.py")]
+
+
+def test_ctrl_c_while_solving_saves_the_finished_loops(tmp_path):
+    out = tmp_path / "partial.json"
+    # the Python backend solves pend5 loops one by one (several ms each): time to interrupt
+    command = [*SOLVE, "--robot", "pend5", "--samples", "2000", "--backend", "python"]
+    process = subprocess.Popen(
+        [*command, "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    seen = ""
+    deadline = time.time() + 120
+    while "solving loops:" not in seen and time.time() < deadline:
+        seen += process.stderr.read(1)
+    time.sleep(0.5)
+    process.send_signal(signal.SIGINT)
+    stdout, stderr = process.communicate(timeout=60)
+    stderr = seen + stderr
+    assert process.returncode == 130, stderr
+    assert "Traceback" not in stderr
+    assert "interrupted:" in stderr and "of 2000 loops were solved" in stderr
+    record = json.loads(out.read_text())
+    finished = len(record["candidates"])
+    assert 0 < finished < 2000
+    assert f"wrote {out}" in stdout
+
+
+def test_ctrl_c_before_solving_exits_130_quietly():
+    process = subprocess.Popen(
+        [*SOLVE, "--robot", "pend5", "--samples", "100000", "--quiet"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(4)  # importing and sampling 100 000 entries takes longer than this
+    process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 130, stderr
+    assert "Traceback" not in stderr and "interrupted" in stderr
+
+
+def test_a_closed_pipe_is_quiet():
+    # 2000 table rows (about 140 kB) overflow the pipe's buffer once head has gone
+    command = " ".join(SOLVE) + " --robot pend5 --samples 2000 --show 2000 --quiet | head -1"
+    result = subprocess.run(["bash", "-c", command], capture_output=True, text=True, timeout=120)
+    assert len(result.stdout.splitlines()) == 1
+    assert "Traceback" not in result.stderr and "BrokenPipe" not in result.stderr
