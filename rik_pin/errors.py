@@ -124,3 +124,11 @@ class SingularJacobianError(RikError, ValueError):
 
 class ResultsFileError(RikError, ValueError):
     """A results file cannot be read (not JSON, missing keys, or an unknown schema)."""
+
+
+class CollisionModelError(RikError, ValueError):
+    """The collision model of an arm cannot be built (no geometry, a bad SRDF, ...)."""
+
+
+class SceneFileError(RikError, ValueError):
+    """An obstacle scene file is missing, does not parse, or has a bad entry (named)."""

@@ -46,6 +46,8 @@ EXAMPLES = {
     "InvalidBasisError": (errors.InvalidBasisError("B is not orthonormal"), {}),
     "SingularJacobianError": (errors.SingularJacobianError("rank 1 < 2"), {}),
     "ResultsFileError": (errors.ResultsFileError("not JSON"), {}),
+    "CollisionModelError": (errors.CollisionModelError("no collision geometry"), {}),
+    "SceneFileError": (errors.SceneFileError("obstacle 2 ('post'): radius <= 0"), {}),
     "ToolFrameError": (
         errors.ToolFrameError("two arms and no known tool frame", ["right_hand", "left_hand"]),
         {"reason": "two arms and no known tool frame", "candidates": ["left_hand", "right_hand"]},

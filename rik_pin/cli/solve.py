@@ -42,6 +42,7 @@ from ..solver import (
 )
 from ..study import DEFAULT_TOOL_LOOP, default_loop_checked
 from .arguments import add_arm_arguments, add_backend_argument, arm_spec, run_guarded
+from .collisions import CollisionHook, add_collision_arguments, collision_spec
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -183,6 +184,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="let the loop leave the joint limits, as the paper does",
     )
+    add_collision_arguments(parser)
     output = parser.add_argument_group("output")
     output.add_argument("--out", type=Path, default=None, help="write every loop to this JSON file")
     output.add_argument(
@@ -368,6 +370,7 @@ def band_options(args: argparse.Namespace) -> BandOptions:
 
 def run(args: argparse.Namespace) -> int:
     """The solve job."""
+    collisions = collision_spec(args)  # bad collision options fail before any solving
     arm = arm_spec(args).build()
     for note in arm.notes:
         print(f"note: {note}")
@@ -389,6 +392,9 @@ def run(args: argparse.Namespace) -> int:
         f"{reach.seconds:.3f} s"
     )
     print(f"{len(entries)} entry configurations; tolerance {options.tolerance:g} m")
+    hook = CollisionHook(collisions, arm, loop, options, args.backend) if collisions else None
+    if hook:
+        entries = hook.filter_entries(entries)
     choice = choose_entries(
         arm, loop, entries, args.select, args.top, args.optimize, args.variant, options,
         backend=args.backend,
@@ -401,10 +407,11 @@ def run(args: argparse.Namespace) -> int:
         robot=arm.describe(),
         loop=loop.describe(),
         options=options.to_dict(),
-        candidates=tuple(loops),
+        candidates=hook.check(loops) if hook else tuple(loops),
         seed=None if args.q0 is not None or args.grid is not None else args.seed,
+        collisions=hook.record() if hook else None,
     )
-    print_table(run, args.show)
+    (hook.print_table if hook else print_table)(run, args.show)
     if args.out is not None:
         run.write(args.out)
         print(f"wrote {args.out}")

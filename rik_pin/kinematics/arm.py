@@ -98,6 +98,8 @@ class Arm:
         self.package_dirs = [str(d) for d in package_dirs]
         #: absolute path of the URDF file the model was read from (set by the loaders)
         self.urdf_file: str | None = None
+        #: SRDF file of the robot (its disabled collision pairs), when the loader knows one
+        self.srdf_file: str | None = None
         #: what the loader decided for the user (locked joints off the chain, ...)
         self.notes: tuple[str, ...] = ()
         self.limits = JointLimits.from_model(model)

@@ -258,7 +258,7 @@ def load_robot(
     if name not in example_robot_data.ROBOTS:
         raise UnknownChoiceError("robot", name, robot_names())
     instance = example_robot_data.ROBOTS[name]()
-    return load_urdf(
+    arm = load_urdf(
         instance.df_path,
         frame=frame or defaults.frame,
         task_map=kind,
@@ -269,6 +269,9 @@ def load_robot(
         check_redundancy=check_redundancy,
         source=f"robot:{name}",
     )
+    srdf = getattr(instance, "srdf_path", None)
+    arm.srdf_file = str(Path(srdf).resolve()) if srdf and Path(srdf).is_file() else None
+    return arm
 
 
 def robot_name(arm: Arm) -> str | None:

@@ -15,8 +15,14 @@ from ..loops import XLoop
 
 
 class StopReason(str, Enum):
-    """Why the band stopped."""
+    """Why the band stopped (or, for ``COLLISION``, why a converged loop was set aside).
 
+    ``COLLISION`` is never returned by the band itself: the collision check
+    (:func:`rik_pin.collision.mark_collision`) gives it to a loop, or to an entry its
+    pre-check rejects, that brings two bodies within the collision margin.
+    """
+
+    COLLISION = "collision"
     CONVERGED = "converged"
     JOINT_LIMITS = "joint_limits"
     NEWTON_FAILED = "newton_failed"

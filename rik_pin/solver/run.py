@@ -30,6 +30,8 @@ class SolveRun:
         options: solver options (:meth:`~rik_pin.solver.BandOptions.to_dict`).
         candidates: one QLoop per entry configuration, in candidate order.
         seed: seed of the entry-configuration sampling, if any.
+        collisions: the collision check's record (model, options, one check per
+            candidate), when the run checked collisions; written as ``collisions``.
     """
 
     robot: dict[str, Any]
@@ -37,6 +39,7 @@ class SolveRun:
     options: dict[str, Any]
     candidates: tuple[QLoop, ...]
     seed: int | None = None
+    collisions: dict[str, Any] | None = None
 
     def __hash__(self) -> int:
         return hash(self.candidates)
@@ -60,6 +63,7 @@ class SolveRun:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready record."""
+        extra = {} if self.collisions is None else {"collisions": self.collisions}
         return {
             "schema_version": SCHEMA_VERSION,
             "robot": self.robot,
@@ -69,6 +73,7 @@ class SolveRun:
             "candidates": [c.to_dict() for c in self.candidates],
             "shortest": self.shortest,
             "longest": self.longest,
+            **extra,
         }
 
     def write(self, path: str | Path) -> Path:
@@ -104,6 +109,7 @@ class SolveRun:
                 options=dict(data["options"]),
                 candidates=tuple(QLoop.from_dict(c) for c in data["candidates"]),
                 seed=data.get("seed"),
+                collisions=data.get("collisions"),
             )
         except KeyError as exc:
             raise ResultsFileError(f"{path}: the results file lacks the key {exc}") from None

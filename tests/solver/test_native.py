@@ -225,7 +225,8 @@ def test_scores_agree_with_scores_at(name):
 # --- the boundary ----------------------------------------------------------------------
 def test_built_against_the_running_pinocchio():
     assert _native.PINOCCHIO_VERSION == pin.__version__
-    assert set(_native.STATUS_NAMES) == {s.value for s in StopReason}
+    # every band stop reason; "collision" is set by the collision layer after the band
+    assert set(_native.STATUS_NAMES) == {s.value for s in StopReason} - {"collision"}
 
 
 def test_options_cross_the_boundary():

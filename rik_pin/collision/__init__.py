@@ -1,0 +1,39 @@
+"""Collision layer: the arm's collision model, obstacle scenes, checks along Q-loops and of
+entry configurations."""
+
+from .along_loop import (
+    CollisionOptions,
+    LoopCollisions,
+    check_loop,
+    check_loops,
+    check_path,
+    loop_samples,
+    mark_collision,
+)
+from .model import OBSTACLE_PREFIX, CollisionModel, collision_model, default_srdf, validate_srdf
+from .precheck import EntryPrecheck, precheck_entries
+from .scene import SHAPE_KEYS, Obstacle, Scene, ShapeKind, load_scene
+from .spec import CollisionSpec
+
+__all__ = [
+    "CollisionModel",
+    "CollisionOptions",
+    "CollisionSpec",
+    "EntryPrecheck",
+    "LoopCollisions",
+    "OBSTACLE_PREFIX",
+    "Obstacle",
+    "SHAPE_KEYS",
+    "Scene",
+    "ShapeKind",
+    "check_loop",
+    "check_loops",
+    "check_path",
+    "collision_model",
+    "default_srdf",
+    "load_scene",
+    "loop_samples",
+    "mark_collision",
+    "precheck_entries",
+    "validate_srdf",
+]
