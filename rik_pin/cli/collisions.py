@@ -154,8 +154,11 @@ class CollisionHook:
         )
 
     def filter_entries(self, entries: np.ndarray) -> np.ndarray:
-        """The entries that pass the pre-check at q0 and q_m; the others become rejected
-        loops with status ``collision`` (added to the run after the solved ones)."""
+        """The entries that pass the pre-check at q0 and q_m.
+
+        The others become never-solved loops with status ``collision``, added to the run
+        after the solved ones.
+        """
         q_m = first_band_steps(self.arm, self.loop, entries, self.options, self.backend)
         check = precheck_entries(self.model, entries, q_m, self.spec.options)
         self.precheck = check
@@ -172,8 +175,10 @@ class CollisionHook:
         return entries[check.free]
 
     def check(self, loops: list[QLoop] | tuple[QLoop, ...]) -> tuple[QLoop, ...]:
-        """Every converged loop checked along its path (colliding ones marked), then the
-        entries the pre-check rejected."""
+        """Every converged loop checked along its path (colliding ones marked).
+
+        The loops of the entries the pre-check rejected follow.
+        """
         begin = time.perf_counter()
         marked, self.checks = check_loops(self.model, loops, self.spec.options)
         self.check_seconds = time.perf_counter() - begin
@@ -191,8 +196,10 @@ class CollisionHook:
         }
 
     def print_table(self, run: SolveRun, show: int) -> None:
-        """The ranked table of the collision-free loops with their clearance, then the rest,
-        then how many loops were dropped and why."""
+        """The ranked table of the collision-free loops with their clearance [m].
+
+        Then the other loops, and how many loops were dropped for collisions and why.
+        """
         order = run.ranking()
         print(
             f"\n{'rank':>4} {'cand':>5} {'L [deg]':>9} {'max err [m]':>12} {'nodes':>6} "
@@ -221,9 +228,7 @@ class CollisionHook:
                     f"{'-':>4} {index:>5} {'-':>9} {'-':>12} {c.node_count:>6} {'-':>10}  "
                     f"{c.status.value}: {c.message}"
                 )
-        along = [
-            c for c, k in zip(run.candidates, self.checks, strict=False) if k is not None
-        ]
+        along = [c for c, k in zip(run.candidates, self.checks, strict=False) if k is not None]
         colliding = [c for c in along if c.status is StopReason.COLLISION]
         pairs = Counter(
             k.contact_pair for k in self.checks if k is not None and k.contact_pair is not None

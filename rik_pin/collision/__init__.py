@@ -1,5 +1,4 @@
-"""Collision layer: the arm's collision model, obstacle scenes, checks along Q-loops and of
-entry configurations."""
+"""Collision layer: the arm's collision model, obstacles, checks along Q-loops and of entries."""
 
 from .along_loop import (
     CollisionOptions,

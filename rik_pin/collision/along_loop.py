@@ -46,9 +46,10 @@ class CollisionOptions:
             raise InvalidOptionError(
                 f"collision step must be a finite positive distance [m], got {self.step!r}"
             )
-        if not (
-            isinstance(self.margin, (int, float)) and math.isfinite(self.margin)
-        ) or self.margin < 0:
+        if (
+            not (isinstance(self.margin, (int, float)) and math.isfinite(self.margin))
+            or self.margin < 0
+        ):
             raise InvalidOptionError(
                 f"collision margin must be a finite distance >= 0 [m], got {self.margin!r}"
             )
@@ -124,8 +125,10 @@ class LoopCollisions(ArrayValue):
 def loop_samples(
     model: CollisionModel, s: np.ndarray, q: np.ndarray, step: float
 ) -> tuple[np.ndarray, np.ndarray, float]:
-    """The checked points of a piecewise-linear path: their s [m], configurations, and the
-    largest motion bound between two consecutive ones [m].
+    """The checked points of a piecewise-linear path.
+
+    Returns their s [m], their configurations and the largest motion bound between two
+    consecutive ones [m].
 
     Every node is checked; segment k gets n_k = max(1, ceil(M_k / step)) equal steps in t.
     """
@@ -206,8 +209,11 @@ def check_loops(
     loops: Sequence[QLoop],
     options: CollisionOptions = CollisionOptions(),  # noqa: B008 - frozen, immutable
 ) -> tuple[tuple[QLoop, ...], tuple[LoopCollisions | None, ...]]:
-    """Check every converged loop; the loops (colliding ones marked) and each check (None
-    for a loop that did not converge and was not checked)."""
+    """Check every converged loop.
+
+    Returns the loops (colliding ones marked) and each check (None for a loop that did not
+    converge and was not checked).
+    """
     marked: list[QLoop] = []
     results: list[LoopCollisions | None] = []
     for loop in loops:

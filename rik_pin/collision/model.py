@@ -308,7 +308,7 @@ def _joint_reach(model: pin.Model, geometry: pin.GeometryModel, arm: Arm) -> np.
     radius of its local bounding sphere. A prismatic joint has w = 1; other joint types
     w = 1 + r_j on each coordinate.
     """
-    radii = {}
+    radii: dict[int, list[float]] = {}
     for obj in geometry.geometryObjects:
         if obj.parentJoint == 0:
             continue
@@ -345,8 +345,10 @@ def _joint_reach(model: pin.Model, geometry: pin.GeometryModel, arm: Arm) -> np.
 
 
 def _chain_length(model: pin.Model, travel: np.ndarray, top: int, joint: int) -> float | None:
-    """Sum of the offsets (and prismatic travels) of the joints from below ``top`` down to
-    ``joint``; None if ``joint`` is not ``top`` or below it."""
+    """Sum of the offsets and prismatic travels of the joints below ``top`` down to ``joint``.
+
+    None if ``joint`` is neither ``top`` nor below it.
+    """
     length = 0.0
     while joint != top:
         if joint == 0:

@@ -94,4 +94,6 @@ def precheck_entries(
                 where[i], pairs[i] = label, names[pair]
                 distances[i] = distance
                 break
-    return EntryPrecheck(colliding, distances, tuple(where), tuple(pairs), time.perf_counter() - begin)
+    return EntryPrecheck(
+        colliding, distances, tuple(where), tuple(pairs), time.perf_counter() - begin
+    )
