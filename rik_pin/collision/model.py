@@ -264,15 +264,20 @@ def _remove_inseparable_pairs(model: pin.Model, geometry: pin.GeometryModel) -> 
     """Remove pairs on one rigid body and pairs on adjacent joints; how many of each."""
     objects = geometry.geometryObjects
     same = adjacent = 0
-    for pair in list(geometry.collisionPairs):
-        a, b = objects[pair.first].parentJoint, objects[pair.second].parentJoint
+    # copies of the indices: the bound pairs are references into a vector that shrinks
+    pairs = [(int(p.first), int(p.second)) for p in geometry.collisionPairs]
+    keep = []
+    for first, second in pairs:
+        a, b = objects[first].parentJoint, objects[second].parentJoint
         if a == b:
             same += 1
         elif model.parents[a] == b or model.parents[b] == a:
             adjacent += 1
         else:
-            continue
-        geometry.removeCollisionPair(pair)
+            keep.append((first, second))
+    geometry.removeAllCollisionPairs()
+    for first, second in keep:
+        geometry.addCollisionPair(pin.CollisionPair(first, second))
     return same, adjacent
 
 
