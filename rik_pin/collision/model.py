@@ -130,7 +130,8 @@ class CollisionModel:
             "self_pairs": self.self_pairs,
             "obstacle_pairs": self.obstacle_pairs,
             "removed_pairs": self.removed,
-            "scene": self.scene.to_dict(),
+            "scene_file": self.scene.source,
+            "obstacles": self.scene.to_dict()["obstacles"],
         }
 
     def __repr__(self) -> str:

@@ -124,8 +124,8 @@ class Scene:
         return tuple(o.name for o in self.obstacles)
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready record (the scene file's layout, plus its source)."""
-        return {"source": self.source, "obstacles": [o.to_dict() for o in self.obstacles]}
+        """JSON-ready record in the scene file's layout (it reads back with :meth:`from_dict`)."""
+        return {"obstacles": [o.to_dict() for o in self.obstacles]}
 
     @classmethod
     def from_dict(cls, data: object, source: str | None = None) -> Scene:

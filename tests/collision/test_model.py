@@ -23,9 +23,7 @@ def expected_pairs(urdf: str, srdf: str | None, locked: set[str]) -> Counter:
     body, on a body and its parent body, and SRDF-disabled link pairs are left out.
     """
     root = ET.parse(urdf).getroot()
-    objects = [
-        link.get("name") for link in root.findall("link") for _ in link.findall("collision")
-    ]
+    objects = [link.get("name") for link in root.findall("link") for _ in link.findall("collision")]
     parent_of: dict[str, tuple[str, bool]] = {}
     for joint in root.findall("joint"):
         moving = joint.get("type") != "fixed" and joint.get("name") not in locked
