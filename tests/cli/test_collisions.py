@@ -1,0 +1,80 @@
+"""``--check-collisions`` on the command line: option checks before solving, the panda in
+the example work cell, and the results file's collision record."""
+
+import math
+import re
+
+import pytest
+
+from rik_pin.cli.solve import main
+from rik_pin.solver import SolveRun, StopReason
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--obstacles", "examples/table.yaml"], "--obstacles need --check-collisions"),
+        (["--srdf", "x.srdf", "--collision-step", "0.02"], "--srdf and --collision-step need"),
+        (["--check-collisions", "--collision-step", "0"], "--collision-step must be a finite"),
+        (["--check-collisions", "--collision-step", "nan"], "--collision-step must be a finite"),
+        (["--check-collisions", "--collision-margin", "-1"], "--collision-margin must be"),
+        (["--check-collisions", "--obstacles", "none.yaml"], "scene file not found: 'none.yaml'"),
+        (["--check-collisions", "--srdf", "none.srdf"], "SRDF file not found: 'none.srdf'"),
+        (["--check-collisions", "--srdf", "a", "--no-srdf"], "--srdf and --no-srdf exclude"),
+    ],
+)
+def test_bad_collision_options_fail_before_solving(argv, message, capsys, monkeypatch, root):
+    monkeypatch.chdir(root)
+    assert main(["--robot", "panda", "--samples", "3", "--quiet", *argv]) == 2
+    captured = capsys.readouterr()
+    assert message in captured.err
+    assert "entry configurations" not in captured.out  # nothing was sampled or solved
+
+
+def test_a_bad_scene_entry_is_named(tmp_path, capsys, monkeypatch, root):
+    scene = tmp_path / "cell.yaml"
+    scene.write_text("obstacles:\n  - {name: post, shape: cone, radius: 1, position: [0, 0, 0]}\n")
+    assert main(["--robot", "panda", "--check-collisions", "--obstacles", str(scene)]) == 2
+    assert "obstacle 0 ('post'): unknown shape 'cone'" in capsys.readouterr().err
+
+
+def test_panda_in_the_work_cell_ranks_only_collision_free_loops(
+    tmp_path, capsys, monkeypatch, root
+):
+    monkeypatch.chdir(root)
+    out = tmp_path / "run.json"
+    argv = ["--robot", "panda", "--check-collisions", "--obstacles", "examples/table.yaml"]
+    assert main([*argv, "--samples", "40", "--quiet", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert re.search(r"^rank\s+cand\s+L \[deg\]\s+max err \[m\]\s+nodes\s+clear \[m\]\s+status$",
+                     text, re.M)  # fmt: skip
+    pre = re.search(r"pre-check at q0 and q_m: (\d+) of 40 entries collide", text)
+    assert pre is not None
+    summary = re.search(
+        r"^(\d+) of 40 loops converged and collision-free; dropped for collisions: (\d+) of "
+        r"(\d+) converged loops collide along the loop.*, (\d+) entries rejected by the pre-check",
+        text, re.M,
+    )  # fmt: skip
+    assert summary is not None
+    free, along, checked, rejected = map(int, summary.groups())
+    assert rejected == int(pre.group(1))
+    run = SolveRun.read(out)
+    statuses = [c.status for c in run.candidates]
+    assert statuses.count(StopReason.COLLISION) == along + rejected
+    assert statuses.count(StopReason.CONVERGED) == free == len(run.ranking())
+    assert along + rejected > 0  # the post and self-collisions stop some loops here
+    record = run.collisions
+    assert record is not None and record["scene_file"] == "examples/table.yaml"
+    assert record["self_pairs"] == 44 and record["obstacle_pairs"] > 0
+    assert record["precheck_rejected"] == rejected
+    assert len(record["checks"]) == len(run.candidates)
+    for candidate, check in zip(run.candidates, record["checks"], strict=True):
+        if candidate.status is StopReason.CONVERGED:
+            assert check["collides"] is False and check["min_distance"] > 0
+        elif check is not None and check["collides"]:
+            a, b = check["contact_pair"]
+            assert f"between {a} and {b} at s = " in candidate.message
+    shortest = run.candidates[run.shortest]
+    assert shortest.converged
+    assert record["checks"][run.shortest]["min_distance"] > 0
+    assert not math.isnan(shortest.length_rad)
