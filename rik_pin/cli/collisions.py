@@ -10,9 +10,11 @@ converged loop along its path, and the ranked table with each loop's clearance.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import time
 from collections import Counter
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -241,3 +243,45 @@ class CollisionHook:
             f"{self.check_seconds:.3f} s), {len(self.rejected)} entries rejected by the "
             "pre-check at q0 and q_m before solving"
         )
+
+
+def study_collisions(spec: CollisionSpec | None, arm: Arm | None) -> CollisionSpec | None:
+    """The spec for ``rik-pin study``, its files made absolute for the worker processes.
+
+    The collision model is built once here, so a URDF without collision geometry fails
+    before any unit runs.
+
+    Raises:
+        InvalidOptionError: --check-collisions on the paper's arms (``arm`` None), which
+            have no collision geometry.
+    """
+    if spec is None:
+        return None
+    if arm is None:
+        raise InvalidOptionError(
+            "--check-collisions needs --robot or --urdf: the paper's planar arms have no "
+            "collision geometry"
+        )
+    spec = dataclasses.replace(
+        spec,
+        obstacles=None if spec.obstacles is None else str(Path(spec.obstacles).resolve()),
+        srdf=None if spec.srdf is None else str(Path(spec.srdf).resolve()),
+    )
+    model = spec.build(arm)
+    print(
+        f"collisions: {model.self_pairs} self pairs, {model.obstacle_pairs} obstacle pairs; "
+        "colliding loops are left out of the statistics and the regret"
+    )
+    return spec
+
+
+def report_study_collisions(units: Sequence[Any]) -> None:
+    """How many loops of the study's units collided (along the loop, or at the pre-check)."""
+    statuses = [status for unit in units for status in unit.status]
+    along = sum(1 for s in statuses if s.startswith("collision: collision between"))
+    early = sum(1 for s in statuses if s.startswith("collision: pre-check"))
+    print(
+        f"collisions: {along} of {len(statuses)} loops collide along the loop and {early} "
+        "entries were rejected by the pre-check at q0 and q_m (not solved); both are left "
+        "out of the statistics and the regret"
+    )

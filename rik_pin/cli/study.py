@@ -38,6 +38,12 @@ from ..study import (
     write_outputs,
 )
 from .arguments import add_backend_argument, parse_lock, run_guarded
+from .collisions import (
+    add_collision_arguments,
+    collision_spec,
+    report_study_collisions,
+    study_collisions,
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -134,6 +140,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--seed", type=int, default=0, help="seed of the random sampling (default: %(default)s)"
     )
     add_backend_argument(parser)
+    add_collision_arguments(parser)
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
 
@@ -150,6 +157,7 @@ def _executor(address: str | None) -> Executor | None:
 
 def run(args: argparse.Namespace, argv: list[str]) -> int:
     """The study job."""
+    collisions = collision_spec(args)
     custom: dict[int, StudyTask] = {}
     R_filter = args.R
     if args.robot or args.urdf:
@@ -161,7 +169,8 @@ def run(args: argparse.Namespace, argv: list[str]) -> int:
             task_map=TaskMapKind(args.task_space),
             lock=lock if args.robot else (lock or ()),
         )
-        spec.build()  # a bad robot, URDF, frame or lock is an error here, not in every unit
+        arm = spec.build()  # a bad robot, URDF, frame or lock is an error here, not in every unit
+        collisions = study_collisions(collisions, arm)
         task = CustomTask(
             spec,
             kind=LoopKind(args.loop),
@@ -173,6 +182,7 @@ def run(args: argparse.Namespace, argv: list[str]) -> int:
         tasks: list[int | StudyTask] = [task]
         R_filter = None
     else:
+        collisions = study_collisions(collisions, None)
         tasks = list(all_tasks() if args.all else [0] if args.table1 else args.task)
     units = study_units(tasks)
     if R_filter is not None:
@@ -187,6 +197,7 @@ def run(args: argparse.Namespace, argv: list[str]) -> int:
         arm22_samples=args.arm22_samples,
         seed=args.seed,
         backend=Backend(args.backend),
+        collisions=collisions,
     )
     executor = _executor(args.scheduler)
     start = time.perf_counter()
@@ -195,6 +206,8 @@ def run(args: argparse.Namespace, argv: list[str]) -> int:
     )
     command = "rik-pin study " + " ".join(shlex.quote(a) for a in argv)
     report = write_outputs(results, args.out, command=command, top_k=options.top_k, tasks=custom)
+    if collisions is not None:
+        report_study_collisions(results)
     missing = len(units) - len(results)
     print(f"{len(results)} units in {time.perf_counter() - start:.1f} s; report: {report}")
     if missing:

@@ -23,6 +23,7 @@ from tqdm.auto import tqdm
 
 from .._io import from_json_array, from_json_float, write_json_atomic, write_text_atomic
 from .._values import ArrayValue
+from ..collision import CollisionSpec, check_loop, mark_collision, precheck_entries
 from ..kinematics import Arm
 from ..scores import Score, ScoreTimings, Variant, combine, entry_scores, optimize_entry
 from ..solver import (
@@ -58,6 +59,9 @@ class StudyOptions:
         optimize_score, optimize_variant: the score the optimiser minimises over the
             self-motion manifold, from the ``optimize_starts`` best-scored entries.
         backend: ``native`` (C++) or ``python`` (the reference) for solving and scoring.
+        collisions: check every converged loop (and pre-check every entry at q0 and q_m)
+            for collisions; colliding ones get the status ``collision: why`` and no length,
+            so correlations, Table 1 and the regret count collision-free loops only.
     """
 
     band: BandOptions = field(default_factory=lambda: BandOptions().without_limits())
@@ -70,6 +74,7 @@ class StudyOptions:
     optimize_variant: Variant = Variant.BAND
     optimize_starts: int = 3
     backend: Backend = Backend.NATIVE
+    collisions: CollisionSpec | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -115,8 +120,14 @@ class UnitResult(ArrayValue):
 
     @property
     def converged(self) -> np.ndarray:
-        """Mask of converged loops."""
+        """Mask of converged loops (collision-free ones, when collisions were checked)."""
         return np.array([s == StopReason.CONVERGED.value for s in self.status], dtype=bool)
+
+    @property
+    def collided(self) -> np.ndarray:
+        """Mask of the candidates a collision check set aside (along the loop or before)."""
+        prefix = StopReason.COLLISION.value + ":"
+        return np.array([s.startswith(prefix) for s in self.status], dtype=bool)
 
     def scores(self, variant: Variant | str) -> np.ndarray:
         """Scores (N, 5) of ``variant``."""
@@ -208,15 +219,24 @@ def _run_unit(task: StudyTask, R: float, options: StudyOptions) -> UnitResult:
     assert scores.q_m is not None and scores.at_qm is not None and scores.at_band is not None
     length = np.full(len(q0), np.nan)
     solve_seconds = np.zeros(len(q0))
-    status = []
-    for i, (result, seconds) in enumerate(
-        solve_each(Problem(arm, loop, options.band), q0, options.backend)
-    ):
+    status = [""] * len(q0)
+    spec = options.collisions
+    collisions = spec.build(arm) if spec is not None else None
+    todo = np.arange(len(q0))
+    if collisions is not None and spec is not None:  # entries colliding at q0 or q_m
+        checked = precheck_entries(collisions, q0, scores.q_m, spec.options)
+        for i in np.flatnonzero(checked.colliding):
+            status[i] = f"collision: {checked.reason(int(i))}"
+        todo = checked.free
+    solved = solve_each(Problem(arm, loop, options.band), q0[todo], options.backend)
+    for i, (result, seconds) in zip(todo, solved, strict=True):
         solve_seconds[i] = seconds
-        if result.status is StopReason.REJECTED:
-            status.append(f"rejected: {result.message}")
+        if result.converged and collisions is not None and spec is not None:
+            result = mark_collision(result, check_loop(collisions, result, spec.options))
+        if result.status in (StopReason.REJECTED, StopReason.COLLISION):
+            status[i] = f"{result.status.value}: {result.message}"
         else:
-            status.append(result.status.value)
+            status[i] = result.status.value
         if result.converged:
             length[i] = result.length_deg
     ranked = scores.column(options.optimize_score, options.optimize_variant)
@@ -227,6 +247,10 @@ def _run_unit(task: StudyTask, R: float, options: StudyOptions) -> UnitResult:
         options.optimize_variant, options.band, backend=options.backend,
     )  # fmt: skip
     optimized_loop = solve(arm, loop, optimized.q0, options.band, options.backend)
+    if optimized_loop.converged and collisions is not None and spec is not None:
+        optimized_loop = mark_collision(
+            optimized_loop, check_loop(collisions, optimized_loop, spec.options)
+        )
     optimize_seconds = time.perf_counter() - begin
     return UnitResult(
         task=task.number,

@@ -82,8 +82,13 @@ class Regret:
 
 
 def regrets(unit: UnitResult, top_k: Sequence[int] = (1, 5)) -> list[Regret]:
-    """Regret and time ratio of every score, variant and k for one unit."""
+    """Regret and time ratio of every score, variant and k for one unit.
+
+    When collisions were checked, the k best-scored are chosen among the candidates the
+    check did not set aside, and the shortest loop is the shortest collision-free one.
+    """
     rows = []
+    eligible = ~unit.collided
     finite_lengths = np.where(unit.converged, unit.length_deg, np.inf)
     best = float(np.min(finite_lengths))
     solve_all = float(np.sum(unit.solve_seconds))
@@ -92,7 +97,7 @@ def regrets(unit: UnitResult, top_k: Sequence[int] = (1, 5)) -> list[Regret]:
         scoring = unit.timings.total(variant)
         for score in Score:
             column = table[:, score.column]
-            values = np.where(np.isfinite(column), column, np.inf)
+            values = np.where(np.isfinite(column) & eligible, column, np.inf)
             order = np.argsort(values, kind="stable")
             for k in top_k:
                 chosen = order[:k]

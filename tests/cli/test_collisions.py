@@ -78,3 +78,12 @@ def test_panda_in_the_work_cell_ranks_only_collision_free_loops(
     assert shortest.converged
     assert record["checks"][run.shortest]["min_distance"] > 0
     assert not math.isnan(shortest.length_rad)
+
+
+def test_study_checks_collisions_only_on_arms_with_geometry(capsys):
+    from rik_pin.cli.study import main as study
+
+    assert study(["--task", "1", "--check-collisions"]) == 2
+    assert "--check-collisions needs --robot or --urdf" in capsys.readouterr().err
+    assert study(["--robot", "ur5", "--obstacles", "examples/table.yaml"]) == 2
+    assert "--obstacles need --check-collisions" in capsys.readouterr().err

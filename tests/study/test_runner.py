@@ -8,14 +8,20 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pytest
 
+from conftest import ROOT
 from rik_pin._io import write_json_atomic
+from rik_pin.collision import CollisionSpec
+from rik_pin.kinematics import ArmSpec
 from rik_pin.scores import Score
 from rik_pin.study import (
+    CustomTask,
+    StudyOptions,
     UnitResult,
     correlations,
     load_unit,
     paper_task,
     run_sweep,
+    run_unit,
     unit_key,
 )
 
@@ -206,3 +212,21 @@ def test_process_pool_and_dask_give_the_same_table(tmp_path, small_options):
         )
     assert [u.key for u in local] == [unit_key(1, 0.1), unit_key(4, 0.2)]
     assert _table(local) == _table(dask)
+
+
+def test_a_unit_with_collision_checks_sets_colliding_loops_aside():
+    task = CustomTask(ArmSpec(robot="panda"), r_values=(0.1,), samples=24, seed=0)
+    spec = CollisionSpec(obstacles=str(ROOT / "examples" / "table.yaml"))
+    unit = run_unit(task, 0.1, StudyOptions(collisions=spec))
+    plain = run_unit(task, 0.1, StudyOptions())
+    assert np.array_equal(unit.q0, plain.q0)  # the same entries, only the statuses differ
+    collided = unit.collided
+    assert collided.any() and not plain.collided.any()
+    assert np.isnan(unit.length_deg[collided]).all()
+    early = [s for s in unit.status if s.startswith("collision: pre-check")]
+    assert early and all(" collide at q" in s for s in early)
+    pre = np.array([s.startswith("collision: pre-check") for s in unit.status])
+    assert (unit.solve_seconds[pre] == 0).all()  # rejected before solving
+    # a loop free of collisions is the same loop either way
+    same = ~collided & plain.converged
+    np.testing.assert_array_equal(unit.length_deg[same], plain.length_deg[same])

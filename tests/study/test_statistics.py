@@ -79,6 +79,23 @@ def test_regret_and_time_ratio_by_hand(make_unit):
     assert rows[("band", "e4", 1)].time_ratio == pytest.approx((band + 4.0) / 10.0)
 
 
+def test_regret_is_taken_among_collision_free_candidates(make_unit):
+    """A colliding loop is neither the best nor choosable; an unconverged one still is."""
+    lengths = [30.0, np.nan, 10.0, 20.0, np.nan]
+    scores = np.tile(np.array([[1.0], [0.5], [2.0], [3.0], [0.7]]), (1, 5))
+    status = ("converged", "collision: pre-check: a and b collide at q0", "converged",
+              "converged", "node_cap")  # fmt: skip
+    unit = make_unit(lengths, scores, status=status)
+    assert unit.collided.tolist() == [False, True, False, False, False]
+    rows = {(r.variant, r.score, r.k): r for r in regrets(unit, top_k=(1, 2, 3))}
+    # by score: 1 (colliding, skipped), 4 (node cap, L = inf), 0 (L = 30), 2 (L = 10)
+    assert rows[("q0", "e4", 1)].regret == math.inf
+    assert rows[("q0", "e4", 2)].regret == pytest.approx(30.0 / 10.0)
+    assert rows[("q0", "e4", 3)].regret == 1.0
+    free = make_unit(lengths, scores, status=("converged", "node_cap", *status[2:]))
+    assert {r.regret for r in regrets(free, (3,)) if r.score == "e4"} == {3.0}  # 1, 4, 0
+
+
 def test_table1_row_uses_the_converged_loops(make_unit):
     row = table1_row(make_unit([50.0, np.nan, 70.0, 90.0], task=0, R=3.0))
     assert (row.R, row.entries, row.converged) == (3.0, 4, 3)
