@@ -26,6 +26,7 @@ from ..collision import (
     CollisionSpec,
     EntryPrecheck,
     LoopCollisions,
+    Scene,
     check_loops,
     precheck_entries,
 )
@@ -197,6 +198,14 @@ class CollisionHook:
             "checks": [None if c is None else c.to_dict() for c in self.checks],
         }
 
+    def playback_options(self, played: Sequence[tuple[str, QLoop]], run: SolveRun) -> Any:
+        """Playback options drawing the obstacles, and the first contact of a played loop."""
+        from ..viz import PlaybackOptions
+
+        index = {id(c): i for i, c in enumerate(run.candidates)}
+        contacts = tuple(self.checks[index[id(loop)]] for _, loop in played)
+        return PlaybackOptions(obstacles=self.model.scene.obstacles, contacts=contacts)
+
     def print_table(self, run: SolveRun, show: int) -> None:
         """The ranked table of the collision-free loops with their clearance [m].
 
@@ -285,3 +294,20 @@ def report_study_collisions(units: Sequence[Any]) -> None:
         "entries were rejected by the pre-check at q0 and q_m (not solved); both are left "
         "out of the statistics and the regret"
     )
+
+
+def collision_playback(run: SolveRun, played: Sequence[tuple[str, QLoop]], options: Any) -> Any:
+    """``options`` with the obstacles and the checks of the played loops of a results file."""
+    from ..viz import PlaybackOptions
+
+    record = run.collisions or {}
+    scene = Scene.from_dict({"obstacles": record.get("obstacles") or []})
+    checks = record.get("checks") or []
+    index = {id(c): i for i, c in enumerate(run.candidates)}
+    contacts = []
+    for _, loop in played:
+        i = index[id(loop)]
+        check = checks[i] if i < len(checks) else None
+        contacts.append(None if check is None else LoopCollisions.from_dict(check))
+    assert isinstance(options, PlaybackOptions)
+    return dataclasses.replace(options, obstacles=scene.obstacles, contacts=tuple(contacts))

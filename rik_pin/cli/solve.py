@@ -420,14 +420,15 @@ def run(args: argparse.Namespace) -> int:
     if run.shortest is None:
         print("error: no loop converged, nothing to play back", file=sys.stderr)
         return 1
-    from ..viz import play_live, playback_entries, write_html  # meshcat only when playing
+    from ..viz import PlaybackOptions, play_live, playback_entries, write_html  # meshcat: lazily
 
     played = playback_entries(run.candidates)
+    playback = hook.playback_options(played, run) if hook else PlaybackOptions()
     if args.html is not None:
-        write_html(args.html, arm, loop, played)
+        write_html(args.html, arm, loop, played, playback)
         print(f"wrote {args.html}")
     if args.view:
-        play_live(arm, loop, played)
+        play_live(arm, loop, played, playback)
     return 0
 
 

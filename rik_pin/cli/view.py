@@ -19,6 +19,7 @@ from ..loops import loop_from_record
 from ..solver import SolveRun
 from ..viz import PlaybackOptions, play_live, playback_entries, write_html
 from .arguments import run_guarded
+from .collisions import collision_playback
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -59,6 +60,8 @@ def run(args: argparse.Namespace) -> int:
     loop = loop_from_record(results.loop)
     entries = playback_entries(results.candidates, args.candidates)
     options = PlaybackOptions(frames_per_meter=args.frames_per_meter)
+    if results.collisions is not None:  # obstacles, and the first contact of colliding loops
+        options = collision_playback(results, entries, options)
     if args.html is not None:
         write_html(args.html, arm, loop, entries, options)
         print(f"wrote {args.html}")

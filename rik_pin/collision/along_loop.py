@@ -105,6 +105,11 @@ class LoopCollisions(ArrayValue):
             f"s = {self.s_min:.4g} m ({self.checks} checks)"
         )
 
+    @classmethod
+    def from_dict(cls, record: dict[str, Any]) -> LoopCollisions:
+        """Rebuild from :meth:`to_dict` output (a results file's check)."""
+        return loop_collisions_from_dict(record)
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready record (NaN and inf become null)."""
         record = {
@@ -120,6 +125,31 @@ class LoopCollisions(ArrayValue):
             "message": self.message,
         }
         return dict(to_json_value(record))
+
+
+def _pair(value: Any) -> tuple[str, str] | None:
+    return None if value is None else (str(value[0]), str(value[1]))
+
+
+def _float(value: Any) -> float:
+    return float("nan") if value is None else float(value)
+
+
+def loop_collisions_from_dict(record: dict[str, Any]) -> LoopCollisions:
+    """Rebuild a :class:`LoopCollisions` from its :meth:`~LoopCollisions.to_dict` record."""
+    contact_q = record.get("contact_q")
+    min_distance = record.get("min_distance")
+    return LoopCollisions(
+        collides=bool(record["collides"]),
+        min_distance=float("inf") if min_distance is None else float(min_distance),
+        s_min=_float(record.get("s_min")),
+        pair_min=_pair(record.get("pair_min")),
+        contact_s=_float(record.get("contact_s")),
+        contact_pair=_pair(record.get("contact_pair")),
+        contact_q=np.asarray(contact_q if contact_q is not None else [], dtype=float),
+        checks=int(record.get("checks", 0)),
+        max_motion=_float(record.get("max_motion")),
+    )
 
 
 def loop_samples(

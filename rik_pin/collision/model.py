@@ -95,6 +95,10 @@ class CollisionModel:
         """(first, second) body names of every tested pair (obstacles by their scene name)."""
         return self._pair_names
 
+    def body_of(self, index: int) -> str:
+        """The link (or obstacle) geometry object ``index`` belongs to."""
+        return _body(self.geometry.geometryObjects[index].name)
+
     def distance(self, q: np.ndarray) -> tuple[float, int]:
         """Smallest signed distance [m] over the pairs at q (negative: penetration), its pair.
 

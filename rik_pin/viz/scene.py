@@ -18,10 +18,12 @@ import meshcat.geometry as mg
 import numpy as np
 from meshcat.animation import Animation
 
+from ..collision import CollisionModel, LoopCollisions, Obstacle, Scene
 from ..kinematics import Arm
 from ..loops import XLoop
 from ..solver import QLoop
 from .arm_drawing import animate_arm, draw_arm, drawn_visual_model
+from .collisions import contact_model, draw_contact, draw_obstacles
 from .shapes import LOOP_COLOR, TIP_COLOR, as_3d, dots, label_texture, line
 
 #: meshcat node under which the whole playback is drawn.
@@ -39,6 +41,9 @@ class PlaybackOptions:
             the y extent of the arm's motion plus the label's height plus 0.6 m.
         path_samples: points of the traced tip path and of the drawn X-loop.
         repetitions: how many times the animation plays; ``inf`` loops forever.
+        obstacles: obstacles drawn (translucent grey) in every copy.
+        contacts: per entry, its collision check; the colliding pair of a loop that
+            collides is drawn in red at the first contact.
 
     """
 
@@ -47,6 +52,8 @@ class PlaybackOptions:
     spacing: float | None = None
     path_samples: int = 400
     repetitions: float = float("inf")
+    obstacles: tuple[Obstacle, ...] = ()
+    contacts: tuple[LoopCollisions | None, ...] = ()
 
 
 class SceneInfo(NamedTuple):
@@ -117,6 +124,7 @@ def build_scene(
     groups: list[str] = []
     robot_nodes: list[tuple[str, ...]] = []
     vis[ROOT_NODE].delete()
+    model: CollisionModel | None = None  # built once, for the first contact to draw
     for (label, qloop), offset, configurations in zip(entries, offsets, motions, strict=True):
         name = label.split(":")[0].strip().replace(" ", "_") or "loop"
         group = f"{ROOT_NODE}/{name}"
@@ -135,6 +143,13 @@ def build_scene(
         )
         label_node.set_transform(label_placement)
         robot_nodes.append(tuple(draw_arm(base, arm, visual_model, group)))
+        draw_obstacles(base, options.obstacles)
+        index = len(groups) - 1
+        contact = options.contacts[index] if index < len(options.contacts) else None
+        if contact is not None and contact.collides:
+            model = model or contact_model(arm, Scene(options.obstacles))
+            if model is not None:
+                draw_contact(base, model, contact)
         animate_arm(animation, vis, arm, visual_model, group, configurations)
     _place_camera(vis, arm, 0.5 * (low + high), offsets, spacing)
     vis.set_animation(animation, play=True, repetitions=options.repetitions)

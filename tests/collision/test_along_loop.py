@@ -9,6 +9,7 @@ import pytest
 from rik_pin import StopReason
 from rik_pin.collision import (
     CollisionOptions,
+    LoopCollisions,
     Obstacle,
     Scene,
     ShapeKind,
@@ -134,4 +135,7 @@ def test_results_record_as_json(panda_collisions, ready, folded, path_loop):
     record = json.loads(json.dumps(result.to_dict()))
     assert record["collides"] is True and len(record["contact_pair"]) == 2
     assert record["message"] == result.message
+    assert LoopCollisions.from_dict(record) == result  # a results file's check reads back
+    free = check_loop(panda_collisions, path_loop([ready, ready]))
+    assert LoopCollisions.from_dict(json.loads(json.dumps(free.to_dict()))) == free
     assert hash(result) == hash(check_loop(panda_collisions, path_loop([ready, folded, ready])))
