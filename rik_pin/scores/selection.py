@@ -18,6 +18,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._values import ArrayValue
+from ..collision import (
+    CollisionModel,
+    CollisionOptions,
+    EntryPrecheck,
+    LoopCollisions,
+    check_loops,
+    precheck_entries,
+)
 from ..errors import InvalidOptionError, RikError
 from ..kinematics import Arm
 from ..loops import XLoop
@@ -71,8 +79,10 @@ class Selection(ArrayValue):
         solved: indices of the candidates that were solved (the first ``top_k`` of the order).
         loops: their loops, in the order of ``solved``.
         chosen: index (into the candidates) of the shortest converged loop among ``solved``,
-            or -1 if none converged.
+            or -1 if none converged (with collision checks: the shortest collision-free).
         seconds: wall time of scoring and solving [s].
+        precheck: the collision pre-check of every candidate (None without checks).
+        checks: the collision check of each solved loop (empty without checks).
     """
 
     ranking: Ranking
@@ -80,6 +90,8 @@ class Selection(ArrayValue):
     loops: tuple[QLoop, ...]
     chosen: int
     seconds: float = field(compare=False)
+    precheck: EntryPrecheck | None = None
+    checks: tuple[LoopCollisions | None, ...] = ()
 
     @property
     def best_loop(self) -> QLoop:
@@ -102,15 +114,34 @@ def select_and_solve(
     top_k: int = 1,
     options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
     backend: Backend | str = Backend.NATIVE,
+    collisions: CollisionModel | None = None,
+    collision_options: CollisionOptions = CollisionOptions(),  # noqa: B008 - frozen
 ) -> Selection:
-    """Rank candidates by ``score`` and solve only the best ``top_k``."""
+    """Rank candidates by ``score`` and solve only the best ``top_k``.
+
+    With a collision model, candidates colliding at q0 or q_m are dropped before the
+    ``top_k`` are taken (q_m from the scores of the ``0m`` and ``band`` variants), every
+    solved loop is checked along its path, and the chosen loop is the shortest
+    collision-free one.
+    """
     start = time.perf_counter()
     ranking = rank_candidates(arm, loop, configurations, score, variant, options, backend)
-    solved = ranking.order[: max(1, top_k)]
+    order = ranking.order
+    precheck = None
+    if collisions is not None:
+        precheck = precheck_entries(
+            collisions, configurations, ranking.scores.q_m, collision_options
+        )
+        order = order[~precheck.colliding[order]]
+    solved = order[: max(1, top_k)]
     loops = tuple(solve(arm, loop, configurations[i], options, backend) for i in solved)
+    checks: tuple[LoopCollisions | None, ...] = ()
+    if collisions is not None:
+        loops, checks = check_loops(collisions, loops, collision_options)
     converged = [(r.length_rad, int(i)) for i, r in zip(solved, loops, strict=True) if r.converged]
     chosen = min(converged)[1] if converged else -1
-    return Selection(ranking, solved, loops, chosen, time.perf_counter() - start)
+    seconds = time.perf_counter() - start
+    return Selection(ranking, solved, loops, chosen, seconds, precheck, checks)
 
 
 @dataclass(frozen=True, eq=False)

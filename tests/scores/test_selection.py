@@ -202,3 +202,33 @@ def test_choose_entries(task):
 
     with pytest.raises(InvalidOptionError, match="at least 1"):
         choose_entries(arm, loop, Q, select="lhat", top=0)
+
+
+def test_selection_with_collision_checks_skips_colliding_candidates():
+    from conftest import ROOT
+    from rik_pin import collision_model, load_robot, load_scene, sample_entry_configurations
+    from rik_pin.study import default_loop_checked
+
+    arm = load_robot("panda")
+    loop, _, _ = default_loop_checked(arm, None)
+    Q = sample_entry_configurations(arm, loop.start, 24, np.random.default_rng(0)).configurations
+    cell = collision_model(arm, load_scene(ROOT / "examples" / "table.yaml"))
+    plain = select_and_solve(arm, loop, Q, "lhat", "0m", top_k=24)
+    checked = select_and_solve(arm, loop, Q, "lhat", "0m", top_k=24, collisions=cell)
+    assert checked.precheck is not None and checked.precheck.rejected > 0
+    dropped = set(np.flatnonzero(checked.precheck.colliding))
+    assert not dropped & set(checked.solved.tolist())  # rejected before solving
+    assert len(checked.solved) == len(Q) - len(dropped)
+    assert len(checked.checks) == len(checked.loops)
+    best = checked.best_loop
+    assert (
+        best.converged and not checked.checks[list(checked.solved).index(checked.chosen)].collides
+    )
+    # the plain selection's shortest loop collides here, or it is the same loop
+    free = [
+        (r.length_rad, int(i))
+        for i, r, c in zip(checked.solved, checked.loops, checked.checks, strict=True)
+        if c is not None and not c.collides
+    ]
+    assert checked.chosen == min(free)[1]
+    assert plain.best_loop.length_rad <= best.length_rad

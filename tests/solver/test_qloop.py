@@ -86,6 +86,7 @@ def test_record_of_an_older_writer_without_counts_reads(solved):
 
 def test_stop_reasons_are_the_documented_strings():
     assert {r.value for r in StopReason} == {
+        "collision",  # set by the collision check, never by the band
         "converged",
         "joint_limits",
         "newton_failed",
