@@ -6,8 +6,10 @@ import re
 
 import pytest
 
+from rik_pin.cli.collisions import collision_playback
 from rik_pin.cli.solve import main
 from rik_pin.solver import SolveRun, StopReason
+from rik_pin.viz import PlaybackOptions, playback_entries
 
 
 @pytest.mark.parametrize(
@@ -78,6 +80,18 @@ def test_panda_in_the_work_cell_ranks_only_collision_free_loops(
     assert shortest.converged
     assert record["checks"][run.shortest]["min_distance"] > 0
     assert not math.isnan(shortest.length_rad)
+    # rik-pin view: the obstacles, and the first contact of a colliding candidate
+    colliding = [i for i, c in enumerate(record["checks"]) if c is not None and c["collides"]]
+    assert colliding  # some loop passes the pre-check and touches the post
+    played = playback_entries(run.candidates, [colliding[0], run.shortest])
+    options = collision_playback(run, played, PlaybackOptions())
+    assert [o.name for o in options.obstacles] == ["table", "post"]
+    contact, free = options.contacts
+    assert (
+        contact.collides
+        and list(contact.contact_pair) == record["checks"][colliding[0]]["contact_pair"]
+    )
+    assert not free.collides
 
 
 def test_study_checks_collisions_only_on_arms_with_geometry(capsys):
