@@ -49,6 +49,8 @@ EXAMPLES = {
     "OutputPathError": (errors.OutputPathError("--out x/: the folder x does not exist"), {}),
     "JointValueError": (errors.JointValueError("joint1 = 9 outside [-3.14, 3.14]"), {}),
     "StudyFolderError": (errors.StudyFolderError("study holds units of other parameters"), {}),
+    "CollisionModelError": (errors.CollisionModelError("no collision geometry"), {}),
+    "SceneFileError": (errors.SceneFileError("obstacle 2 ('post'): radius <= 0"), {}),
     "ToolFrameError": (
         errors.ToolFrameError("two arms and no known tool frame", ["right_hand", "left_hand"]),
         {"reason": "two arms and no known tool frame", "candidates": ["left_hand", "right_hand"]},

@@ -66,6 +66,7 @@ from .checks import (
     output_path,
     refuse_unused,
 )
+from .collisions import CollisionHook, add_collision_arguments, collision_spec
 
 #: Defaults of the options whose absence matters (an option given with no effect is refused).
 SAMPLES, SEED, TOP, VARIANT = 100, 0, 5, Variant.BAND
@@ -232,6 +233,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="let the loop leave the joint limits, as the paper does",
     )
+    add_collision_arguments(parser)
     output = parser.add_argument_group("output")
     output.add_argument(
         "--out", type=output_path, default=None, help="write every loop to this JSON file"
@@ -473,8 +475,14 @@ def run(args: argparse.Namespace) -> int:
     check_arguments(args)
     check_outputs(
         {"--out": args.out, "--html": args.html},
-        {"--urdf": None if args.urdf is None else Path(args.urdf), "--csv": args.csv},
+        {
+            "--urdf": None if args.urdf is None else Path(args.urdf),
+            "--csv": args.csv,
+            "--obstacles": args.obstacles,
+            "--srdf": args.srdf,
+        },
     )
+    collisions = collision_spec(args)  # bad collision options fail before any solving
     arm = arm_spec(args).build()
     check_arm_options(args, arm)
     for note in arm.notes:
@@ -497,6 +505,9 @@ def run(args: argparse.Namespace) -> int:
         f"{reach.seconds:.3f} s"
     )
     print(f"{len(entries)} entry configurations; tolerance {options.tolerance:g} m")
+    hook = CollisionHook(collisions, arm, loop, options, args.backend) if collisions else None
+    if hook:
+        entries = hook.filter_entries(entries)
     choice = choose_entries(
         arm, loop, entries, args.select, args.top or TOP, args.optimize, args.variant or VARIANT,
         options, backend=args.backend,
@@ -517,28 +528,34 @@ def run(args: argparse.Namespace) -> int:
         robot=arm.describe(),
         loop=loop.describe(),
         options=options.to_dict(),
-        candidates=tuple(loops),
+        candidates=hook.check(loops) if hook else tuple(loops),
         seed=None if args.q0 is not None or args.grid is not None else (args.seed or SEED),
+        collisions=hook.record() if hook else None,
     )
-    print_table(run, args.show)
+    (hook.print_table if hook else print_table)(run, args.show)
     saved = args.out is None or save(args.out, "--out", run.write)
     if interrupted:
         return INTERRUPTED
     if run.shortest is None:
         print(
-            f"error: none of the {len(run.candidates)} loops converged (statuses above); "
-            "try other entries, a larger --max-nodes or a looser --tolerance",
+            f"error: none of the {len(run.candidates)} loops converged"
+            f"{' collision-free' if hook else ''} (statuses above); try other entries, a "
+            "larger --max-nodes or a looser --tolerance",
             file=sys.stderr,
         )
         return NOT_CONVERGED
     if args.html is not None or args.view:
-        from ..viz import play_live, playback_entries, write_html  # meshcat only when playing
+        from ..viz import PlaybackOptions, play_live, playback_entries, write_html  # lazily
 
         played = playback_entries(run.candidates)
+        playback = hook.playback_options(played, run) if hook else PlaybackOptions()
         if args.html is not None:
-            saved = save(args.html, "--html", lambda p: write_html(p, arm, loop, played)) and saved
+            saved = (
+                save(args.html, "--html", lambda p: write_html(p, arm, loop, played, playback))
+                and saved
+            )
         if args.view:
-            play_live(arm, loop, played)
+            play_live(arm, loop, played, playback)
     return 0 if saved else NOT_CONVERGED
 
 

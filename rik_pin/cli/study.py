@@ -40,6 +40,12 @@ from ..study import (
 )
 from .arguments import NOT_CONVERGED, add_backend_argument, parse_lock, run_guarded
 from .checks import MAX_SAMPLES, Range, integer, number, output_path, refuse_unused
+from .collisions import (
+    add_collision_arguments,
+    collision_spec,
+    report_study_collisions,
+    study_collisions,
+)
 
 #: Default worker processes.
 JOBS = 2
@@ -157,6 +163,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="seed of the random sampling, >= 0 (default: %(default)s)",
     )
     add_backend_argument(parser)
+    add_collision_arguments(parser)
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
 
@@ -210,6 +217,7 @@ def _changed(args: argparse.Namespace, name: str) -> bool:
 def run(args: argparse.Namespace, argv: list[str]) -> int:
     """The study job."""
     check_arguments(args)
+    collisions = collision_spec(args)
     custom: dict[int, StudyTask] = {}
     R_filter = args.R
     if args.robot or args.urdf:
@@ -221,7 +229,8 @@ def run(args: argparse.Namespace, argv: list[str]) -> int:
             task_map=TaskMapKind(args.task_space or TaskMapKind.XYZ.value),
             lock=lock if args.robot else (lock or ()),
         )
-        spec.build()  # a bad robot, URDF, frame or lock is an error here, not in every unit
+        arm = spec.build()  # a bad robot, URDF, frame or lock is an error here, not in every unit
+        collisions = study_collisions(collisions, arm)
         task = CustomTask(
             spec,
             kind=LoopKind(args.loop or LoopKind.RECTANGLE.value),
@@ -233,6 +242,7 @@ def run(args: argparse.Namespace, argv: list[str]) -> int:
         tasks: list[int | StudyTask] = [task]
         R_filter = None
     else:
+        collisions = study_collisions(collisions, None)
         tasks = list(all_tasks() if args.all else [0] if args.table1 else args.task)
     units = study_units(tasks)
     if R_filter is not None:
@@ -247,6 +257,7 @@ def run(args: argparse.Namespace, argv: list[str]) -> int:
         arm22_samples=args.arm22_samples,
         seed=args.seed,
         backend=Backend(args.backend),
+        collisions=collisions,
     )
     executor = _executor(args.scheduler)
     start = time.perf_counter()
@@ -259,6 +270,8 @@ def run(args: argparse.Namespace, argv: list[str]) -> int:
     report = write_outputs(
         results, args.out, command=command, top_k=options.top_k, tasks=custom, failed=failed
     )
+    if collisions is not None:
+        report_study_collisions(results)
     print(f"{len(results)} units in {time.perf_counter() - start:.1f} s; report: {report}")
     if failed:
         for key, error in sorted(failed.items()):

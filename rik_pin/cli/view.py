@@ -20,6 +20,7 @@ from ..solver import SolveRun
 from ..viz import PlaybackOptions, play_live, playback_entries, write_html
 from .arguments import run_guarded
 from .checks import Range, check_outputs, integer, number, output_path
+from .collisions import collision_playback
 
 #: Largest --frames-per-meter (a 10 m loop then has 100 000 frames).
 MAX_FRAMES_PER_METER = 10_000.0
@@ -65,6 +66,8 @@ def run(args: argparse.Namespace) -> int:
     loop = loop_from_record(results.loop)
     entries = playback_entries(results.candidates, args.candidates)
     options = PlaybackOptions(frames_per_meter=args.frames_per_meter)
+    if results.collisions is not None:  # obstacles, and the first contact of colliding loops
+        options = collision_playback(results, entries, options)
     if args.html is not None:
         write_html(args.html, arm, loop, entries, options)
         print(f"wrote {args.html}")

@@ -8,14 +8,20 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pytest
 
+from conftest import ROOT
 from rik_pin._io import write_json_atomic
+from rik_pin.collision import CollisionSpec
+from rik_pin.kinematics import ArmSpec
 from rik_pin.scores import Score
 from rik_pin.study import (
+    CustomTask,
+    StudyOptions,
     UnitResult,
     correlations,
     load_unit,
     paper_task,
     run_sweep,
+    run_unit,
     unit_key,
 )
 
@@ -269,3 +275,21 @@ def test_failed_units_are_listed_with_their_cause(tmp_path, small_options):
     assert "**1 units failed" in report and f"`{unit_key(99, 0.1)}`: UnknownChoiceError" in report
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["failed_units"] == failed
+
+
+def test_a_unit_with_collision_checks_sets_colliding_loops_aside():
+    task = CustomTask(ArmSpec(robot="panda"), r_values=(0.1,), samples=24, seed=0)
+    spec = CollisionSpec(obstacles=str(ROOT / "examples" / "table.yaml"))
+    unit = run_unit(task, 0.1, StudyOptions(collisions=spec))
+    plain = run_unit(task, 0.1, StudyOptions())
+    assert np.array_equal(unit.q0, plain.q0)  # the same entries, only the statuses differ
+    collided = unit.collided
+    assert collided.any() and not plain.collided.any()
+    assert np.isnan(unit.length_deg[collided]).all()
+    early = [s for s in unit.status if s.startswith("collision: pre-check")]
+    assert early and all(" collide at q" in s for s in early)
+    pre = np.array([s.startswith("collision: pre-check") for s in unit.status])
+    assert (unit.solve_seconds[pre] == 0).all()  # rejected before solving
+    # a loop free of collisions is the same loop either way
+    same = ~collided & plain.converged
+    np.testing.assert_array_equal(unit.length_deg[same], plain.length_deg[same])
