@@ -2,12 +2,7 @@
 
 from __future__ import annotations
 
-
-def main(argv: list[str] | None = None) -> int:
-    """The ``rik-pin`` command (:func:`rik_pin.cli.main.main`)."""
-    from .main import main as run
-
-    return run(argv)
-
+# the function, bound after its module is imported (so the module cannot shadow it later)
+from .main import main
 
 __all__ = ["main"]

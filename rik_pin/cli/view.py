@@ -19,7 +19,7 @@ from ..loops import loop_from_record
 from ..solver import SolveRun
 from ..viz import PlaybackOptions, play_live, playback_entries, write_html
 from .arguments import run_guarded
-from .checks import Range, check_outputs, integer, number, output_path
+from .checks import Range, check_outputs, number, output_path
 from .collisions import collision_playback
 
 #: Largest --frames-per-meter (a 10 m loop then has 100 000 frames).
@@ -36,7 +36,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("results", type=Path, help="results file written by solve --out")
     parser.add_argument(
         "--candidates",
-        type=integer(0),
+        type=int,  # checked against the file's candidates, with the valid range named
         nargs="+",
         default=None,
         metavar="I",

@@ -9,7 +9,9 @@ band's nodes), ``q0`` and ``q_m`` (space-separated joint values [rad]).
 ``summary.json`` holds ``tasks`` (their definitions), ``correlations`` (one record per task,
 R, score and variant with ``pearson``, ``spearman`` and ``count``), ``regret`` (task, R,
 score, variant, k, regret, time_ratio), ``optimizer`` (per unit: best sampled L, the
-optimised entry's L, times), ``table1`` (ours and the paper's rows) and ``claims``.
+optimised entry's L, times), ``table1`` (ours and the paper's rows), ``claims``,
+``regret_rules`` (per selection rule: worst regret and time ratio over the tasks) and
+``failed_units`` (unit key -> the error that stopped it; empty when every unit finished).
 """
 
 from __future__ import annotations

@@ -71,6 +71,7 @@ def test_summary_json_follows_the_schema(outputs, unit_table1):
         "correlations",
         "regret",
         "regret_rules",
+        "failed_units",
         "optimizer",
         "table1",
         "claims",

@@ -293,3 +293,14 @@ def test_a_unit_with_collision_checks_sets_colliding_loops_aside():
     # a loop free of collisions is the same loop either way
     same = ~collided & plain.converged
     np.testing.assert_array_equal(unit.length_deg[same], plain.length_deg[same])
+
+
+def test_the_collision_checks_are_part_of_a_units_parameters():
+    from rik_pin.study import fingerprint, unit_parameters
+
+    spec = CollisionSpec(obstacles=str(ROOT / "examples" / "table.yaml"))
+    plain = unit_parameters(1, 0.1, StudyOptions())
+    checked = unit_parameters(1, 0.1, StudyOptions(collisions=spec))
+    assert fingerprint(plain) != fingerprint(checked)
+    assert checked["options"]["collisions"]["obstacles"].endswith("table.yaml")
+    assert fingerprint(plain) == fingerprint(unit_parameters(1, 0.1, StudyOptions()))
