@@ -407,7 +407,10 @@ def entry_configurations(args: argparse.Namespace, arm: Arm, loop: XLoop) -> np.
         return pendulum_grid(arm, loop.start, args.grid)
     rng = np.random.default_rng(SEED if args.seed is None else args.seed)
     count = SAMPLES if args.samples is None else args.samples
-    return sample_entry_configurations(arm, loop.start, count, rng).configurations
+    progress = not args.quiet and count >= 1000  # a few seconds or more
+    return sample_entry_configurations(
+        arm, loop.start, count, rng, progress=progress
+    ).configurations
 
 
 def report_choice(choice: EntryChoice) -> None:

@@ -15,6 +15,8 @@ import itertools
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.spatial import cKDTree
+from tqdm.auto import tqdm
 
 from .._values import ArrayValue
 from ..errors import InvalidOptionError, RikError, UnreachableTargetError
@@ -58,8 +60,41 @@ def _wrap(angles: np.ndarray) -> np.ndarray:
     return (np.asarray(angles) + np.pi) % (2 * np.pi) - np.pi
 
 
-def _is_duplicate(arm: Arm, q: np.ndarray, kept: list[np.ndarray], min_distance: float) -> bool:
-    return any(arm.distance(q, other) < min_distance for other in kept)
+class _Distinct:
+    """The configurations kept so far, and whether a new one lies within ``min_distance``.
+
+    The distance is Pinocchio's, ||difference(q1, q2)||. For an arm whose configuration space
+    is a vector space that is the Euclidean distance, and the kept configurations live in a
+    k-d tree (scipy's ``cKDTree``, rebuilt every ``REBUILD`` insertions; the newest ones are
+    scanned directly), so drawing N entries costs O(N log N) instead of O(N^2) distance
+    evaluations. Other arms (continuous joints) compare with every kept configuration.
+    """
+
+    REBUILD = 256
+
+    def __init__(self, arm: Arm, min_distance: float) -> None:
+        self.arm, self.min_distance = arm, min_distance
+        self.kept: list[np.ndarray] = []
+        self.tree: cKDTree | None = None
+        self.in_tree = 0
+
+    def near(self, q: np.ndarray) -> bool:
+        """Whether a kept configuration lies closer to ``q`` than ``min_distance``."""
+        if not self.arm.is_vector_space:
+            return any(self.arm.distance(q, other) < self.min_distance for other in self.kept)
+        if self.tree is not None and self.tree.query(q)[0] < self.min_distance:
+            return True
+        recent = self.kept[self.in_tree :]
+        return bool(recent) and bool(
+            np.min(np.linalg.norm(np.asarray(recent) - q, axis=1)) < self.min_distance
+        )
+
+    def add(self, q: np.ndarray) -> None:
+        """Keep ``q``."""
+        self.kept.append(q)
+        if self.arm.is_vector_space and len(self.kept) - self.in_tree >= self.REBUILD:
+            self.tree = cKDTree(np.asarray(self.kept))
+            self.in_tree = len(self.kept)
 
 
 def sample_entry_configurations(
@@ -69,6 +104,7 @@ def sample_entry_configurations(
     rng: np.random.Generator,
     options: SamplingOptions = SamplingOptions(),  # noqa: B008 - frozen, immutable
     backend: Backend | str = Backend.NATIVE,
+    progress: bool = False,
 ) -> EntrySet:
     """Draw ``count`` entry configurations with k(q) = x0.
 
@@ -83,6 +119,7 @@ def sample_entry_configurations(
         rng: random generator (the seed makes the run reproducible).
         options: sampling options.
         backend: ``native`` (C++, the default) or ``python`` (the reference).
+        progress: show a progress bar.
 
     Returns:
         EntrySet with up to ``count`` configurations (fewer if the attempts ran out).
@@ -99,11 +136,13 @@ def sample_entry_configurations(
         )
     if count < 1:
         raise InvalidOptionError(f"the number of entry configurations must be >= 1, got {count}")
-    kept: list[np.ndarray] = []
+    distinct = _Distinct(arm, options.min_distance)
+    kept = distinct.kept
     failed = duplicates = attempts = 0
     max_attempts = max(count * options.max_attempts_factor, 50)
+    bar = tqdm(total=count, desc="sampling entries", unit="entry", disable=not progress)
     while len(kept) < count and attempts < max_attempts:
-        size = min(max(count - len(kept), 8), max_attempts - attempts)
+        size = min(max(count - len(kept), 8), max_attempts - attempts, BATCH)
         starts = np.array([arm.random_configuration(rng) for _ in range(size)])
         projected, converged, _ = newton_batch(arm, starts, x0, options.newton, (), backend)
         for q, ok in zip(projected, converged, strict=True):
@@ -113,10 +152,12 @@ def sample_entry_configurations(
             q = arm.wrap(q) if ok else q
             if not ok or (options.within_limits and not arm.limits.contains(q)):
                 failed += 1
-            elif _is_duplicate(arm, q, kept, options.min_distance):
+            elif distinct.near(q):
                 duplicates += 1
             else:
-                kept.append(q)
+                distinct.add(q)
+                bar.update(1)
+    bar.close()
     if not kept:
         raise UnreachableTargetError(
             f"no configuration of the arm reaches x(0) = {np.round(x0, 6).tolist()} "
@@ -146,6 +187,9 @@ def planar_pendulum_lengths(arm: Arm) -> np.ndarray:
         lengths.append(t[0])
     return np.array(lengths)
 
+
+#: Random starts projected by Newton together, at most.
+BATCH = 4096
 
 #: Largest number of grid points over the first n - 2 joints that :func:`pendulum_grid` builds.
 MAX_GRID_HEADS = 1_000_000

@@ -4,6 +4,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from rik_pin import load_robot
 from rik_pin.errors import InvalidOptionError, RikError, UnreachableTargetError
 from rik_pin.solver import SamplingOptions, pendulum_grid, sample_entry_configurations
 
@@ -109,3 +110,22 @@ def test_pendulum_grid_refuses_bad_steps(pend5, step):
 def test_pendulum_grid_refuses_other_arms(arm22):
     with pytest.raises(RikError, match="planar pendulum"):
         pendulum_grid(arm22, [1.0, 0.0, 0.5])
+
+
+def test_the_distinct_set_agrees_with_a_pairwise_scan():
+    # the k-d tree (rebuilt every 256 insertions) and the direct scan of the newest ones
+    # must keep exactly what comparing with every kept configuration keeps
+    from rik_pin.solver.sampling import _Distinct
+
+    arm = load_robot("pend5")
+    rng = np.random.default_rng(7)
+    points = rng.uniform(-1.0, 1.0, size=(1500, arm.nv)) * 0.35  # dense: many near pairs
+    distinct = _Distinct(arm, min_distance=0.1)
+    kept: list[np.ndarray] = []
+    for q in points:
+        brute = any(np.linalg.norm(q - other) < 0.1 for other in kept)
+        assert distinct.near(q) == brute
+        if not brute:
+            kept.append(q)
+            distinct.add(q)
+    assert 300 < len(kept) < 1500  # both branches were taken, past several rebuilds
