@@ -124,3 +124,29 @@ class SingularJacobianError(RikError, ValueError):
 
 class ResultsFileError(RikError, ValueError):
     """A results file cannot be read (not JSON, missing keys, or an unknown schema)."""
+
+
+class MissingLimitError(RikError, ValueError):
+    """A joint has no usable velocity or acceleration limit (missing, zero or not finite)."""
+
+    def __init__(self, joint: str, kind: str, value: float, option: str):
+        self.joint = joint
+        self.kind = kind
+        self.value = value
+        self.option = option
+        super().__init__(
+            f"joint {joint!r} has no usable {kind} limit ({value!r} in the model or URDF); "
+            f"give one with {option}"
+        )
+
+
+class SplineTrackingError(RikError, ValueError):
+    """The periodic spline of a Q-loop cannot be brought within the tracking tolerance."""
+
+
+class TimingError(RikError, ValueError):
+    """Toppra finds no time parametrisation of a path within the limits."""
+
+
+class TrajectoryFileError(RikError, ValueError):
+    """A trajectory file cannot be read (unknown suffix, not CSV/JSON, missing keys)."""

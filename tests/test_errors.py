@@ -50,6 +50,13 @@ EXAMPLES = {
         errors.ToolFrameError("two arms and no known tool frame", ["right_hand", "left_hand"]),
         {"reason": "two arms and no known tool frame", "candidates": ["left_hand", "right_hand"]},
     ),
+    "MissingLimitError": (
+        errors.MissingLimitError("joint1", "velocity", 0.0, "velocity_limit= (--velocity-limit)"),
+        {"joint": "joint1", "kind": "velocity", "value": 0.0},
+    ),
+    "SplineTrackingError": (errors.SplineTrackingError("strays 2e-3 m at s = 0.4"), {}),
+    "TimingError": (errors.TimingError("toppra found no parametrisation"), {}),
+    "TrajectoryFileError": (errors.TrajectoryFileError("unknown suffix '.txt'"), {}),
 }
 
 

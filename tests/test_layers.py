@@ -2,9 +2,9 @@
 
 Layers, lowest first: the private base modules (``errors``, then ``_enums``, ``_io``,
 ``_values``, which may import ``errors`` only), then ``kinematics``, ``loops``, ``solver``,
-``scores``, ``study``, ``viz``, ``cli``. A module may import its own layer and the layers
-below it, except that ``viz`` may not use ``scores`` or ``study``. ``rik_pin/__init__.py``
-(which re-exports every layer) and ``__main__.py`` are exempt.
+``timing``, ``scores``, ``study``, ``viz``, ``cli``. A module may import its own layer and
+the layers below it, except that ``viz`` may not use ``scores`` or ``study``.
+``rik_pin/__init__.py`` (which re-exports every layer) and ``__main__.py`` are exempt.
 """
 
 import ast
@@ -18,7 +18,7 @@ import rik_pin
 PACKAGE = Path(rik_pin.__file__).resolve().parent
 
 BASE = ("errors", "_enums", "_io", "_values", "_native")  # _native: the compiled core
-LAYERS = ("kinematics", "loops", "solver", "scores", "study", "viz", "cli")
+LAYERS = ("kinematics", "loops", "solver", "timing", "scores", "study", "viz", "cli")
 EXEMPT = ("rik_pin", "rik_pin.__main__")
 
 

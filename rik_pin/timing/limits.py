@@ -1,0 +1,204 @@
+"""Joint velocity and acceleration limits of a timed trajectory, and the timing options.
+
+Velocity limits come from the model (``model.velocityLimit``, the URDF's
+``<limit velocity=...>``) unless given; acceleration limits are never in a URDF, so they come
+from :attr:`TimingOptions.acceleration` or, by default, from :data:`ACCELERATION_DEFAULTS`
+(keyed by the model's name) and else :data:`DEFAULT_ACCELERATION`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from enum import Enum
+from typing import Any
+
+import numpy as np
+
+from .._enums import parse_choice
+from .._values import ArrayValue
+from ..errors import DimensionError, InvalidOptionError, MissingLimitError
+from ..kinematics import Arm
+
+#: Acceleration limit [rad/s²] of every joint of an arm without its own default.
+DEFAULT_ACCELERATION = 10.0
+
+#: Acceleration limits [rad/s²] per arm (the model's name): one value or one per joint.
+#: The bundled pendula (URDF velocity limit 10 rad/s) get 20 rad/s²; panda the per-joint
+#: maxima of Franka's datasheet.
+ACCELERATION_DEFAULTS: dict[str, tuple[float, ...]] = {
+    "pend3": (20.0,),
+    "pend5": (20.0,),
+    "arm22": (20.0,),
+    "panda": (15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0),
+}
+
+#: Where each limit can be given instead, for error messages.
+VELOCITY_OPTION = "TimingOptions(velocity=...) / --velocity-limit [rad/s]"
+ACCELERATION_OPTION = "TimingOptions(acceleration=...) / --accel-limit [rad/s²]"
+
+
+class CycleMode(str, Enum):
+    """How one cycle joins the next.
+
+    ``stop``: the path speed is zero at the entry, each cycle on its own. ``continuous``: the
+    speed at the end of a cycle equals that at the start of the next (the largest common
+    speed at the seam for which the cycle is feasible), so cycles chain without stopping.
+    """
+
+    CONTINUOUS = "continuous"
+    STOP = "stop"
+
+
+Limit = float | Sequence[float] | None
+
+
+@dataclass(frozen=True)
+class TimingOptions:
+    """Options of the time-optimal parametrisation.
+
+    Attributes:
+        mode: :class:`CycleMode` (default ``stop``).
+        acceleration: acceleration limit [rad/s²], one value or one per joint; None for the
+            arm's default (:data:`ACCELERATION_DEFAULTS`, else :data:`DEFAULT_ACCELERATION`).
+        velocity: velocity limit [rad/s], one value or one per joint; None for the model's.
+        velocity_scale: fraction of the velocity limits used, in (0, 1] (default 1).
+        grid_per_segment: toppra grid segments per spline segment (at least 2; default 8).
+        min_grid: toppra grid segments over the loop at least (default 256); finer grids
+            need less of the uniform slow-down after the fine check (about 0.5% here).
+        seam_tolerance: relative precision of the bisection on the seam speed (continuous).
+    """
+
+    mode: CycleMode = CycleMode.STOP
+    acceleration: Limit = None
+    velocity: Limit = None
+    velocity_scale: float = 1.0
+    grid_per_segment: int = 8
+    min_grid: int = 256
+    seam_tolerance: float = 1e-3
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mode", parse_choice(CycleMode, self.mode, "cycle mode"))
+        for name in ("acceleration", "velocity"):
+            value = getattr(self, name)
+            if value is None:
+                continue
+            array = np.atleast_1d(np.asarray(value, dtype=float))
+            if array.ndim != 1 or not (np.all(np.isfinite(array)) and np.all(array > 0)):
+                raise InvalidOptionError(
+                    f"{name} limit must be positive finite numbers, got {value!r}"
+                )
+            object.__setattr__(self, name, tuple(float(v) for v in array))
+        scale = self.velocity_scale
+        if not (np.isfinite(scale) and 0 < scale <= 1):
+            raise InvalidOptionError(f"velocity_scale must be in (0, 1], got {scale}")
+        if not (np.isfinite(self.seam_tolerance) and 0 < self.seam_tolerance < 1):
+            raise InvalidOptionError(f"seam_tolerance must be in (0, 1), got {self.seam_tolerance}")
+        for name, least in (("grid_per_segment", 2), ("min_grid", 4)):
+            if not float(getattr(self, name)) >= least:
+                raise InvalidOptionError(
+                    f"{name} must be at least {least}, got {getattr(self, name)}"
+                )
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready copy."""
+        return {
+            "mode": self.mode.value,
+            "acceleration": self.acceleration,
+            "velocity": self.velocity,
+            "velocity_scale": self.velocity_scale,
+            "grid_per_segment": self.grid_per_segment,
+            "min_grid": self.min_grid,
+            "seam_tolerance": self.seam_tolerance,
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class TimingLimits(ArrayValue):
+    """The limits a trajectory is timed within, one per joint coordinate.
+
+    Attributes:
+        joint_names: names of the joints (nv).
+        velocity: velocity limits used [rad/s] (after ``velocity_scale``).
+        acceleration: acceleration limits [rad/s²].
+        velocity_scale: the fraction of the model's (or given) velocity limits in ``velocity``.
+    """
+
+    joint_names: tuple[str, ...]
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    velocity_scale: float
+
+    @classmethod
+    def for_arm(cls, arm: Arm, options: TimingOptions = TimingOptions()) -> TimingLimits:  # noqa: B008
+        """The limits of ``arm`` under ``options``.
+
+        Raises:
+            MissingLimitError: a joint's velocity limit is zero, missing or infinite in the
+                model and none is given (the message names the joint and the option).
+            DimensionError: a per-joint option has the wrong length.
+        """
+        names = _coordinate_names(arm)
+        if options.velocity is None:
+            velocity = np.array(arm.model.velocityLimit, dtype=float)
+            for name, value in zip(names, velocity, strict=True):
+                if not (np.isfinite(value) and value > 0):
+                    raise MissingLimitError(name, "velocity", float(value), VELOCITY_OPTION)
+        else:
+            velocity = _per_joint(options.velocity, names, "velocity")
+        given = options.acceleration
+        if given is None:
+            given = ACCELERATION_DEFAULTS.get(str(arm.model.name), (DEFAULT_ACCELERATION,))
+        acceleration = _per_joint(given, names, "acceleration")
+        return cls(
+            joint_names=names,
+            velocity=velocity * options.velocity_scale,
+            acceleration=acceleration,
+            velocity_scale=float(options.velocity_scale),
+        )
+
+    def scaled(self, factor: float) -> TimingLimits:
+        """These limits with velocity times ``factor`` and acceleration times ``factor``²."""
+        return TimingLimits(
+            self.joint_names, self.velocity * factor, self.acceleration * factor**2,
+            self.velocity_scale,
+        )  # fmt: skip
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready record."""
+        return {
+            "joint_names": list(self.joint_names),
+            "velocity": self.velocity.tolist(),
+            "acceleration": self.acceleration.tolist(),
+            "velocity_scale": self.velocity_scale,
+        }
+
+    @classmethod
+    def from_dict(cls, record: dict[str, Any]) -> TimingLimits:
+        """Rebuild from :meth:`to_dict` output."""
+        return cls(
+            tuple(str(n) for n in record["joint_names"]),
+            np.array(record["velocity"], dtype=float),
+            np.array(record["acceleration"], dtype=float),
+            float(record["velocity_scale"]),
+        )
+
+
+def _coordinate_names(arm: Arm) -> tuple[str, ...]:
+    """One name per tangent coordinate (a joint with nv > 1 gets name_0, name_1, ...)."""
+    names: list[str] = []
+    for joint, name in zip(arm.model.joints[1:], arm.joint_names, strict=True):
+        names += [name] if joint.nv == 1 else [f"{name}_{i}" for i in range(joint.nv)]
+    return tuple(names)
+
+
+def _per_joint(value: float | Sequence[float], names: tuple[str, ...], what: str) -> np.ndarray:
+    array = np.atleast_1d(np.asarray(value, dtype=float))
+    if len(array) == 1:
+        return np.full(len(names), float(array[0]))
+    if len(array) != len(names):
+        raise DimensionError(
+            f"{len(array)} {what} limits for {len(names)} joints ({', '.join(names)}); "
+            "give one value or one per joint"
+        )
+    return array.copy()

@@ -1,0 +1,228 @@
+"""Time-optimal timing of a periodic joint path with toppra (reachability analysis, TOPP-RA).
+
+The path p(s) (a :class:`~.spline.PeriodicSpline`, s in [0, s_max] [m]) is timed on a grid
+s_0 < ... < s_N with toppra's ``JointVelocityConstraint`` |p'(s) sd| <= v_max and
+``JointAccelerationConstraint`` |p''(s) sd² + p'(s) sdd| <= a_max (interpolation scheme).
+Between grid points the path acceleration sdd = u_i is constant, so x = sd² is linear in s
+and the time of segment i is 2 (s_i+1 - s_i) / (sd_i + sd_i+1) [s]. Toppra meets the limits
+at the grid points; the profile is then checked on a grid 8 times finer and, where a limit
+is exceeded there, the whole cycle is slowed uniformly by the factor c >= 1 that brings it
+back (velocity / c, acceleration / c²).
+
+``stop`` mode times the cycle from rest to rest; ``continuous`` mode finds, by bisection,
+the largest common path speed sd(0) = sd(s_max) for which a parametrisation exists, so one
+cycle's end velocity p'(s_max) sd equals the next one's start velocity (p' is periodic).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+import toppra
+import toppra.algorithm
+import toppra.constraint
+from toppra.interpolator import AbstractGeometricPath
+
+from .._values import ArrayValue
+from ..errors import TimingError
+from .limits import CycleMode, TimingLimits, TimingOptions
+from .spline import PeriodicSpline
+
+#: Sub-points per toppra grid segment of the limit check.
+CHECK_REFINE = 8
+
+logging.getLogger("toppra").setLevel(logging.ERROR)  # infeasible probes are expected
+
+
+class SplinePath(AbstractGeometricPath):
+    """A :class:`PeriodicSpline` as toppra's geometric path."""
+
+    def __init__(self, spline: PeriodicSpline):
+        self.spline = spline
+
+    def __call__(self, path_positions: np.ndarray | float, order: int = 0) -> np.ndarray:
+        """p(s) and its derivatives (``order`` 0, 1, 2) at the path positions s [m]."""
+        return self.spline(path_positions, order)
+
+    @property
+    def dof(self) -> int:
+        """Number of joints."""
+        return self.spline.dof
+
+    @property
+    def path_interval(self) -> np.ndarray:
+        """[0, s_max] [m]."""
+        return np.array([0.0, self.spline.s_max])
+
+
+@dataclass(frozen=True, eq=False)
+class TimedPath(ArrayValue):
+    """A periodic joint path with its time-optimal path-speed profile.
+
+    Attributes:
+        spline: the path p(s).
+        grid: grid points s_i [m] (N + 1,).
+        sd: path speed ds/dt at the grid points [m/s], already divided by ``stretch``.
+        limits: the limits the cycle is timed within.
+        mode: how cycles join.
+        duration: the cycle time T [s].
+        seam_speed: sd at s = 0 and s = s_max [m/s] (0 in ``stop`` mode).
+        stretch: the uniform slow-down c >= 1 applied after the fine limit check.
+    """
+
+    spline: PeriodicSpline
+    grid: np.ndarray
+    sd: np.ndarray
+    limits: TimingLimits
+    mode: CycleMode
+    duration: float
+    seam_speed: float
+    stretch: float
+
+    @property
+    def times(self) -> np.ndarray:
+        """Time t_i at each grid point [s], from 0 to T."""
+        return _grid_times(self.grid, self.sd)
+
+    def path_state(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Path position s [m], speed sd [m/s] and acceleration sdd [m/s²] at times t [s]."""
+        t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)
+        times, grid, sd = self.times, self.grid, self.sd
+        u = _path_accelerations(grid, sd)
+        i = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(u) - 1)
+        dt = t - times[i]
+        s = grid[i] + sd[i] * dt + 0.5 * u[i] * dt**2
+        return np.minimum(s, grid[i + 1]), sd[i] + u[i] * dt, u[i]
+
+    def state(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Joint positions [rad], velocities [rad/s] and accelerations [rad/s²] at times t."""
+        s, sd, sdd = self.path_state(t)
+        dp, ddp = self.spline(s, 1), self.spline(s, 2)
+        return self.spline(s), dp * sd[:, None], ddp * (sd**2)[:, None] + dp * sdd[:, None]
+
+
+def _grid_times(grid: np.ndarray, sd: np.ndarray) -> np.ndarray:
+    return np.concatenate([[0.0], np.cumsum(2.0 * np.diff(grid) / (sd[:-1] + sd[1:]))])
+
+
+def _path_accelerations(grid: np.ndarray, sd: np.ndarray) -> np.ndarray:
+    return 0.5 * np.diff(sd**2) / np.diff(grid)
+
+
+def timing_grid(spline: PeriodicSpline, options: TimingOptions) -> np.ndarray:
+    """Grid points: every spline segment cut into equal parts, ``min_grid`` points at least."""
+    segments = len(spline.s) - 1
+    parts = max(options.grid_per_segment, int(np.ceil(options.min_grid / segments)))
+    ts = np.linspace(0.0, 1.0, parts + 1)[:-1]
+    grid = (spline.s[:-1, None] + ts[None, :] * np.diff(spline.s)[:, None]).ravel()
+    return np.append(grid, spline.s[-1])
+
+
+def _limit_ratio(
+    spline: PeriodicSpline, grid: np.ndarray, sd: np.ndarray, limits: TimingLimits
+) -> float:
+    """Largest of |qd| / v_max and sqrt(|qdd| / a_max) on a grid CHECK_REFINE times finer."""
+    u = _path_accelerations(grid, sd)
+    ts = np.linspace(0.0, 1.0, CHECK_REFINE + 1)
+    i = np.repeat(np.arange(len(u)), len(ts))
+    s = (grid[:-1, None] + ts[None, :] * np.diff(grid)[:, None]).ravel()
+    x = np.maximum(sd[i] ** 2 + 2.0 * u[i] * (s - grid[i]), 0.0)
+    dp, ddp = spline(s, 1), spline(s, 2)
+    velocity = np.abs(dp) * np.sqrt(x)[:, None] / limits.velocity
+    acceleration = np.abs(ddp * x[:, None] + dp * u[i][:, None]) / limits.acceleration
+    return float(max(np.max(velocity), np.sqrt(np.max(acceleration))))
+
+
+def _instance(path: SplinePath, grid: np.ndarray, limits: TimingLimits) -> toppra.algorithm.TOPPRA:
+    constraints = [
+        toppra.constraint.JointVelocityConstraint(limits.velocity),
+        toppra.constraint.JointAccelerationConstraint(limits.acceleration),
+    ]
+    return toppra.algorithm.TOPPRA(
+        constraints,
+        path,
+        gridpoints=grid,
+        solver_wrapper="seidel",
+        parametrizer="ParametrizeConstAccel",
+    )
+
+
+def _seam_feasible(instance: toppra.algorithm.TOPPRA, speed: float) -> bool:
+    K = instance.compute_controllable_sets(speed, speed)
+    if np.isnan(K).any():
+        return False
+    x = speed**2
+    return bool(K[0, 0] - 1e-9 <= x <= K[0, 1] + 1e-9)
+
+
+def _feasible_top(instance: toppra.algorithm.TOPPRA, stage: int) -> float:
+    """The largest squared path speed the constraints allow at one grid point [m²/s²]."""
+    wrapper = instance.solver_wrapper
+    g = np.zeros(wrapper.get_no_vars())
+    g[0], g[1] = -1e-9, -1.0
+    big = 1e8
+    wrapper.setup_solver()
+    try:
+        value = wrapper.solve_stagewise_optim(stage, None, g, -big, big, -big, big)[1]
+    finally:
+        wrapper.close_solver()
+    return float(value)
+
+
+def seam_speed(instance: toppra.algorithm.TOPPRA, grid_size: int, tolerance: float) -> float:
+    """The largest common path speed sd(0) = sd(s_max) [m/s] of a feasible cycle (bisection).
+
+    The bracket is [0, the largest speed the limits allow at both ends of the grid]; the
+    result is within ``tolerance`` relative of the largest feasible speed found.
+    """
+    top = min(_feasible_top(instance, 0), _feasible_top(instance, grid_size - 1))
+    upper = float(np.sqrt(top)) if np.isfinite(top) and top > 0 else 0.0
+    if upper == 0.0 or _seam_feasible(instance, upper):
+        return upper
+    low, high = 0.0, upper
+    while high - low > tolerance * high:
+        middle = 0.5 * (low + high)
+        if _seam_feasible(instance, middle):
+            low = middle
+        else:
+            high = middle
+    return low
+
+
+def time_path(
+    spline: PeriodicSpline,
+    limits: TimingLimits,
+    options: TimingOptions = TimingOptions(),  # noqa: B008 - frozen, immutable
+) -> TimedPath:
+    """The time-optimal cycle of ``spline`` within ``limits`` (see the module docstring).
+
+    Raises:
+        TimingError: toppra finds no parametrisation (the message gives its return code).
+    """
+    if spline.dof != len(limits.velocity):
+        raise TimingError(f"the path has {spline.dof} joints and the limits {len(limits.velocity)}")
+    path = SplinePath(spline)
+    grid = timing_grid(spline, options)
+    instance = _instance(path, grid, limits)
+    speed = 0.0
+    if options.mode is CycleMode.CONTINUOUS:
+        speed = seam_speed(instance, len(grid), options.seam_tolerance)
+    _, sd, _ = instance.compute_parameterization(speed, speed)
+    if sd is None or np.isnan(sd).any():
+        raise TimingError(
+            f"toppra found no parametrisation ({instance.problem_data.return_code}) of the "
+            f"path within the velocity limits {limits.velocity} rad/s and acceleration limits "
+            f"{limits.acceleration} rad/s²"
+        )
+    sd = np.asarray(sd, dtype=float)
+    if options.mode is CycleMode.CONTINUOUS:
+        sd[0] = sd[-1] = speed  # toppra's forward pass nudges the end by a few 1e-8
+    stretch = max(1.0, _limit_ratio(spline, grid, sd, limits) * (1.0 + 1e-9))
+    sd = sd / stretch
+    duration = float(_grid_times(grid, sd)[-1])
+    return TimedPath(
+        spline=spline, grid=grid, sd=sd, limits=limits, mode=options.mode,
+        duration=duration, seam_speed=float(sd[0]), stretch=stretch,
+    )  # fmt: skip
