@@ -42,6 +42,15 @@ from ..solver import (
 )
 from ..study import DEFAULT_TOOL_LOOP, default_loop_checked
 from .arguments import add_arm_arguments, add_backend_argument, arm_spec, run_guarded
+from .trajectory import (
+    add_trajectory_arguments,
+    print_timing_summary,
+    table_order,
+    time_run,
+    timing_options,
+    write_outputs,
+    write_results,
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -203,6 +212,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="write the same playback as one self-contained HTML file",
     )
+    add_trajectory_arguments(parser)
     return parser
 
 
@@ -329,10 +339,21 @@ def report_choice(choice: EntryChoice) -> None:
         print("candidate 0 is the optimised entry")
 
 
-def print_table(run: SolveRun, show: int) -> None:
-    """Ranked table of the converged loops, then the others."""
-    order = run.ranking()
-    print(f"\n{'rank':>4} {'cand':>5} {'L [deg]':>9} {'max err [m]':>12} {'nodes':>6}  status")
+def print_table(
+    run: SolveRun, show: int, times: np.ndarray | None = None, order: list[int] | None = None
+) -> None:
+    """Ranked table of the converged loops (by L, or ``order``), then the others.
+
+    ``times`` adds the cycle time T [s] of each candidate (NaN where untimed).
+    """
+    order = run.ranking() if order is None else order
+    t_head = f" {'T [s]':>8}" if times is not None else ""
+    print(
+        f"\n{'rank':>4} {'cand':>5} {'L [deg]':>9}{t_head} {'max err [m]':>12} {'nodes':>6}  status"
+    )
+    fastest = slowest = None
+    if times is not None and np.isfinite(times).any():
+        fastest, slowest = int(np.nanargmin(times)), int(np.nanargmax(times))
     rows: list[tuple[int, int] | None] = list(enumerate(order))
     if len(rows) > 2 * show:
         rows = rows[:show] + [None] + rows[-show:]
@@ -342,16 +363,19 @@ def print_table(run: SolveRun, show: int) -> None:
             continue
         rank, index = row
         c = run.candidates[index]
-        mark = "  <- shortest" if index == run.shortest else ""
-        mark = mark or ("  <- longest" if index == run.longest else "")
+        marks = [n for n, i in (("shortest", run.shortest), ("longest", run.longest)) if i == index]
+        marks += [n for n, i in (("fastest", fastest), ("slowest", slowest)) if i == index]
+        mark = f"  <- {', '.join(marks)}" if marks else ""
+        t_cell = "" if times is None else f" {times[index]:>8.3f}"
         print(
-            f"{rank + 1:>4} {index:>5} {c.length_deg:>9.2f} {c.max_error:>12.2e} "
+            f"{rank + 1:>4} {index:>5} {c.length_deg:>9.2f}{t_cell} {c.max_error:>12.2e} "
             f"{c.node_count:>6}  {c.status.value}{mark}"
         )
+    t_dash = "" if times is None else f" {'-':>8}"
     for index, c in enumerate(run.candidates):
         if not c.converged:
             print(
-                f"{'-':>4} {index:>5} {'-':>9} {'-':>12} {c.node_count:>6}  "
+                f"{'-':>4} {index:>5} {'-':>9}{t_dash} {'-':>12} {c.node_count:>6}  "
                 f"{c.status.value}: {c.message}"
             )
     print(f"\n{len(order)} of {len(run.candidates)} loops converged")
@@ -372,6 +396,7 @@ def run(args: argparse.Namespace) -> int:
     for note in arm.notes:
         print(f"note: {note}")
     options = band_options(args)
+    timing = timing_options(args, arm)  # checked before any solving
     limits = options.newton.joint_limits
     loop, reach, halvings = build_checked_loop(args, arm, limits)
     problem = Problem(arm, loop, options)  # the loop's size and the crude reach bound
@@ -404,12 +429,16 @@ def run(args: argparse.Namespace) -> int:
         candidates=tuple(loops),
         seed=None if args.q0 is not None or args.grid is not None else args.seed,
     )
-    print_table(run, args.show)
+    times = time_run(arm, loop, run, timing, options, args.backend)
+    durations = None if times is None else times.durations
+    print_table(run, args.show, durations, table_order(run, times, args.rank_by))
+    print_timing_summary(run, times)
     if args.out is not None:
-        run.write(args.out)
+        write_results(run, args.out, times)
         print(f"wrote {args.out}")
-    if not (args.view or args.html):
-        return 0
+    code = write_outputs(args, arm, loop, run, times)
+    if code or not (args.view or args.html):
+        return code
     if run.shortest is None:
         print("error: no loop converged, nothing to play back", file=sys.stderr)
         return 1

@@ -1,0 +1,272 @@
+"""``rik-pin solve`` options for timed trajectories: cycle times, ranking, export and plots.
+
+:func:`add_trajectory_arguments` adds the option group; :func:`timing_options` checks it
+(before any solving); :func:`time_run` times every converged candidate; :func:`write_outputs`
+writes the trajectory file and the figure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from enum import Enum
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._io import write_json_atomic
+from ..errors import InvalidOptionError, MissingLimitError
+from ..kinematics import Arm
+from ..loops import XLoop
+from ..solver import BandOptions, SolveRun
+from ..timing import (
+    DEFAULT_RATE,
+    CandidateTimes,
+    CycleMode,
+    TimingLimits,
+    TimingOptions,
+    time_candidates,
+)
+from ..timing.trajectory import check_rate, check_trajectory_suffix
+
+
+class RankBy(str, Enum):
+    """What the ranked table sorts by."""
+
+    LENGTH = "length"
+    TIME = "time"
+
+
+def add_trajectory_arguments(parser: argparse.ArgumentParser) -> None:
+    """The "timed trajectory" option group of ``rik-pin solve``."""
+    group = parser.add_argument_group(
+        "timed trajectory (cycle time T of every converged loop, toppra within the limits)"
+    )
+    group.add_argument(
+        "--trajectory",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="write the timed trajectory of --trajectory-candidate (default: the shortest "
+        "cycle) to FILE: .csv (t, positions, velocities, accelerations) or .json (shaped "
+        "like ROS trajectory_msgs/JointTrajectory)",
+    )
+    group.add_argument(
+        "--trajectory-candidate",
+        type=int,
+        default=None,
+        metavar="INDEX",
+        help="candidate index exported by --trajectory (default: the shortest cycle time)",
+    )
+    group.add_argument(
+        "--rate",
+        type=float,
+        default=DEFAULT_RATE,
+        help="sampling rate of --trajectory [Hz] (default: %(default)s)",
+    )
+    group.add_argument(
+        "--plot",
+        type=Path,
+        default=None,
+        metavar="FILE.png",
+        help="plot q(t), qd(t), qdd(t) of the shortest- and longest-time cycles with the "
+        "limits, and the tip's path against the X-loop",
+    )
+    group.add_argument(
+        "--cycle",
+        choices=[m.value for m in CycleMode],
+        default=CycleMode.STOP.value,
+        help="stop: at rest at the entry each cycle; continuous: the seam speed carried from "
+        "one cycle into the next (default: %(default)s)",
+    )
+    group.add_argument(
+        "--accel-limit",
+        type=float,
+        nargs="+",
+        default=None,
+        metavar="A",
+        help="joint acceleration limit [rad/s^2], one value or one per joint (default: "
+        "20 for pend3, pend5, arm22; panda's datasheet values; else 10)",
+    )
+    group.add_argument(
+        "--velocity-limit",
+        type=float,
+        nargs="+",
+        default=None,
+        metavar="V",
+        help="joint velocity limit [rad/s], one value or one per joint (default: the URDF's)",
+    )
+    group.add_argument(
+        "--velocity-scale",
+        type=float,
+        default=1.0,
+        help="fraction of the velocity limits used, in (0, 1] (default: %(default)s)",
+    )
+    group.add_argument(
+        "--rank-by",
+        choices=[r.value for r in RankBy],
+        default=RankBy.LENGTH.value,
+        help="rank the table by Q-loop length L or by cycle time T (default: %(default)s)",
+    )
+    group.add_argument(
+        "--no-timing",
+        action="store_true",
+        help="do not time the loops (no T column; not with --trajectory, --plot, --rank-by time)",
+    )
+
+
+def _finite(name: str, values: list[float] | None) -> None:
+    if values is not None and not all(np.isfinite(v) and v > 0 for v in values):
+        raise InvalidOptionError(f"{name} must be positive finite numbers, got {values}")
+
+
+def wants_timing(args: argparse.Namespace) -> bool:
+    """Whether an output needs the cycle times (then a missing limit is an error)."""
+    return args.trajectory is not None or args.plot is not None or args.rank_by == RankBy.TIME
+
+
+def timing_options(args: argparse.Namespace, arm: Arm) -> TimingOptions | None:
+    """The timing options of the arguments, checked against the arm; None with --no-timing.
+
+    Raises:
+        InvalidOptionError: --rate, --accel-limit, --velocity-limit or --velocity-scale is
+            out of range, a file suffix is wrong, or --no-timing is given with an output
+            that needs the times.
+        DimensionError: a per-joint limit has the wrong length.
+        MissingLimitError: a joint has no velocity limit and an output needs the times.
+    """
+    if args.trajectory is not None:
+        check_trajectory_suffix(args.trajectory)
+    if args.plot is not None:
+        check_trajectory_suffix(args.plot, (".png",))
+    try:
+        check_rate(args.rate)
+    except InvalidOptionError:
+        raise InvalidOptionError(
+            f"--rate must be a positive number [Hz], got {args.rate}"
+        ) from None
+    _finite("--accel-limit", args.accel_limit)
+    _finite("--velocity-limit", args.velocity_limit)
+    scale = args.velocity_scale
+    if not (np.isfinite(scale) and 0 < scale <= 1):
+        raise InvalidOptionError(f"--velocity-scale must be in (0, 1], got {scale}")
+    index = args.trajectory_candidate
+    if index is not None and index < 0:
+        raise InvalidOptionError(f"--trajectory-candidate must be an index >= 0, got {index}")
+    if args.no_timing:
+        if wants_timing(args):
+            raise InvalidOptionError(
+                "--no-timing cannot be combined with --trajectory, --plot or --rank-by time"
+            )
+        return None
+    options = TimingOptions(
+        mode=CycleMode(args.cycle),
+        acceleration=None if args.accel_limit is None else tuple(args.accel_limit),
+        velocity=None if args.velocity_limit is None else tuple(args.velocity_limit),
+        velocity_scale=scale,
+    )
+    try:
+        TimingLimits.for_arm(arm, options)
+    except MissingLimitError as exc:
+        if wants_timing(args):
+            raise
+        print(f"note: loops not timed: {exc}", file=sys.stderr)
+        return None
+    return options
+
+
+def time_run(
+    arm: Arm, loop: XLoop, run: SolveRun, options: TimingOptions | None, band: BandOptions,
+    backend: str,
+) -> CandidateTimes | None:  # fmt: skip
+    """The cycle of every converged candidate (None without timing options)."""
+    if options is None:
+        return None
+    times = time_candidates(arm, loop, run.candidates, options, band, backend)
+    for index, message in enumerate(times.messages):
+        if message:
+            print(f"warning: candidate {index} not timed: {message}", file=sys.stderr)
+    return times
+
+
+def table_order(run: SolveRun, times: CandidateTimes | None, rank_by: str) -> list[int]:
+    """Converged candidates in table order: by L, or by T (untimed ones last, by L)."""
+    order = run.ranking()
+    if times is None or RankBy(rank_by) is RankBy.LENGTH:
+        return order
+    durations = times.durations
+    return sorted(order, key=lambda i: (not np.isfinite(durations[i]), durations[i], i))
+
+
+def timing_record(times: CandidateTimes) -> dict[str, Any]:
+    """The ``timing`` record of a results file."""
+    return {
+        "options": times.options.to_dict(),
+        "limits": times.limits.to_dict(),
+        "fastest": times.fastest,
+        "slowest": times.slowest,
+    }
+
+
+def write_results(run: SolveRun, path: Path, times: CandidateTimes | None) -> Path:
+    """The results file, each candidate with its ``cycle_time`` [s] (null if untimed)."""
+    if times is None:
+        return run.write(path)
+    record = run.to_dict()
+    for candidate, duration in zip(record["candidates"], times.durations, strict=True):
+        candidate["cycle_time"] = float(duration)
+    record["timing"] = timing_record(times)
+    return write_json_atomic(path, record)
+
+
+def print_timing_summary(run: SolveRun, times: CandidateTimes | None) -> None:
+    """Fastest and slowest cycles, and whether the shortest loop is the fastest."""
+    if times is None or times.fastest is None or times.slowest is None:
+        return
+    T = times.durations
+    fast, slow, shortest = times.fastest, times.slowest, run.shortest
+    print(
+        f"cycle time ({times.options.mode.value}): fastest T = {T[fast]:.3f} s (candidate "
+        f"{fast}), slowest T = {T[slow]:.3f} s (candidate {slow}), "
+        f"{100 * (1 - T[fast] / T[slow]):.1f}% faster"
+    )
+    if shortest is not None and np.isfinite(T[shortest]):
+        same = "is also" if shortest == fast else "is not"
+        print(
+            f"the shortest loop (candidate {shortest}, T = {T[shortest]:.3f} s) {same} the "
+            "fastest cycle"
+        )
+
+
+def write_outputs(
+    args: argparse.Namespace, arm: Arm, loop: XLoop, run: SolveRun, times: CandidateTimes | None
+) -> int:
+    """--trajectory and --plot; returns the exit code (1 if nothing could be timed)."""
+    if times is None or (args.trajectory is None and args.plot is None):
+        return 0
+    if times.fastest is None or times.slowest is None:
+        print("error: no loop was timed, no trajectory to write", file=sys.stderr)
+        return 1
+    if args.trajectory is not None:
+        index = times.fastest if args.trajectory_candidate is None else args.trajectory_candidate
+        if index >= len(times.loops) or times.loops[index] is None:
+            timed = [i for i, c in enumerate(times.loops) if c is not None]
+            raise InvalidOptionError(
+                f"--trajectory-candidate {index}: that candidate has no timed cycle; timed "
+                f"candidates: {', '.join(map(str, timed))}"
+            )
+        chosen = times.loops[index]
+        assert chosen is not None
+        trajectory = chosen.sample(args.rate)
+        trajectory.write(args.trajectory)
+        print(
+            f"wrote {args.trajectory}: candidate {index}, T = {trajectory.duration:.3f} s, "
+            f"{len(trajectory.t)} samples at {args.rate:g} Hz ({trajectory.mode.value})"
+        )
+    if args.plot is not None:
+        from ..timing.plots import plot_cycles  # matplotlib only when plotting
+
+        plot_cycles(args.plot, arm, loop, times, run)
+        print(f"wrote {args.plot}")
+    return 0
