@@ -5,9 +5,10 @@ s_0 < ... < s_N with toppra's ``JointVelocityConstraint`` |p'(s) sd| <= v_max an
 ``JointAccelerationConstraint`` |p''(s) sd² + p'(s) sdd| <= a_max (interpolation scheme).
 Between grid points the path acceleration sdd = u_i is constant, so x = sd² is linear in s
 and the time of segment i is 2 (s_i+1 - s_i) / (sd_i + sd_i+1) [s]. Toppra meets the limits
-at the grid points; the profile is then checked on a grid 8 times finer and, where a limit
-is exceeded there, the whole cycle is slowed uniformly by the factor c >= 1 that brings it
-back (velocity / c, acceleration / c²).
+at the grid points; the profile is then checked on a grid 16 times finer (and 64 times
+finer again around its peaks) and, where a limit is exceeded there, the whole cycle is
+slowed uniformly by the factor c >= 1 that brings it back (velocity / c, acceleration / c²;
+c - 1 is about 0.5% on the default grid).
 
 ``stop`` mode times the cycle from rest to rest; ``continuous`` mode finds, by bisection,
 the largest common path speed sd(0) = sd(s_max) for which a parametrisation exists, so one
@@ -31,7 +32,7 @@ from .limits import CycleMode, TimingLimits, TimingOptions
 from .spline import PeriodicSpline
 
 #: Sub-points per toppra grid segment of the limit check.
-CHECK_REFINE = 8
+CHECK_REFINE = 16
 
 logging.getLogger("toppra").setLevel(logging.ERROR)  # infeasible probes are expected
 
@@ -93,8 +94,10 @@ class TimedPath(ArrayValue):
         u = _path_accelerations(grid, sd)
         i = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(u) - 1)
         dt = t - times[i]
-        s = grid[i] + sd[i] * dt + 0.5 * u[i] * dt**2
-        return np.minimum(s, grid[i + 1]), sd[i] + u[i] * dt, u[i]
+        s = np.minimum(grid[i] + sd[i] * dt + 0.5 * u[i] * dt**2, grid[i + 1])
+        speed = sd[i] + u[i] * dt
+        end = t >= times[-1]  # the seam exactly: s = s_max, sd = sd_N
+        return np.where(end, grid[-1], s), np.where(end, sd[-1], speed), u[i]
 
     def state(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Joint positions [rad], velocities [rad/s] and accelerations [rad/s²] at times t."""
@@ -120,19 +123,45 @@ def timing_grid(spline: PeriodicSpline, options: TimingOptions) -> np.ndarray:
     return np.append(grid, spline.s[-1])
 
 
+def _ratios(
+    spline: PeriodicSpline,
+    grid: np.ndarray,
+    sd: np.ndarray,
+    limits: TimingLimits,
+    i: np.ndarray,
+    s: np.ndarray,
+) -> np.ndarray:
+    """max_j of |qd_j| / v_max,j and sqrt(|qdd_j| / a_max,j) at points s of grid segments i."""
+    u = _path_accelerations(grid, sd)[i]
+    x = np.maximum(sd[i] ** 2 + 2.0 * u * (s - grid[i]), 0.0)
+    dp, ddp = spline(s, 1), spline(s, 2)
+    velocity = np.abs(dp) * np.sqrt(x)[:, None] / limits.velocity
+    acceleration = np.abs(ddp * x[:, None] + dp * u[:, None]) / limits.acceleration
+    return np.maximum(np.max(velocity, axis=1), np.sqrt(np.max(acceleration, axis=1)))
+
+
 def _limit_ratio(
     spline: PeriodicSpline, grid: np.ndarray, sd: np.ndarray, limits: TimingLimits
 ) -> float:
-    """Largest of |qd| / v_max and sqrt(|qdd| / a_max) on a grid CHECK_REFINE times finer."""
-    u = _path_accelerations(grid, sd)
+    """The largest limit ratio (:func:`_ratios`) over the cycle.
+
+    Checked at CHECK_REFINE points per grid segment, then on a grid 64 times finer around
+    every check point within 1e-4 of the largest (the peak between check points is higher
+    by less than that).
+    """
+    steps = len(grid) - 1
     ts = np.linspace(0.0, 1.0, CHECK_REFINE + 1)
-    i = np.repeat(np.arange(len(u)), len(ts))
-    s = (grid[:-1, None] + ts[None, :] * np.diff(grid)[:, None]).ravel()
-    x = np.maximum(sd[i] ** 2 + 2.0 * u[i] * (s - grid[i]), 0.0)
-    dp, ddp = spline(s, 1), spline(s, 2)
-    velocity = np.abs(dp) * np.sqrt(x)[:, None] / limits.velocity
-    acceleration = np.abs(ddp * x[:, None] + dp * u[i][:, None]) / limits.acceleration
-    return float(max(np.max(velocity), np.sqrt(np.max(acceleration))))
+    i = np.repeat(np.arange(steps), len(ts))
+    h = np.diff(grid)
+    s = (grid[:-1, None] + ts[None, :] * h[:, None]).ravel()
+    ratios = _ratios(spline, grid, sd, limits, i, s)
+    top = float(np.max(ratios))
+    near = np.flatnonzero(ratios >= top - 1e-4)
+    zoom = np.linspace(-1.0, 1.0, 65) / CHECK_REFINE
+    zi = np.repeat(i[near], len(zoom))
+    zs = (s[near, None] + zoom[None, :] * h[i[near], None]).ravel()
+    zs = np.clip(zs, grid[zi], grid[zi + 1])
+    return max(top, float(np.max(_ratios(spline, grid, sd, limits, zi, zs))))
 
 
 def _instance(path: SplinePath, grid: np.ndarray, limits: TimingLimits) -> toppra.algorithm.TOPPRA:

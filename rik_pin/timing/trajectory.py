@@ -166,7 +166,9 @@ def sample_trajectory(timed: TimedPath, rate: float = DEFAULT_RATE) -> TimedTraj
     ticks = np.rint(np.arange(0, int(np.ceil(timed.duration * rate)) + 1) * (_NS / rate))
     ticks = ticks[ticks < end].astype(np.int64)
     t = np.append(ticks, end) / _NS
-    q, qd, qdd = timed.state(t)
+    exact = t.copy()
+    exact[-1] = timed.duration  # the seam itself, not its nanosecond rounding
+    q, qd, qdd = timed.state(exact)
     if timed.mode is CycleMode.STOP:  # rest at both ends, exactly
         qd[[0, -1]] = 0.0
     return TimedTrajectory(

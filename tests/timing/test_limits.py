@@ -1,0 +1,83 @@
+"""Velocity and acceleration limits: from the URDF, the defaults, the options, and the errors."""
+
+import pickle
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import rik_pin as rk
+from rik_pin.timing import ACCELERATION_DEFAULTS, DEFAULT_ACCELERATION, TimingLimits, TimingOptions
+from rik_pin.timing.limits import ACCELERATION_OPTION, VELOCITY_OPTION
+
+
+def test_velocity_limits_come_from_the_urdf(ur5, pend5):
+    limits = TimingLimits.for_arm(ur5)
+    assert np.array_equal(limits.velocity, np.asarray(ur5.model.velocityLimit))
+    assert limits.joint_names == tuple(ur5.joint_names)
+    assert np.all(TimingLimits.for_arm(pend5).velocity == 10.0)  # <limit velocity="10.0">
+
+
+def test_acceleration_defaults_per_arm(pend5, panda, ur5):
+    assert np.all(TimingLimits.for_arm(pend5).acceleration == ACCELERATION_DEFAULTS["pend5"][0])
+    assert tuple(TimingLimits.for_arm(panda).acceleration) == ACCELERATION_DEFAULTS["panda"]
+    assert np.all(TimingLimits.for_arm(ur5).acceleration == DEFAULT_ACCELERATION)
+
+
+def test_options_override_scale_and_per_joint(ur5):
+    limits = TimingLimits.for_arm(
+        ur5, TimingOptions(acceleration=(1, 2, 3, 4, 5, 6), velocity=2.0, velocity_scale=0.5)
+    )
+    assert np.array_equal(limits.acceleration, [1, 2, 3, 4, 5, 6])
+    assert np.all(limits.velocity == 1.0)
+    with pytest.raises(rk.DimensionError, match="2 acceleration limits for 6 joints"):
+        TimingLimits.for_arm(ur5, TimingOptions(acceleration=(1, 2)))
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"velocity_scale": 0.0},
+        {"velocity_scale": 1.5},
+        {"velocity_scale": float("nan")},
+        {"acceleration": -1.0},
+        {"acceleration": (1.0, float("inf"))},
+        {"velocity": 0.0},
+        {"mode": "pause"},
+    ],
+)
+def test_bad_options_are_refused(kwargs):
+    with pytest.raises(rk.RikError):
+        TimingOptions(**kwargs)
+
+
+def test_mode_parses_from_its_name():
+    assert TimingOptions(mode="continuous").mode is rk.CycleMode.CONTINUOUS
+    with pytest.raises(rk.UnknownChoiceError, match="continuous, stop"):
+        TimingOptions(mode="pause")
+
+
+def test_a_zero_velocity_limit_names_the_joint_and_the_option(pend5):
+    model = pend5.model.copy()
+    velocity = np.array(model.velocityLimit)
+    velocity[2] = 0.0
+    model.velocityLimit = velocity
+    arm = rk.Arm(model, frame="tip", task_map="xy")
+    with pytest.raises(rk.MissingLimitError) as caught:
+        TimingLimits.for_arm(arm)
+    error = caught.value
+    assert error.joint == "joint3" and error.kind == "velocity"
+    assert "joint3" in str(error) and VELOCITY_OPTION in str(error)
+    restored = pickle.loads(pickle.dumps(error))
+    assert str(restored) == str(error) and restored.joint == "joint3"
+    # given explicitly, the limit is no longer missing
+    assert np.all(TimingLimits.for_arm(arm, TimingOptions(velocity=3.0)).velocity == 3.0)
+    assert "acceleration" in ACCELERATION_OPTION
+
+
+def test_limits_compare_hash_and_round_trip(ur5):
+    a, b = TimingLimits.for_arm(ur5), TimingLimits.for_arm(ur5)
+    assert a == b and hash(a) == hash(b)
+    assert TimingLimits.from_dict(a.to_dict()) == a
+    assert a.scaled(2.0).acceleration[0] == 4 * a.acceleration[0]
+    assert isinstance(pin.Model, type)
