@@ -13,7 +13,8 @@ from rik_pin.solver import SolveRun
 from rik_pin.study import default_loop
 
 ROW = re.compile(
-    r"^\s*(\d+)\s+(\d+)\s+([\d.]+)\s+([\d.e+-]+)\s+(\d+)\s+converged(\s+<- (shortest|longest))?$"
+    r"^\s*(\d+)\s+(\d+)\s+([\d.]+)\s+([\d.]+|nan)\s+([\d.e+-]+)\s+(\d+)\s+converged"
+    r"(\s+<- ((?:shortest|longest|fastest|slowest)(?:, (?:shortest|longest|fastest|slowest))*))?$"
 )
 
 
@@ -23,8 +24,10 @@ def ranked_rows(text):
     for line in text.splitlines():
         match = ROW.match(line)
         if match:
-            rank, candidate, length, _, _, _, mark = match.groups()
-            rows.append((int(rank), int(candidate), float(length), mark))
+            rank, candidate, length, _, _, _, _, marks = match.groups()
+            # the length marks (the time marks are checked in tests/cli/test_trajectory.py)
+            kept = [m for m in (marks or "").split(", ") if m in ("shortest", "longest")]
+            rows.append((int(rank), int(candidate), float(length), kept[0] if kept else None))
     return rows
 
 
@@ -37,7 +40,8 @@ def test_readme_main_job_prints_a_ranked_table(run, root):
     out = done.stdout
     assert "Arm(source='urdf/pend5.urdf', frame='tip', task_map='xy', nq=5" in out
     assert "loop: line" in out and "100 entry configurations; tolerance 0.001 m" in out
-    assert re.search(r"^rank\s+cand\s+L \[deg\]\s+max err \[m\]\s+nodes\s+status$", out, re.M)
+    header = r"^rank\s+cand\s+L \[deg\]\s+T \[s\]\s+max err \[m\]\s+nodes\s+status$"
+    assert re.search(header, out, re.M)
     rows = ranked_rows(out)
     assert len(rows) == 20  # --show 10 at each end
     assert re.search(r"^\s+\.\.\.$", out, re.M)  # the elided middle

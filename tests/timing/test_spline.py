@@ -79,7 +79,7 @@ def test_continuous_joints_are_unwrapped(kinova):
 
 
 def test_winding_joint_gives_a_periodic_derivative():
-    """A coordinate that gains 2 pi over the loop: p' and p'' still periodic, p(0)+2pi = p(s_max)."""
+    """A coordinate gaining 2 pi over the loop: p' and p'' periodic, p(s_max) = p(0) + 2 pi."""
     s = np.linspace(0.0, 1.0, 9)
     p = np.column_stack([2 * np.pi * s + 0.3 * np.sin(2 * np.pi * s), np.cos(2 * np.pi * s)])
     spline = PeriodicSpline.through(s, p, ("a", "b"))

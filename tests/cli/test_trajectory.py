@@ -1,0 +1,106 @@
+"""``rik-pin solve`` with timed trajectories: the cycle-time column, --rank-by time, the
+trajectory file, the plot, the results file's cycle times, and bad options refused before
+any solving."""
+
+import json
+import re
+
+import numpy as np
+import pytest
+
+import rik_pin as rk
+from rik_pin.cli.solve import main
+
+ROW = re.compile(r"^\s*(\d+)\s+(\d+)\s+([\d.]+)\s+([\d.]+)\s+[\d.e+-]+\s+\d+\s+converged(.*)$")
+
+
+def table(text):
+    """(candidate, L [deg], T [s], marks) of the ranked rows."""
+    rows = []
+    for line in text.splitlines():
+        match = ROW.match(line)
+        if match:
+            _, candidate, length, duration, marks = match.groups()
+            rows.append((int(candidate), float(length), float(duration), marks))
+    return rows
+
+
+def test_ranked_by_time_with_trajectory_plot_and_results(tmp_path, capsys, monkeypatch, root):
+    monkeypatch.chdir(root)
+    out, traj, plot = tmp_path / "run.json", tmp_path / "traj.csv", tmp_path / "traj.png"
+    argv = ["--urdf", "urdf/pend5.urdf", "--samples", "8", "--quiet", "--rank-by", "time"]
+    code = main([*argv, "--out", str(out), "--trajectory", str(traj), "--plot", str(plot)])
+    text = capsys.readouterr().out
+    assert code == 0
+    rows = table(text)
+    durations = [r[2] for r in rows]
+    assert len(rows) >= 6 and durations == sorted(durations)
+    assert "fastest" in rows[0][3] and "slowest" in rows[-1][3]
+    data = json.loads(out.read_text())
+    times = [c["cycle_time"] for c in data["candidates"]]
+    fastest = data["timing"]["fastest"]
+    assert fastest == int(np.nanargmin(np.array(times, dtype=float)))
+    assert rows[0][0] == fastest and rows[0][2] == pytest.approx(times[fastest], abs=5e-4)
+    assert data["timing"]["limits"]["acceleration"] == [20.0] * 5  # pend5's default
+    trajectory = rk.read_trajectory(traj)
+    assert trajectory.duration == pytest.approx(times[fastest], rel=1e-6)
+    assert trajectory.rate == pytest.approx(100.0)
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert re.search(r"fastest T = [\d.]+ s \(candidate \d+\), slowest T = ", text)
+    # the loops are the same as without timing: the results read back as before
+    assert rk.SolveRun.read(out).candidates[fastest].converged
+
+
+def test_continuous_json_export_of_a_chosen_candidate(tmp_path, capsys):
+    traj = tmp_path / "traj.json"
+    argv = ["--robot", "ur5", "--samples", "3", "--quiet", "--cycle", "continuous"]
+    assert main([*argv, "--trajectory", str(traj), "--trajectory-candidate", "1"]) == 0
+    assert "wrote" in capsys.readouterr().out
+    data = json.loads(traj.read_text())
+    assert data["rik_pin"]["mode"] == "continuous"
+    first, last = data["points"][0], data["points"][-1]
+    assert np.allclose(first["velocities"], last["velocities"], atol=1e-8)
+    assert np.any(np.abs(first["velocities"]) > 1e-3)
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--rate", "0"], "--rate must be a positive number"),
+        (["--rate", "nan"], "--rate must be a positive number"),
+        (["--accel-limit", "-1"], "--accel-limit must be positive"),
+        (["--accel-limit", "1", "2"], "2 acceleration limits for 5 joints"),
+        (["--velocity-limit", "inf"], "--velocity-limit must be positive"),
+        (["--velocity-scale", "1.5"], r"--velocity-scale must be in \(0, 1\]"),
+        (["--velocity-scale", "0"], r"--velocity-scale must be in \(0, 1\]"),
+        (["--trajectory", "out.txt"], r"unknown file type '.txt'; valid: .csv, .json"),
+        (["--plot", "out.jpg"], r"unknown file type '.jpg'; valid: .png"),
+        (["--no-timing", "--rank-by", "time"], "--no-timing cannot be combined"),
+        (["--trajectory-candidate", "-1"], "--trajectory-candidate must be an index"),
+    ],
+)
+def test_bad_options_exit_2_before_solving(extra, message, capsys):
+    code = main(["--robot", "pend5", "--samples", "3", "--quiet", *extra])
+    captured = capsys.readouterr()
+    assert code == 2
+    assert re.search(message, captured.err), captured.err
+    assert "loops converged" not in captured.out  # nothing was solved
+
+
+def test_a_missing_velocity_limit_names_the_joint_and_the_option(tmp_path, capsys, root):
+    urdf = (root / "urdf" / "pend5.urdf").read_text()
+    broken = re.sub(r'velocity="10.0"', 'velocity="0"', urdf, count=3)
+    path = tmp_path / "pend5_nolimit.urdf"
+    path.write_text(broken)
+    code = main(["--urdf", str(path), "--samples", "3", "--quiet", "--trajectory", "t.csv"])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "joint 'joint1' has no usable velocity limit" in err and "--velocity-limit" in err
+    # without an output that needs it, the run goes on untimed and says why
+    code = main(["--urdf", str(path), "--samples", "3", "--quiet"])
+    captured = capsys.readouterr()
+    assert code == 0 and "loops not timed" in captured.err
+    assert "T [s]" not in captured.out
+    # the option supplies it
+    code = main(["--urdf", str(path), "--samples", "3", "--quiet", "--velocity-limit", "5"])
+    assert code == 0 and "T [s]" in capsys.readouterr().out
