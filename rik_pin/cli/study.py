@@ -37,6 +37,7 @@ from ..study import (
     study_units,
     write_outputs,
 )
+from ..timing import TimingOptions
 from .arguments import add_backend_argument, parse_lock, run_guarded
 
 
@@ -133,6 +134,13 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--seed", type=int, default=0, help="seed of the random sampling (default: %(default)s)"
     )
+    parser.add_argument(
+        "--timing",
+        action="store_true",
+        help="time every converged loop's cycle (toppra, URDF velocity limits, default "
+        "acceleration limits; about 12 ms per loop): cycle_time in candidates.csv and T in "
+        "the report",
+    )
     add_backend_argument(parser)
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
@@ -187,6 +195,7 @@ def run(args: argparse.Namespace, argv: list[str]) -> int:
         arm22_samples=args.arm22_samples,
         seed=args.seed,
         backend=Backend(args.backend),
+        timing=TimingOptions() if args.timing else None,
     )
     executor = _executor(args.scheduler)
     start = time.perf_counter()

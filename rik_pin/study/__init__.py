@@ -14,7 +14,18 @@ from .runner import (
     task_number,
     unit_key,
 )
-from .statistics import Correlation, Regret, Table1Row, correlations, regrets, table1_row
+from .statistics import (
+    Correlation,
+    Regret,
+    Table1Row,
+    TimeCorrelation,
+    TimeRegret,
+    correlations,
+    regrets,
+    table1_row,
+    time_correlations,
+    time_regrets,
+)
 from .tasks import (
     DEFAULT_TASKS,
     DEFAULT_TOOL_LOOP,
@@ -43,6 +54,8 @@ __all__ = [
     "StudyOptions",
     "StudyTask",
     "Table1Row",
+    "TimeCorrelation",
+    "TimeRegret",
     "UnitResult",
     "all_tasks",
     "check_claims",
@@ -60,6 +73,8 @@ __all__ = [
     "study_units",
     "table1_row",
     "task_number",
+    "time_correlations",
+    "time_regrets",
     "unit_key",
     "write_outputs",
 ]

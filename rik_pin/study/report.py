@@ -2,14 +2,18 @@
 
 Schema of ``candidates.csv`` (one row per task, R and candidate): ``task``, ``R`` [m],
 ``candidate`` (index within the unit), ``status``, ``length_deg`` (empty unless converged),
-``e1_q0`` ... ``e4_q0``, ``lhat_q0`` (scores at q0), ``e1_0m`` ... ``e4_0m``, ``lhat_0m``
-(mean of the scores at q0 and q_m), ``e1_band`` ... ``lhat_band`` (mean over the coarse
-band's nodes), ``q0`` and ``q_m`` (space-separated joint values [rad]).
+``cycle_time`` (time-optimal cycle time T [s]; empty unless converged and timed,
+``rik-pin study --timing``), ``e1_q0`` ... ``e4_q0``, ``lhat_q0`` (scores at q0),
+``e1_0m`` ... ``e4_0m``, ``lhat_0m`` (mean of the scores at q0 and q_m), ``e1_band`` ...
+``lhat_band`` (mean over the coarse band's nodes), ``q0`` and ``q_m`` (space-separated joint
+values [rad]).
 
 ``summary.json`` holds ``tasks`` (their definitions), ``correlations`` (one record per task,
 R, score and variant with ``pearson``, ``spearman`` and ``count``), ``regret`` (task, R,
 score, variant, k, regret, time_ratio), ``optimizer`` (per unit: best sampled L, the
-optimised entry's L, times), ``table1`` (ours and the paper's rows) and ``claims``.
+optimised entry's L, times), ``table1`` (ours and the paper's rows) and ``claims``; with
+timing also ``time_correlations`` (task, R, against = a score or ``length``, variant,
+pearson, spearman, count) and ``time_regret`` (task, R, chooser, variant, k, seconds, ratio).
 """
 
 from __future__ import annotations
@@ -24,13 +28,24 @@ from .._io import write_csv_atomic, write_json_atomic, write_text_atomic
 from ..scores import Score, Variant
 from .claims import by, check_claims, is_correlation_task, regret_summary
 from .runner import SCATTER_R, UnitResult
-from .statistics import Correlation, Table1Row, correlations, regrets, table1_row
+from .statistics import (
+    LENGTH,
+    Correlation,
+    Table1Row,
+    TimeCorrelation,
+    TimeRegret,
+    correlations,
+    regrets,
+    table1_row,
+    time_correlations,
+    time_regrets,
+)
 from .tasks import PAPER_TABLE1, PAPER_TASKS, StudyTask
 
 
 def candidate_rows(units: Sequence[UnitResult]) -> tuple[list[str], list[list[Any]]]:
     """Header and rows of ``candidates.csv``."""
-    header = ["task", "R", "candidate", "status", "length_deg"]
+    header = ["task", "R", "candidate", "status", "length_deg", "cycle_time"]
     for variant in Variant:
         header += [f"{score.value}_{variant.value}" for score in Score]
     header += ["q0", "q_m"]
@@ -38,7 +53,8 @@ def candidate_rows(units: Sequence[UnitResult]) -> tuple[list[str], list[list[An
     for unit in units:
         tables = [unit.scores(variant) for variant in Variant]
         for i in range(len(unit.q0)):
-            row = [unit.task, unit.R, i, unit.status[i], unit.length_deg[i]]
+            T = float("nan") if unit.cycle_time is None else float(unit.cycle_time[i])
+            row = [unit.task, unit.R, i, unit.status[i], unit.length_deg[i], T]
             for table in tables:
                 row += [float(v) for v in table[i]]
             row += [
@@ -68,7 +84,7 @@ def optimizer_rows(units: Sequence[UnitResult]) -> list[dict]:
     return rows
 
 
-def _fmt(value: float, digits: int = 3) -> str:
+def _fmt(value: float | None, digits: int = 3) -> str:
     return "n/a" if value is None or not np.isfinite(value) else f"{value:.{digits}f}"
 
 
@@ -98,6 +114,14 @@ def write_outputs(
     claims = check_claims(corr)
     regret_rules = regret_summary(regret)
     optimizer = optimizer_rows(study_units)
+    timed_units = [u for u in units if u.cycle_time is not None]
+    time_corr = [c for u in timed_units for c in time_correlations(u)]
+    time_regret = [r for u in timed_units for r in time_regrets(u, top_k)]
+    timing_record = (
+        {"time_correlations": [c.as_dict() for c in time_corr],
+         "time_regret": [r.as_dict() for r in time_regret]}
+        if timed_units else {}
+    )  # fmt: skip
     write_json_atomic(
         out_dir / "summary.json",
         {
@@ -118,6 +142,7 @@ def write_outputs(
                 },
             },
             "claims": claims,
+            **timing_record,
         },
     )
     figure_names = {}
@@ -146,6 +171,7 @@ def write_outputs(
     text = _report(
         units, corr, table1, claims, regret_rules, optimizer, figure_names, command, tasks
     )
+    text += "\n".join(_timing_section(timed_units, time_corr, time_regret))
     return write_text_atomic(out_dir / "report.md", text)
 
 
@@ -298,4 +324,49 @@ def _regret_section(regret_rules: list[dict[str, Any]]) -> list[str]:
             f"ratio {best['max_time_ratio']:.3f}.",
             "",
         ]
+    return lines
+
+
+def _timing_section(
+    units: Sequence[UnitResult], corr: Sequence[TimeCorrelation], regret: Sequence[TimeRegret]
+) -> list[str]:
+    """Cycle time against L and the scores, and the regret in seconds (nothing if untimed)."""
+    if not units:
+        return []
+    lines = [
+        "## Cycle time: the fastest entry, and what choosing by score costs in seconds",
+        "",
+        "T is the time-optimal cycle (toppra, within the URDF's velocity limits and the "
+        "default acceleration limits) of the C²-periodic spline through each loop. PCC and "
+        "SRCC of T with L and with each score's band variant; regret = T(fastest of the k "
+        "chosen) - T(fastest of all) [s], the k chosen by score, or by L after solving every "
+        "loop.",
+        "",
+        "| task | R [m] | timed | T min [s] | T max [s] | PCC T-L | SRCC T-L | PCC T-L_hat band "
+        "| PCC T-e4 band | shortest L is fastest T | regret by L, k=1 [s] "
+        "| regret by L_hat band, k=1 [s] |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for unit in units:
+        assert unit.cycle_time is not None
+        get = {(c.against, c.variant): c for c in corr if c.task == unit.task and c.R == unit.R}
+        reg = {
+            (r.chooser, r.variant, r.k): r for r in regret if r.task == unit.task and r.R == unit.R
+        }
+        T = np.where(unit.converged, unit.cycle_time, np.nan)
+        if not np.isfinite(T).any():
+            continue
+        L = np.where(unit.converged & np.isfinite(T), unit.length_deg, np.nan)
+        same = int(np.nanargmin(L)) == int(np.nanargmin(T))
+        length = get[(LENGTH, "")]
+        by_length = reg.get((LENGTH, "", 1))
+        by_score = reg.get(("lhat", "band", 1))
+        lines.append(
+            f"| {unit.task} | {unit.R:g} | {int(np.isfinite(T).sum())} | {np.nanmin(T):.3f} | "
+            f"{np.nanmax(T):.3f} | {_fmt(length.pearson)} | {_fmt(length.spearman)} | "
+            f"{_fmt(get[('lhat', 'band')].pearson)} | {_fmt(get[('e4', 'band')].pearson)} | "
+            f"{'yes' if same else 'no'} | {_fmt(by_length.seconds if by_length else None)} | "
+            f"{_fmt(by_score.seconds if by_score else None)} |"
+        )
+    lines.append("")
     return lines

@@ -23,6 +23,7 @@ from tqdm.auto import tqdm
 
 from .._io import from_json_array, from_json_float, write_json_atomic, write_text_atomic
 from .._values import ArrayValue
+from ..errors import RikError
 from ..kinematics import Arm
 from ..scores import Score, ScoreTimings, Variant, combine, entry_scores, optimize_entry
 from ..solver import (
@@ -36,6 +37,7 @@ from ..solver import (
     solve_each,
     use_threads,
 )
+from ..timing import TimingOptions, time_loop
 from .tasks import CustomTask, StudyTask, resolve_task
 
 #: The paper's R for the scatter plot and the posture figure (Fig. 2 and 3).
@@ -58,6 +60,8 @@ class StudyOptions:
         optimize_score, optimize_variant: the score the optimiser minimises over the
             self-motion manifold, from the ``optimize_starts`` best-scored entries.
         backend: ``native`` (C++) or ``python`` (the reference) for solving and scoring.
+        timing: time every converged loop's cycle with these options (cycle time T [s] per
+            candidate; about 12 ms per loop); None (the default) leaves T out.
     """
 
     band: BandOptions = field(default_factory=lambda: BandOptions().without_limits())
@@ -70,6 +74,7 @@ class StudyOptions:
     optimize_variant: Variant = Variant.BAND
     optimize_starts: int = 3
     backend: Backend = Backend.NATIVE
+    timing: TimingOptions | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,6 +96,8 @@ class UnitResult(ArrayValue):
         optimized_q0: entry found by minimising the study's score over the manifold.
         optimized_length_deg: L of its loop [deg] (NaN unless converged).
         optimize_seconds: time of the optimisation and of solving its loop [s].
+        cycle_time: time-optimal cycle time T of each loop [s] (NaN unless converged and
+            timed); None if the unit was run without timing.
     """
 
     task: int
@@ -107,6 +114,7 @@ class UnitResult(ArrayValue):
     optimized_q0: np.ndarray
     optimized_length_deg: float
     optimize_seconds: float
+    cycle_time: np.ndarray | None = None
 
     @property
     def key(self) -> str:
@@ -141,6 +149,7 @@ class UnitResult(ArrayValue):
             "optimized_q0": self.optimized_q0,
             "optimized_length_deg": self.optimized_length_deg,
             "optimize_seconds": self.optimize_seconds,
+            "cycle_time": self.cycle_time,
         }
 
     @classmethod
@@ -163,6 +172,9 @@ class UnitResult(ArrayValue):
             optimized_q0=from_json_array(data["optimized_q0"]),
             optimized_length_deg=from_json_float(data["optimized_length_deg"]),
             optimize_seconds=float(data["optimize_seconds"]),
+            cycle_time=None
+            if data.get("cycle_time") is None
+            else from_json_array(data["cycle_time"]),
         )
 
 
@@ -209,10 +221,17 @@ def _run_unit(task: StudyTask, R: float, options: StudyOptions) -> UnitResult:
     length = np.full(len(q0), np.nan)
     solve_seconds = np.zeros(len(q0))
     status = []
+    cycle_time = None if options.timing is None else np.full(len(q0), np.nan)
     for i, (result, seconds) in enumerate(
         solve_each(Problem(arm, loop, options.band), q0, options.backend)
     ):
         solve_seconds[i] = seconds
+        if cycle_time is not None and options.timing is not None and result.converged:
+            try:
+                timed = time_loop(arm, loop, result, options.timing, options.band, options.backend)
+                cycle_time[i] = timed.duration
+            except RikError:  # a loop that cannot be timed keeps NaN
+                pass
         if result.status is StopReason.REJECTED:
             status.append(f"rejected: {result.message}")
         else:
@@ -245,6 +264,7 @@ def _run_unit(task: StudyTask, R: float, options: StudyOptions) -> UnitResult:
             optimized_loop.length_deg if optimized_loop.converged else float("nan")
         ),
         optimize_seconds=optimize_seconds,
+        cycle_time=cycle_time,
     )
 
 
@@ -283,9 +303,14 @@ def run_sweep(
     for task, R in units:
         path = unit_dir / f"{unit_key(task_number(task), R)}.json"
         try:
-            results[path.stem] = load_unit(path)
+            unit = load_unit(path)
         except (FileNotFoundError, KeyError, ValueError):  # missing, or from an older schema
             todo.append((task, R))
+            continue
+        if options.timing is not None and unit.cycle_time is None:  # run before timing
+            todo.append((task, R))
+        else:
+            results[path.stem] = unit
     pool = ProcessPoolExecutor(max_workers=jobs) if executor is None and todo else None
     runner = executor or pool
     try:

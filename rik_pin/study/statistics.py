@@ -112,6 +112,123 @@ def regrets(unit: UnitResult, top_k: Sequence[int] = (1, 5)) -> list[Regret]:
     return rows
 
 
+#: The ``against`` of a :class:`TimeCorrelation` with the Q-loop length.
+LENGTH = "length"
+
+
+@dataclass(frozen=True)
+class TimeCorrelation:
+    """Pearson and Spearman coefficients between the cycle time T and a score or L.
+
+    ``against`` is a score's name (with ``variant``) or :data:`LENGTH` (variant ``""``).
+    """
+
+    task: int
+    R: float
+    against: str
+    variant: str
+    pearson: float
+    spearman: float
+    count: int
+
+    def as_dict(self) -> dict[str, Any]:
+        """The fields, JSON-ready."""
+        return asdict(self)
+
+
+def _coefficients(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
+    if len(a) >= 3 and np.ptp(a) > 0 and np.ptp(b) > 0:
+        stats = scipy_stats()
+        return float(stats.pearsonr(a, b).statistic), float(stats.spearmanr(a, b).statistic)
+    return float("nan"), float("nan")
+
+
+def time_correlations(unit: UnitResult) -> list[TimeCorrelation]:
+    """Correlation of T with L and with every score and variant (empty if untimed)."""
+    if unit.cycle_time is None:
+        return []
+    T = unit.cycle_time
+    timed = unit.converged & np.isfinite(T)
+    mask = timed & np.isfinite(unit.length_deg)
+    rows = [
+        TimeCorrelation(
+            unit.task,
+            unit.R,
+            LENGTH,
+            "",
+            *_coefficients(T[mask], unit.length_deg[mask]),
+            int(mask.sum()),
+        )  # fmt: skip
+    ]
+    for variant in Variant:
+        table = unit.scores(variant)
+        for score in Score:
+            values = table[:, score.column]
+            mask = timed & np.isfinite(values)
+            rows.append(
+                TimeCorrelation(
+                    unit.task,
+                    unit.R,
+                    score.value,
+                    variant.value,
+                    *_coefficients(T[mask], values[mask]),
+                    int(mask.sum()),
+                )  # fmt: skip
+            )
+    return rows
+
+
+@dataclass(frozen=True)
+class TimeRegret:
+    """What choosing the entry by a score (or by L) costs in cycle time, for one unit.
+
+    ``seconds`` = T(fastest of the k chosen) - T(fastest of all) [s]; ``ratio`` = the same
+    as a quotient. ``chooser`` is a score's name (with ``variant``) or :data:`LENGTH`
+    (the k shortest loops, after solving every one).
+    """
+
+    task: int
+    R: float
+    chooser: str
+    variant: str
+    k: int
+    seconds: float
+    ratio: float
+
+    def as_dict(self) -> dict[str, Any]:
+        """The fields, JSON-ready."""
+        return asdict(self)
+
+
+def time_regrets(unit: UnitResult, top_k: Sequence[int] = (1, 5)) -> list[TimeRegret]:
+    """Cycle-time regret of every score, variant and k, and of choosing by L (empty if untimed)."""
+    if unit.cycle_time is None:
+        return []
+    T = np.where(unit.converged & np.isfinite(unit.cycle_time), unit.cycle_time, np.inf)
+    best = float(np.min(T))
+    if not np.isfinite(best):
+        return []
+    choosers: list[tuple[str, str, np.ndarray]] = [
+        (LENGTH, "", np.where(unit.converged, unit.length_deg, np.inf))
+    ]
+    for variant in Variant:
+        table = unit.scores(variant)
+        for score in Score:
+            column = table[:, score.column]
+            choosers.append(
+                (score.value, variant.value, np.where(np.isfinite(column), column, np.inf))
+            )
+    rows = []
+    for name, variant_name, values in choosers:
+        order = np.argsort(values, kind="stable")
+        for k in top_k:
+            chosen = float(np.min(T[order[:k]]))
+            rows.append(
+                TimeRegret(unit.task, unit.R, name, variant_name, k, chosen - best, chosen / best)
+            )
+    return rows
+
+
 @dataclass(frozen=True)
 class Table1Row:
     """One row of Table 1: R [m], entries, min / max / mean / std of L [deg], converged."""

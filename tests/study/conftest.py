@@ -53,7 +53,7 @@ def make_unit():
     ``scores`` (N, 5) is used at q0, q_m and both band nodes, so every variant equals it.
     """
 
-    def make(lengths, scores=None, task=1, R=0.1, solve_seconds=None, status=None):
+    def make(lengths, scores=None, task=1, R=0.1, solve_seconds=None, status=None, cycle_time=None):
         lengths = np.asarray(lengths, dtype=float)
         n = len(lengths)
         if scores is None:
@@ -81,6 +81,7 @@ def make_unit():
             if np.isfinite(lengths).any()
             else np.nan,
             optimize_seconds=0.5,
+            cycle_time=None if cycle_time is None else np.asarray(cycle_time, dtype=float),
         )
 
     return make

@@ -42,7 +42,7 @@ def test_candidates_csv_follows_the_schema(outputs, unit_task1, unit_table1):
     out, _ = outputs
     with (out / "candidates.csv").open() as handle:
         rows = list(csv.DictReader(handle))
-    expected = ["task", "R", "candidate", "status", "length_deg"]
+    expected = ["task", "R", "candidate", "status", "length_deg", "cycle_time"]
     for variant in ("q0", "0m", "band"):
         expected += [f"{s}_{variant}" for s in SCORES]
     expected += ["q0", "q_m"]
