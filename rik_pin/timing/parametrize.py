@@ -220,6 +220,24 @@ def seam_speed(instance: toppra.algorithm.TOPPRA, grid_size: int, tolerance: flo
     return low
 
 
+def _parametrize(
+    instance: toppra.algorithm.TOPPRA, speed: float, tolerance: float, tries: int = 8
+) -> np.ndarray | None:
+    """Toppra's path speeds from and to ``speed``; None if it finds none.
+
+    At the very edge of the feasible seam speeds toppra's forward pass can fail where the
+    backward pass succeeded; the speed is then lowered by 2 ``tolerance`` relative per try.
+    """
+    for _ in range(tries):
+        _, sd, _ = instance.compute_parameterization(speed, speed)
+        if sd is not None and not np.isnan(sd).any():
+            return np.asarray(sd, dtype=float)
+        if speed == 0.0:
+            return None
+        speed *= 1.0 - 2.0 * tolerance
+    return None
+
+
 def time_path(
     spline: PeriodicSpline,
     limits: TimingLimits,
@@ -238,16 +256,15 @@ def time_path(
     speed = 0.0
     if options.mode is CycleMode.CONTINUOUS:
         speed = seam_speed(instance, len(grid), options.seam_tolerance)
-    _, sd, _ = instance.compute_parameterization(speed, speed)
-    if sd is None or np.isnan(sd).any():
+    sd = _parametrize(instance, speed, options.seam_tolerance)
+    if sd is None:
         raise TimingError(
             f"toppra found no parametrisation ({instance.problem_data.return_code}) of the "
             f"path within the velocity limits {limits.velocity} rad/s and acceleration limits "
             f"{limits.acceleration} rad/s²"
         )
-    sd = np.asarray(sd, dtype=float)
     if options.mode is CycleMode.CONTINUOUS:
-        sd[0] = sd[-1] = speed  # toppra's forward pass nudges the end by a few 1e-8
+        sd[-1] = sd[0]  # toppra's forward pass nudges the end by a few 1e-8
     stretch = max(1.0, _limit_ratio(spline, grid, sd, limits) * (1.0 + 1e-9))
     sd = sd / stretch
     duration = float(_grid_times(grid, sd)[-1])
