@@ -44,6 +44,7 @@ from ..study import DEFAULT_TOOL_LOOP, default_loop_checked
 from .arguments import add_arm_arguments, add_backend_argument, arm_spec, run_guarded
 from .trajectory import (
     add_trajectory_arguments,
+    playback_of,
     print_timing_summary,
     table_order,
     time_run,
@@ -442,14 +443,14 @@ def run(args: argparse.Namespace) -> int:
     if run.shortest is None:
         print("error: no loop converged, nothing to play back", file=sys.stderr)
         return 1
-    from ..viz import play_live, playback_entries, write_html  # meshcat only when playing
+    from ..viz import play_live, write_html  # meshcat only when playing
 
-    played = playback_entries(run.candidates)
+    played, timed = playback_of(run, times)  # real time along the timed cycles, if any
     if args.html is not None:
-        write_html(args.html, arm, loop, played)
+        write_html(args.html, arm, loop, played, timed=timed)
         print(f"wrote {args.html}")
     if args.view:
-        play_live(arm, loop, played)
+        play_live(arm, loop, played, timed=timed)
     return 0
 
 

@@ -19,11 +19,12 @@ from .._io import write_json_atomic
 from ..errors import InvalidOptionError, MissingLimitError
 from ..kinematics import Arm
 from ..loops import XLoop
-from ..solver import BandOptions, SolveRun
+from ..solver import BandOptions, QLoop, SolveRun
 from ..timing import (
     DEFAULT_RATE,
     CandidateTimes,
     CycleMode,
+    TimedLoop,
     TimingLimits,
     TimingOptions,
     time_candidates,
@@ -270,3 +271,19 @@ def write_outputs(
         plot_cycles(args.plot, arm, loop, times, run)
         print(f"wrote {args.plot}")
     return 0
+
+
+def playback_of(
+    run: SolveRun, times: CandidateTimes | None
+) -> tuple[list[tuple[str, QLoop]], list[TimedLoop] | None]:
+    """What --view / --html play, and their timed cycles.
+
+    The fastest and slowest cycles in real time, labelled with L and T; untimed, the
+    shortest and longest loops evenly in s.
+    """
+    from ..viz import playback_entries, timed_playback_entries  # meshcat only when playing
+
+    if times is not None and times.fastest is not None:
+        entries, cycles = timed_playback_entries(run.candidates, times)
+        return entries, cycles
+    return playback_entries(run.candidates), None

@@ -6,6 +6,7 @@ from collections.abc import Sequence
 
 from ..errors import InvalidOptionError, RikError
 from ..solver import QLoop
+from ..timing import CandidateTimes, TimedLoop
 
 
 def _index_range(count: int) -> str:
@@ -71,3 +72,38 @@ def playback_entries(
                 raise UnknownCandidateError(i, len(loops))
         chosen = [(f"candidate {i}", i) for i in indices]
     return [(f"{name}: L = {loops[i].length_deg:.1f} deg", loops[i]) for name, i in chosen]
+
+
+def timed_playback_entries(
+    loops: Sequence[QLoop], times: CandidateTimes, indices: Sequence[int] | None = None
+) -> tuple[list[tuple[str, QLoop]], list[TimedLoop]]:
+    """Labelled entries and their timed cycles: the fastest and slowest, or the chosen indices.
+
+    Labels read e.g. ``"fastest: L = 22.3 deg, T = 0.352 s"``.
+
+    Raises:
+        NoConvergedLoopError: ``indices`` is ``None`` and no loop was timed.
+        UnknownCandidateError: an index is outside 0..len(loops) - 1.
+        InvalidOptionError: a chosen candidate has no timed cycle, or ``indices`` is empty.
+    """
+    if indices is None:
+        fast, slow = times.fastest, times.slowest
+        if fast is None or slow is None:
+            raise NoConvergedLoopError(len(loops))
+        chosen = [("fastest", fast)] + ([("slowest", slow)] if slow != fast else [])
+    else:
+        playback_entries(loops, indices)  # the same checks of the indices
+        chosen = [(f"candidate {i}", i) for i in indices]
+    entries, cycles = [], []
+    for name, i in chosen:
+        cycle = times.loops[i]
+        if cycle is None:
+            timed = [str(k) for k, c in enumerate(times.loops) if c is not None]
+            raise InvalidOptionError(
+                f"candidate {i} has no timed cycle to play; timed candidates: "
+                f"{', '.join(timed) or 'none'}"
+            )
+        label = f"{name}: L = {loops[i].length_deg:.1f} deg, T = {cycle.duration:.3f} s"
+        entries.append((label, loops[i]))
+        cycles.append(cycle)
+    return entries, cycles

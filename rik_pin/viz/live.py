@@ -24,6 +24,7 @@ import meshcat
 from ..kinematics import Arm
 from ..loops import XLoop
 from ..solver import QLoop
+from ..timing import TimedLoop
 from .scene import PlaybackOptions, build_scene
 
 #: The module run as the server's child process.
@@ -108,8 +109,11 @@ def play_live(
     entries: Sequence[tuple[str, QLoop]],
     options: PlaybackOptions = PlaybackOptions(),  # noqa: B008 - frozen, immutable
     until: Callable[[], bool] | None = None,
+    timed: Sequence[TimedLoop] | None = None,
 ) -> None:
     """Serve the playback on 127.0.0.1 until Ctrl-C or SIGTERM (or until ``until()`` is True).
+
+    ``timed`` (one cycle per entry) plays the cycles in real time (:func:`build_scene`).
 
     Both signals end the viewer's server before returning. Call from the main thread (it
     installs signal handlers and restores the previous ones on return).
@@ -118,7 +122,7 @@ def play_live(
     interrupt = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         with LiveViewer() as viewer:
-            build_scene(viewer.visualizer, arm, loop, entries, options)
+            build_scene(viewer.visualizer, arm, loop, entries, options, timed)
             print(f"meshcat viewer: {viewer.url}  (Ctrl-C to stop)", flush=True)
             try:
                 while until is None or not until():

@@ -20,6 +20,7 @@ from .._io import write_text_atomic
 from ..kinematics import Arm
 from ..loops import XLoop
 from ..solver import QLoop
+from ..timing import TimedLoop
 from .scene import PlaybackOptions, build_scene
 
 
@@ -75,8 +76,12 @@ def write_html(
     loop: XLoop,
     entries: Sequence[tuple[str, QLoop]],
     options: PlaybackOptions = PlaybackOptions(),  # noqa: B008 - frozen, immutable
+    timed: Sequence[TimedLoop] | None = None,
 ) -> Path:
-    """Write the playback as one self-contained HTML file (no server, no network), atomically."""
+    """Write the playback as one self-contained HTML file (no server, no network), atomically.
+
+    ``timed`` (one cycle per entry) plays the cycles in real time (:func:`build_scene`).
+    """
     window = RecordingWindow()
-    build_scene(meshcat.Visualizer(window=window), arm, loop, entries, options)
+    build_scene(meshcat.Visualizer(window=window), arm, loop, entries, options, timed)
     return write_text_atomic(path, window.static_html())

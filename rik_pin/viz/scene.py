@@ -5,6 +5,12 @@ the X-loop drawn as red dots, the path its tip actually traces (k of the band's
 interpolation) as a green line, and a label (e.g. "shortest: L = 21.3 deg"). The animation
 advances evenly in s (``frames_per_meter`` frames per metre of arc length), so every loop of
 the same X-loop takes the same time and their joint motions can be compared frame by frame.
+
+Given timed cycles (:class:`~rik_pin.timing.TimedLoop`, one per entry), the animation runs
+in real time instead: ``fps`` frames per second of the cycles' own clocks, each copy
+following its time-optimal trajectory (and tracing its periodic spline); a faster cycle
+ends first and its arm waits at the entry until the slowest one is done, then all start
+again together.
 """
 
 from __future__ import annotations
@@ -18,9 +24,11 @@ import meshcat.geometry as mg
 import numpy as np
 from meshcat.animation import Animation
 
+from ..errors import DimensionError
 from ..kinematics import Arm
 from ..loops import XLoop
 from ..solver import QLoop
+from ..timing import TimedLoop, configurations_of
 from .arm_drawing import animate_arm, draw_arm, drawn_visual_model
 from .shapes import LOOP_COLOR, TIP_COLOR, as_3d, dots, label_texture, line
 
@@ -69,12 +77,19 @@ def band_configurations(arm: Arm, qloop: QLoop, s: np.ndarray | Sequence[float])
     return out
 
 
+def timed_configurations(arm: Arm, timed: TimedLoop, t: np.ndarray) -> np.ndarray:
+    """Configurations of a timed cycle at times ``t`` [s], held at the entry after T."""
+    positions, _, _ = timed.timed.state(np.minimum(np.asarray(t, dtype=float), timed.duration))
+    return configurations_of(arm, positions)
+
+
 def build_scene(
     vis: meshcat.Visualizer,
     arm: Arm,
     loop: XLoop,
     entries: Sequence[tuple[str, QLoop]],
     options: PlaybackOptions = PlaybackOptions(),  # noqa: B008 - frozen, immutable
+    timed: Sequence[TimedLoop] | None = None,
 ) -> SceneInfo:
     """Draw one arm copy per ``(label, loop)`` entry and set the animation.
 
@@ -84,14 +99,29 @@ def build_scene(
         loop: the X-loop every entry tracks.
         entries: labels (e.g. "shortest: L = 21.3 deg") and their Q-loops.
         options: playback options.
+        timed: one timed cycle per entry, to play in real time (``options.fps`` frames per
+            second of the cycles' clocks) along the periodic splines; None plays the bands
+            evenly in s.
 
     Returns:
         SceneInfo with the node paths, offsets and frame count.
 
+    Raises:
+        DimensionError: ``timed`` has not one cycle per entry.
     """
-    frames = max(2, int(round(options.frames_per_meter * loop.s_max)))
-    s_frames = np.linspace(0.0, loop.s_max, frames + 1)
-    motions = [band_configurations(arm, qloop, s_frames) for _, qloop in entries]
+    if timed is not None and len(timed) != len(entries):
+        raise DimensionError(f"{len(timed)} timed cycles for {len(entries)} playback entries")
+    s_path = np.linspace(0.0, loop.s_max, options.path_samples)
+    if timed is None:
+        frames = max(2, int(round(options.frames_per_meter * loop.s_max)))
+        s_frames = np.linspace(0.0, loop.s_max, frames + 1)
+        motions = [band_configurations(arm, qloop, s_frames) for _, qloop in entries]
+        paths = [band_configurations(arm, qloop, s_path) for _, qloop in entries]
+    else:
+        frames = max(2, int(np.ceil(max(c.duration for c in timed) * options.fps)))
+        t_frames = np.arange(frames + 1) / options.fps
+        motions = [timed_configurations(arm, cycle, t_frames) for cycle in timed]
+        paths = [cycle.smooth.spline.configurations(arm, s_path) for cycle in timed]
     extents = np.vstack(
         [arm.joint_positions(q) for motion in motions for q in motion[:: max(1, frames // 40)]]
     )
@@ -105,7 +135,6 @@ def build_scene(
     offsets[:, 1] = (np.arange(count) - (count - 1) / 2) * spacing
     visual_model = drawn_visual_model(arm)
     animation = Animation(default_framerate=options.fps)
-    s_path = np.linspace(0.0, loop.s_max, options.path_samples)
     loop_points = as_3d(loop.point(s_path))
     # the label's text runs along +x, below the copy's lowest y (the camera has +y up on screen)
     label_placement = np.eye(4)
@@ -117,7 +146,9 @@ def build_scene(
     groups: list[str] = []
     robot_nodes: list[tuple[str, ...]] = []
     vis[ROOT_NODE].delete()
-    for (label, qloop), offset, configurations in zip(entries, offsets, motions, strict=True):
+    for (label, _), offset, configurations, path in zip(
+        entries, offsets, motions, paths, strict=True
+    ):
         name = label.split(":")[0].strip().replace(" ", "_") or "loop"
         group = f"{ROOT_NODE}/{name}"
         groups.append(group)
@@ -126,7 +157,7 @@ def build_scene(
         transform[:3, 3] = offset
         base.set_transform(transform)
         base["x_loop"].set_object(dots(loop_points, LOOP_COLOR, 0.04 * max(1.0, spacing / 4)))
-        tip_path = arm.fk_batch(band_configurations(arm, qloop, s_path))
+        tip_path = arm.fk_batch(path)
         base["tip_path"].set_object(line(as_3d(tip_path), TIP_COLOR))
         label_node = base["label"]
         label_node.set_object(
