@@ -16,12 +16,14 @@ JOINT_COLOR = 0xE6661A
 def label_texture(text: str) -> mg.ImageTexture:
     """A PNG texture with ``text`` drawn in black on white (matplotlib, Agg).
 
-    The figure is drawn without pyplot, so the caller's matplotlib backend is left alone.
+    The figure is drawn without pyplot, so the caller's matplotlib backend is left alone; a
+    text longer than 24 characters gets a proportionally smaller font, so it fits.
     """
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(4, 0.8), dpi=100)
-    fig.text(0.5, 0.5, text, ha="center", va="center", fontsize=20)
+    size = 20.0 * min(1.0, 24.0 / max(len(text), 1))
+    fig.text(0.5, 0.5, text, ha="center", va="center", fontsize=size)
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", facecolor="white")
     return mg.ImageTexture(image=mg.PngImage(buffer.getvalue()))
