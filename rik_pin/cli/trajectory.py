@@ -188,6 +188,14 @@ def time_run(
     for index, message in enumerate(times.messages):
         if message:
             print(f"warning: candidate {index} not timed: {message}", file=sys.stderr)
+    excess = [c.smooth.limit_excess for c in times.loops if c is not None]
+    outside = [e for e in excess if e > 0]
+    if band.newton.joint_limits and outside:
+        print(
+            f"warning: the periodic splines of {len(outside)} of {len(excess)} timed loops "
+            f"leave the joint position limits between nodes, by up to {max(outside):.2g} rad",
+            file=sys.stderr,
+        )
     return times
 
 

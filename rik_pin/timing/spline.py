@@ -182,6 +182,9 @@ class SmoothLoop(ArrayValue):
         max_error: largest tracking error of the spline on the fine grid [m].
         s_at_max: where it is [m of s].
         inserted: nodes inserted beyond the band's own.
+        limit_excess: how far [rad or m] the spline leaves the joints' position limits on the
+            fine grid, at most (0 inside; the nodes are inside when the band kept the limits,
+            the cubic between them may overshoot).
     """
 
     spline: PeriodicSpline
@@ -189,6 +192,7 @@ class SmoothLoop(ArrayValue):
     max_error: float
     s_at_max: float
     inserted: int
+    limit_excess: float = 0.0
 
 
 def smooth_loop(
@@ -223,8 +227,9 @@ def smooth_loop(
         worst = int(np.argmax(errors))
         if errors[worst] <= options.tolerance:
             return SmoothLoop(
-                spline, np.array(q), float(errors[worst]), float(s_at[worst]), inserted
-            )
+                spline, np.array(q), float(errors[worst]), float(s_at[worst]), inserted,
+                limit_excess(arm, spline, points),
+            )  # fmt: skip
         if inserted >= max_inserted:
             raise SplineTrackingError(
                 f"the periodic spline strays {errors[worst]:.3g} m from the X-loop at "
@@ -248,6 +253,22 @@ def smooth_loop(
             s.insert(int(j) + 1, float(s_star))
             q.insert(int(j) + 1, np.asarray(q_star))
             inserted += 1
+
+
+def limit_excess(arm: Arm, spline: PeriodicSpline, points: int = CHECK_POINTS) -> float:
+    """Largest excess [rad or m] of a bounded joint beyond its position limits.
+
+    Evaluated along the spline on ``points`` per segment; 0 if the spline stays inside.
+    """
+    limits = arm.limits
+    if len(limits.q_index) == 0:
+        return 0.0
+    ts = np.linspace(0.0, 1.0, points + 1)[:-1]
+    grid = (spline.s[:-1, None] + ts[None, :] * np.diff(spline.s)[:, None]).ravel()
+    q = spline.configurations(arm, grid)[:, limits.q_index]
+    i = limits.q_index
+    excess = np.maximum(limits.lower[i] - q, q - limits.upper[i])
+    return float(max(0.0, np.max(excess)))
 
 
 def _peaks(errors: np.ndarray, tolerance: float) -> np.ndarray:

@@ -97,3 +97,24 @@ def test_spline_values_compare_and_hash(pend5_case):
     a, b = smooth_loop(arm, loop, qloop), smooth_loop(arm, loop, qloop)
     assert a == b and hash(a) == hash(b)
     assert a.spline == b.spline
+
+
+def test_limit_excess_is_measured_along_the_spline(panda, ur5_case):
+    """Panda entries near their limits: the cubic may overshoot between nodes; measured."""
+    loop = rk.tool_loop(panda, "rectangle", rk.start_posture(panda), width=0.1, height=0.1)
+    entries = rk.sample_entry_configurations(panda, loop.start, 10, np.random.default_rng(0))
+    smooth = [
+        rk.smooth_loop(panda, loop, q)
+        for q in rk.solve_all(panda, loop, entries.configurations)
+        if q.converged
+    ]
+    lower, upper = panda.limits.lower, panda.limits.upper
+    for item in smooth:
+        s = np.linspace(0.0, loop.s_max, 8001)
+        q = item.spline.configurations(panda, s)
+        independent = max(0.0, float(np.max(np.maximum(lower - q, q - upper))))
+        assert item.limit_excess == pytest.approx(independent, rel=0.05, abs=1e-6)
+        assert np.all(item.q >= lower - 1e-12) and np.all(item.q <= upper + 1e-12)  # the nodes
+    assert max(item.limit_excess for item in smooth) < 1e-2
+    arm, loop, qloop = ur5_case
+    assert smooth_loop(arm, loop, qloop).limit_excess == 0.0
