@@ -64,6 +64,7 @@ def add_trajectory_arguments(parser: argparse.ArgumentParser) -> None:
         "--rate",
         type=float,
         default=DEFAULT_RATE,
+        metavar="HZ",
         help="sampling rate of --trajectory [Hz] (default: %(default)s)",
     )
     group.add_argument(
@@ -102,6 +103,7 @@ def add_trajectory_arguments(parser: argparse.ArgumentParser) -> None:
         "--velocity-scale",
         type=float,
         default=1.0,
+        metavar="F",
         help="fraction of the velocity limits used, in (0, 1] (default: %(default)s)",
     )
     group.add_argument(

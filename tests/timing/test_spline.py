@@ -32,7 +32,7 @@ def test_spline_tracks_the_x_loop_within_tolerance_on_a_fine_grid(case, request)
     # an independent, finer grid than the refinement's, evaluated with the Python FK
     s = np.linspace(0.0, loop.s_max, 4001)
     errors = arm.tracking_errors(smooth.spline.configurations(arm, s), loop.point(s))
-    assert errors.max() <= tolerance * 1.05
+    assert errors.max() <= tolerance
     assert smooth.max_error <= tolerance
     # it passes through every node of the band, which it keeps
     assert set(qloop.s.tolist()) <= set(smooth.spline.s.tolist())
