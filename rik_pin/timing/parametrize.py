@@ -10,9 +10,10 @@ finer again around its peaks) and, where a limit is exceeded there, the whole cy
 slowed uniformly by the factor c >= 1 that brings it back (velocity / c, acceleration / c²;
 c - 1 is about 0.5% on the default grid).
 
-``stop`` mode times the cycle from rest to rest; ``continuous`` mode finds, by bisection,
-the largest common path speed sd(0) = sd(s_max) for which a parametrisation exists, so one
-cycle's end velocity p'(s_max) sd equals the next one's start velocity (p' is periodic).
+``stop`` mode times the cycle from rest to rest; ``continuous`` mode finds the largest
+common path speed sd(0) = sd(s_max) for which a parametrisation exists (:func:`seam_speed`),
+so one cycle's end velocity p'(s_max) sd equals the next one's start velocity (p' is
+periodic).
 """
 
 from __future__ import annotations
@@ -178,12 +179,21 @@ def _instance(path: SplinePath, grid: np.ndarray, limits: TimingLimits) -> toppr
     )
 
 
-def _seam_feasible(instance: toppra.algorithm.TOPPRA, speed: float) -> bool:
+def _seam_sets(instance: toppra.algorithm.TOPPRA, speed: float) -> tuple[bool, float]:
+    """Whether a cycle from and to path speed ``speed`` [m/s] exists, and h(speed).
+
+    h(v) is the largest start speed from which the end speed v is reachable [m/s] (NaN if
+    there is none).
+    """
     K = instance.compute_controllable_sets(speed, speed)
     if np.isnan(K).any():
-        return False
+        return False, float("nan")
     x = speed**2
-    return bool(K[0, 0] - 1e-9 <= x <= K[0, 1] + 1e-9)
+    return bool(K[0, 0] - 1e-9 <= x <= K[0, 1] + 1e-9), float(np.sqrt(max(K[0, 1], 0.0)))
+
+
+def _seam_feasible(instance: toppra.algorithm.TOPPRA, speed: float) -> bool:
+    return _seam_sets(instance, speed)[0]
 
 
 def _feasible_top(instance: toppra.algorithm.TOPPRA, stage: int) -> float:
@@ -201,16 +211,34 @@ def _feasible_top(instance: toppra.algorithm.TOPPRA, stage: int) -> float:
 
 
 def seam_speed(instance: toppra.algorithm.TOPPRA, grid_size: int, tolerance: float) -> float:
-    """The largest common path speed sd(0) = sd(s_max) [m/s] of a feasible cycle (bisection).
+    """The largest common path speed sd(0) = sd(s_max) [m/s] of a feasible cycle.
 
-    The bracket is [0, the largest speed the limits allow at both ends of the grid]; the
-    result is within ``tolerance`` relative of the largest feasible speed found.
+    With h(v) the largest start speed from which the end speed v is reachable (toppra's
+    controllable set at s = 0), v is feasible when h(v) >= v. From the largest speed the
+    limits allow at both ends, v <- h(v) descends to the largest feasible v in a few
+    passes where h is nondecreasing (a long loop's start barely depends on its end); the
+    result is then checked one ``tolerance`` higher, and where that is feasible too (or the
+    iteration stalls) bisection over the bracket takes over. The result is within
+    ``tolerance`` relative of the largest feasible speed found.
     """
     top = min(_feasible_top(instance, 0), _feasible_top(instance, grid_size - 1))
     upper = float(np.sqrt(top)) if np.isfinite(top) and top > 0 else 0.0
-    if upper == 0.0 or _seam_feasible(instance, upper):
-        return upper
-    low, high = 0.0, upper
+    if upper == 0.0:
+        return 0.0
+    speed, high = upper, upper
+    for _ in range(6):
+        feasible, reach = _seam_sets(instance, speed)
+        if feasible:
+            if speed >= high or not _seam_feasible(instance, speed * (1 + tolerance)):
+                return speed
+            break  # a larger one is feasible too: bisect above it
+        if not np.isfinite(reach) or reach >= speed * (1 - 0.5 * tolerance):
+            break  # no progress: bisect below
+        high, speed = speed, reach
+    else:
+        feasible = _seam_feasible(instance, speed)
+    low = speed if feasible else 0.0
+    high = high if feasible else speed
     while high - low > tolerance * high:
         middle = 0.5 * (low + high)
         if _seam_feasible(instance, middle):
