@@ -23,15 +23,33 @@ from ..kinematics import Arm
 #: Acceleration limit [rad/s²] of every joint of an arm without its own default.
 DEFAULT_ACCELERATION = 10.0
 
-#: Acceleration limits [rad/s²] per arm (the model's name): one value or one per joint.
+#: Acceleration limits [rad/s²] per arm (the model's name): one value, or one per joint name
+#: (a joint not listed gets :data:`DEFAULT_ACCELERATION`, so a reduced model still works).
 #: The bundled pendula (URDF velocity limit 10 rad/s) get 20 rad/s²; panda the per-joint
 #: maxima of Franka's datasheet.
-ACCELERATION_DEFAULTS: dict[str, tuple[float, ...]] = {
-    "pend3": (20.0,),
-    "pend5": (20.0,),
-    "arm22": (20.0,),
-    "panda": (15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0),
+ACCELERATION_DEFAULTS: dict[str, float | dict[str, float]] = {
+    "pend3": 20.0,
+    "pend5": 20.0,
+    "arm22": 20.0,
+    "panda": {
+        "panda_joint1": 15.0,
+        "panda_joint2": 7.5,
+        "panda_joint3": 10.0,
+        "panda_joint4": 12.5,
+        "panda_joint5": 15.0,
+        "panda_joint6": 20.0,
+        "panda_joint7": 20.0,
+    },
 }
+
+
+def default_acceleration(arm: Arm, names: tuple[str, ...]) -> np.ndarray:
+    """The default acceleration limit [rad/s²] of each joint (:data:`ACCELERATION_DEFAULTS`)."""
+    entry = ACCELERATION_DEFAULTS.get(str(arm.model.name), DEFAULT_ACCELERATION)
+    if isinstance(entry, dict):
+        return np.array([entry.get(name, DEFAULT_ACCELERATION) for name in names])
+    return np.full(len(names), float(entry))
+
 
 #: Where each limit can be given instead, for error messages.
 VELOCITY_OPTION = "TimingOptions(velocity=...) / --velocity-limit [rad/s]"
@@ -146,10 +164,10 @@ class TimingLimits(ArrayValue):
                     raise MissingLimitError(name, "velocity", float(value), VELOCITY_OPTION)
         else:
             velocity = _per_joint(options.velocity, names, "velocity")
-        given = options.acceleration
-        if given is None:
-            given = ACCELERATION_DEFAULTS.get(str(arm.model.name), (DEFAULT_ACCELERATION,))
-        acceleration = _per_joint(given, names, "acceleration")
+        if options.acceleration is None:
+            acceleration = default_acceleration(arm, names)
+        else:
+            acceleration = _per_joint(options.acceleration, names, "acceleration")
         return cls(
             joint_names=names,
             velocity=velocity * options.velocity_scale,

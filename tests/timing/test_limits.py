@@ -19,9 +19,24 @@ def test_velocity_limits_come_from_the_urdf(ur5, pend5):
 
 
 def test_acceleration_defaults_per_arm(pend5, panda, ur5):
-    assert np.all(TimingLimits.for_arm(pend5).acceleration == ACCELERATION_DEFAULTS["pend5"][0])
-    assert tuple(TimingLimits.for_arm(panda).acceleration) == ACCELERATION_DEFAULTS["panda"]
+    assert np.all(TimingLimits.for_arm(pend5).acceleration == ACCELERATION_DEFAULTS["pend5"])
+    panda_defaults = ACCELERATION_DEFAULTS["panda"]
+    assert isinstance(panda_defaults, dict)
+    expected = [panda_defaults[name] for name in panda.joint_names]
+    assert (
+        TimingLimits.for_arm(panda).acceleration.tolist()
+        == expected
+        == [15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0]
+    )
     assert np.all(TimingLimits.for_arm(ur5).acceleration == DEFAULT_ACCELERATION)
+
+
+def test_a_reduced_panda_keeps_its_joints_defaults():
+    """Locking a joint out of panda leaves the others their own acceleration limits."""
+    lock = ["panda_finger_joint1", "panda_finger_joint2", "panda_joint7"]
+    arm = rk.load_robot("panda", task_map="xyz", lock=lock)
+    limits = TimingLimits.for_arm(arm)
+    assert len(limits.acceleration) == 6 and limits.acceleration[1] == 7.5
 
 
 def test_options_override_scale_and_per_joint(ur5):
