@@ -1,23 +1,34 @@
 """Replay a saved results file in meshcat: live on 127.0.0.1, or as an offline HTML page.
 
-By default the shortest and longest converged loops play side by side; --candidates picks
-others by index.
+By default the shortest and longest converged loops play side by side, evenly in s;
+--candidates picks others by index. --real-time times the loops again (their periodic
+splines, toppra within the URDF's velocity limits and the default acceleration limits) and
+plays the fastest and slowest (or the chosen) cycles at their real speed.
 
 Examples:
     rik-pin solve --robot pend5 --out results.json
     rik-pin view results.json
     rik-pin view results.json --candidates 0 3 7 --html loops.html
+    rik-pin view results.json --real-time --cycle continuous
 """
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
 
 from ..kinematics import ArmSpec
 from ..loops import loop_from_record
-from ..solver import SolveRun
-from ..viz import PlaybackOptions, play_live, playback_entries, write_html
+from ..solver import BandOptions, SolveRun
+from ..timing import CycleMode, TimedLoop, TimingOptions, time_candidates
+from ..viz import (
+    PlaybackOptions,
+    play_live,
+    playback_entries,
+    timed_playback_entries,
+    write_html,
+)
 from .arguments import run_guarded
 
 
@@ -49,7 +60,26 @@ def build_parser() -> argparse.ArgumentParser:
         default=PlaybackOptions().frames_per_meter,
         help="animation frames per metre of X-loop arc length (default: %(default)s)",
     )
+    parser.add_argument(
+        "--real-time",
+        action="store_true",
+        help="time the loops and play them at their real speed (default candidates: the "
+        "fastest and slowest cycles)",
+    )
+    parser.add_argument(
+        "--cycle",
+        choices=[m.value for m in CycleMode],
+        default=CycleMode.STOP.value,
+        help="with --real-time: how cycles join (default: %(default)s)",
+    )
     return parser
+
+
+def band_of(record: dict[str, Any]) -> BandOptions:
+    """The solver's tolerance and joint-limit choice from a results file's options."""
+    band = BandOptions(tolerance=float(record.get("tolerance", BandOptions().tolerance)))
+    keeps_limits = bool(record.get("newton", {}).get("joint_limits", True))
+    return band if keeps_limits else band.without_limits()
 
 
 def run(args: argparse.Namespace) -> int:
@@ -57,13 +87,19 @@ def run(args: argparse.Namespace) -> int:
     results = SolveRun.read(args.results)
     arm = ArmSpec.from_record(results.robot).build()
     loop = loop_from_record(results.loop)
-    entries = playback_entries(results.candidates, args.candidates)
     options = PlaybackOptions(frames_per_meter=args.frames_per_meter)
+    timed: list[TimedLoop] | None = None
+    if args.real_time:
+        timing = TimingOptions(mode=CycleMode(args.cycle))
+        times = time_candidates(arm, loop, results.candidates, timing, band_of(results.options))
+        entries, timed = timed_playback_entries(results.candidates, times, args.candidates)
+    else:
+        entries = playback_entries(results.candidates, args.candidates)
     if args.html is not None:
-        write_html(args.html, arm, loop, entries, options)
+        write_html(args.html, arm, loop, entries, options, timed)
         print(f"wrote {args.html}")
     else:
-        play_live(arm, loop, entries, options)
+        play_live(arm, loop, entries, options, timed=timed)
     return 0
 
 

@@ -112,3 +112,35 @@ def test_view_needs_a_results_file(capsys):
         view([])
     assert exited.value.code == 2
     assert "the following arguments are required: results" in capsys.readouterr().err
+
+
+def test_real_time_replays_the_fastest_and_slowest_cycles(results, tmp_path, capsys):
+    """--real-time re-times the loops: the cycle times match the file's, the page differs."""
+    data = json.loads(results.read_text())
+    times = [c["cycle_time"] for c in data["candidates"] if c["cycle_time"] is not None]
+    assert len(times) >= 2
+    even, timed = tmp_path / "even.html", tmp_path / "timed.html"
+    assert view([str(results), "--html", str(even)]) == 0
+    assert view([str(results), "--real-time", "--html", str(timed)]) == 0
+    assert timed.read_text() != even.read_text()
+    capsys.readouterr()
+    html = tmp_path / "chosen.html"
+    assert view([str(results), "--real-time", "--cycle", "continuous", "--candidates", "1",
+                 "--html", str(html)]) == 0  # fmt: skip
+    assert html.exists()
+
+
+def test_real_time_cycles_equal_the_solve_runs(results):
+    from rik_pin.cli.view import band_of
+    from rik_pin.kinematics import ArmSpec
+    from rik_pin.loops import loop_from_record
+    from rik_pin.solver import SolveRun
+    from rik_pin.timing import time_candidates
+
+    run = SolveRun.read(results)
+    arm = ArmSpec.from_record(run.robot).build()
+    loop = loop_from_record(run.loop)
+    again = time_candidates(arm, loop, run.candidates, band=band_of(run.options)).durations
+    written = [c["cycle_time"] for c in json.loads(results.read_text())["candidates"]]
+    for mine, theirs in zip(again, written, strict=True):
+        assert (theirs is None and mine != mine) or abs(mine - theirs) < 1e-6 * theirs
