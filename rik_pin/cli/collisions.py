@@ -35,6 +35,7 @@ from ..kinematics import Arm
 from ..loops import XLoop
 from ..scores import first_band_steps
 from ..solver import Backend, BandOptions, QLoop, SolveRun, StopReason
+from .table import Column
 
 _DEFAULTS = CollisionOptions()
 
@@ -206,39 +207,17 @@ class CollisionHook:
         contacts = tuple(self.checks[index[id(loop)]] for _, loop in played)
         return PlaybackOptions(obstacles=self.model.scene.obstacles, contacts=contacts)
 
-    def print_table(self, run: SolveRun, show: int) -> None:
-        """The ranked table of the collision-free loops with their clearance [m].
+    def column(self) -> Column:
+        """The table column of each candidate's clearance along its loop [m]."""
 
-        Then the other loops, and how many loops were dropped for collisions and why.
-        """
-        order = run.ranking()
-        print(
-            f"\n{'rank':>4} {'cand':>5} {'L [deg]':>9} {'max err [m]':>12} {'nodes':>6} "
-            f"{'clear [m]':>10}  status"
-        )
-        rows: list[tuple[int, int] | None] = list(enumerate(order))
-        if len(rows) > 2 * show:
-            rows = rows[:show] + [None] + rows[-show:]
-        for row in rows:
-            if row is None:
-                print(f"{'...':>4}")
-                continue
-            rank, index = row
-            c = run.candidates[index]
+        def cell(index: int) -> str:
             check = self.checks[index] if index < len(self.checks) else None
-            clear = f"{check.min_distance:>10.4f}" if check is not None else f"{'-':>10}"
-            mark = "  <- shortest" if index == run.shortest else ""
-            mark = mark or ("  <- longest" if index == run.longest else "")
-            print(
-                f"{rank + 1:>4} {index:>5} {c.length_deg:>9.2f} {c.max_error:>12.2e} "
-                f"{c.node_count:>6} {clear}  {c.status.value}{mark}"
-            )
-        for index, c in enumerate(run.candidates):
-            if not c.converged:
-                print(
-                    f"{'-':>4} {index:>5} {'-':>9} {'-':>12} {c.node_count:>6} {'-':>10}  "
-                    f"{c.status.value}: {c.message}"
-                )
+            return f"{check.min_distance:.4f}" if check is not None else "-"
+
+        return Column("clear [m]", 10, cell)
+
+    def print_summary(self, run: SolveRun) -> None:
+        """How many loops were dropped for collisions, and why."""
         along = [c for c, k in zip(run.candidates, self.checks, strict=False) if k is not None]
         colliding = [c for c in along if c.status is StopReason.COLLISION]
         pairs = Counter(
@@ -246,7 +225,6 @@ class CollisionHook:
         )
         shown = ", ".join(f"{a}-{b} ({n})" for (a, b), n in pairs.most_common(4))
         print(
-            f"\n{len(order)} of {len(run.candidates)} loops converged and collision-free; "
             f"dropped for collisions: {len(colliding)} of {len(along)} converged loops "
             f"collide along the loop{': ' + shown if shown else ''} (checked in "
             f"{self.check_seconds:.3f} s), {len(self.rejected)} entries rejected by the "

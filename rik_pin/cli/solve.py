@@ -67,6 +67,17 @@ from .checks import (
     refuse_unused,
 )
 from .collisions import CollisionHook, add_collision_arguments, collision_spec
+from .table import print_table
+from .trajectory import (
+    add_trajectory_arguments,
+    playback_of,
+    print_timing_summary,
+    table_order,
+    time_run,
+    timing_options,
+    write_outputs,
+    write_results,
+)
 
 #: Defaults of the options whose absence matters (an option given with no effect is refused).
 SAMPLES, SEED, TOP, VARIANT = 100, 0, 5, Variant.BAND
@@ -256,6 +267,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="write the same playback as one self-contained HTML file",
     )
+    add_trajectory_arguments(parser)
     return parser
 
 
@@ -432,34 +444,6 @@ def report_choice(choice: EntryChoice) -> None:
         print("candidate 0 is the optimised entry")
 
 
-def print_table(run: SolveRun, show: int) -> None:
-    """Ranked table of the converged loops, then the others."""
-    order = run.ranking()
-    print(f"\n{'rank':>4} {'cand':>5} {'L [deg]':>9} {'max err [m]':>12} {'nodes':>6}  status")
-    rows: list[tuple[int, int] | None] = list(enumerate(order))
-    if len(rows) > 2 * show:
-        rows = rows[:show] + [None] + rows[-show:]
-    for row in rows:
-        if row is None:
-            print(f"{'...':>4}")
-            continue
-        rank, index = row
-        c = run.candidates[index]
-        mark = "  <- shortest" if index == run.shortest else ""
-        mark = mark or ("  <- longest" if index == run.longest else "")
-        print(
-            f"{rank + 1:>4} {index:>5} {c.length_deg:>9.2f} {c.max_error:>12.2e} "
-            f"{c.node_count:>6}  {c.status.value}{mark}"
-        )
-    for index, c in enumerate(run.candidates):
-        if not c.converged:
-            print(
-                f"{'-':>4} {index:>5} {'-':>9} {'-':>12} {c.node_count:>6}  "
-                f"{c.status.value}: {c.message}"
-            )
-    print(f"\n{len(order)} of {len(run.candidates)} loops converged")
-
-
 def band_options(args: argparse.Namespace) -> BandOptions:
     """Solver options from --tolerance, --max-nodes, --entry-tolerance, --faithful, ..."""
     make = BandOptions.faithful if args.faithful else BandOptions
@@ -491,6 +475,7 @@ def run(args: argparse.Namespace) -> int:
     for note in arm.notes:
         print(f"note: {note}")
     options = band_options(args)
+    timing = timing_options(args, arm)  # checked before any solving
     limits = options.newton.joint_limits
     loop, reach, halvings = build_checked_loop(args, arm, limits)
     problem = Problem(arm, loop, options)  # the loop's size and the crude reach bound
@@ -535,8 +520,18 @@ def run(args: argparse.Namespace) -> int:
         seed=None if args.q0 is not None or args.grid is not None else (args.seed or SEED),
         collisions=hook.record() if hook else None,
     )
-    (hook.print_table if hook else print_table)(run, args.show)
-    saved = args.out is None or save(args.out, "--out", run.write)
+    times = time_run(arm, loop, run, timing, options, args.backend)
+    durations = None if times is None else times.durations
+    order = table_order(run, times, args.rank_by)
+    if hook:
+        label = "converged and collision-free"
+        print_table(run, args.show, durations, order, [hook.column()], converged=label)
+    else:
+        print_table(run, args.show, durations, order)
+    if hook:
+        hook.print_summary(run)
+    print_timing_summary(run, times)
+    saved = args.out is None or save(args.out, "--out", lambda p: write_results(run, p, times))
     if interrupted:
         return INTERRUPTED
     if run.shortest is None:
@@ -547,18 +542,25 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return NOT_CONVERGED
+    code = write_outputs(args, arm, loop, run, times)
+    if code:
+        return code
     if args.html is not None or args.view:
-        from ..viz import PlaybackOptions, play_live, playback_entries, write_html  # lazily
+        from ..viz import PlaybackOptions, play_live, write_html  # meshcat only when playing
 
-        played = playback_entries(run.candidates)
+        played, timed = playback_of(run, times)  # real time along the timed cycles, if any
         playback = hook.playback_options(played, run) if hook else PlaybackOptions()
         if args.html is not None:
             saved = (
-                save(args.html, "--html", lambda p: write_html(p, arm, loop, played, playback))
+                save(
+                    args.html,
+                    "--html",
+                    lambda p: write_html(p, arm, loop, played, playback, timed=timed),
+                )
                 and saved
             )
         if args.view:
-            play_live(arm, loop, played, playback)
+            play_live(arm, loop, played, playback, timed=timed)
     return 0 if saved else NOT_CONVERGED
 
 

@@ -38,6 +38,7 @@ from ..study import (
     study_units,
     write_outputs,
 )
+from ..timing import TimingOptions
 from .arguments import NOT_CONVERGED, add_backend_argument, parse_lock, run_guarded
 from .checks import MAX_SAMPLES, Range, integer, number, output_path, refuse_unused
 from .collisions import (
@@ -162,6 +163,13 @@ def build_parser() -> argparse.ArgumentParser:
         default=0,
         help="seed of the random sampling, >= 0 (default: %(default)s)",
     )
+    parser.add_argument(
+        "--timing",
+        action="store_true",
+        help="time every converged loop's cycle (toppra, URDF velocity limits, default "
+        "acceleration limits; about 12 ms per loop): cycle_time in candidates.csv and T in "
+        "the report",
+    )
     add_backend_argument(parser)
     add_collision_arguments(parser)
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -258,6 +266,7 @@ def run(args: argparse.Namespace, argv: list[str]) -> int:
         seed=args.seed,
         backend=Backend(args.backend),
         collisions=collisions,
+        timing=TimingOptions() if args.timing else None,
     )
     executor = _executor(args.scheduler)
     start = time.perf_counter()

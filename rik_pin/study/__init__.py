@@ -17,7 +17,18 @@ from .runner import (
     unit_key,
     unit_parameters,
 )
-from .statistics import Correlation, Regret, Table1Row, correlations, regrets, table1_row
+from .statistics import (
+    Correlation,
+    Regret,
+    Table1Row,
+    TimeCorrelation,
+    TimeRegret,
+    correlations,
+    regrets,
+    table1_row,
+    time_correlations,
+    time_regrets,
+)
 from .tasks import (
     DEFAULT_TASKS,
     DEFAULT_TOOL_LOOP,
@@ -46,6 +57,8 @@ __all__ = [
     "StudyOptions",
     "StudyTask",
     "Table1Row",
+    "TimeCorrelation",
+    "TimeRegret",
     "UnitResult",
     "all_tasks",
     "check_claims",
@@ -65,6 +78,8 @@ __all__ = [
     "study_units",
     "table1_row",
     "task_number",
+    "time_correlations",
+    "time_regrets",
     "unit_key",
     "unit_parameters",
     "write_outputs",

@@ -28,7 +28,7 @@ from .._io import from_json_array, from_json_float, write_json_atomic, write_tex
 from .._values import ArrayValue
 from .._version import __version__
 from ..collision import CollisionSpec, check_loop, mark_collision, precheck_entries
-from ..errors import InvalidOptionError, StudyFolderError
+from ..errors import InvalidOptionError, RikError, StudyFolderError
 from ..kinematics import Arm
 from ..scores import Score, ScoreTimings, Variant, combine, entry_scores, optimize_entry
 from ..solver import (
@@ -43,6 +43,7 @@ from ..solver import (
     solve_each,
     use_threads,
 )
+from ..timing import TimingOptions, time_loop
 from .tasks import CustomTask, StudyTask, resolve_task
 
 #: The paper's R for the scatter plot and the posture figure (Fig. 2 and 3).
@@ -68,6 +69,8 @@ class StudyOptions:
         collisions: check every converged loop (and pre-check every entry at q0 and q_m)
             for collisions; colliding ones get the status ``collision: why`` and no length,
             so correlations, Table 1 and the regret count collision-free loops only.
+        timing: time every converged loop's cycle with these options (cycle time T [s] per
+            candidate; about 12 ms per loop); None (the default) leaves T out.
     """
 
     band: BandOptions = field(default_factory=lambda: BandOptions().without_limits())
@@ -81,6 +84,7 @@ class StudyOptions:
     optimize_starts: int = 3
     backend: Backend = Backend.NATIVE
     collisions: CollisionSpec | None = None
+    timing: TimingOptions | None = None
 
     def __post_init__(self) -> None:
         for name, value in (("pend3_grid_deg", self.pend3_grid_deg),
@@ -122,6 +126,8 @@ class UnitResult(ArrayValue):
         optimized_q0: entry found by minimising the study's score over the manifold.
         optimized_length_deg: L of its loop [deg] (NaN unless converged).
         optimize_seconds: time of the optimisation and of solving its loop [s].
+        cycle_time: time-optimal cycle time T of each loop [s] (NaN unless converged and
+            timed); None if the unit was run without timing.
     """
 
     task: int
@@ -138,6 +144,7 @@ class UnitResult(ArrayValue):
     optimized_q0: np.ndarray
     optimized_length_deg: float
     optimize_seconds: float
+    cycle_time: np.ndarray | None = None
 
     @property
     def key(self) -> str:
@@ -178,6 +185,7 @@ class UnitResult(ArrayValue):
             "optimized_q0": self.optimized_q0,
             "optimized_length_deg": self.optimized_length_deg,
             "optimize_seconds": self.optimize_seconds,
+            "cycle_time": self.cycle_time,
         }
 
     @classmethod
@@ -200,6 +208,9 @@ class UnitResult(ArrayValue):
             optimized_q0=from_json_array(data["optimized_q0"]),
             optimized_length_deg=from_json_float(data["optimized_length_deg"]),
             optimize_seconds=float(data["optimize_seconds"]),
+            cycle_time=None
+            if data.get("cycle_time") is None
+            else from_json_array(data["cycle_time"]),
         )
 
 
@@ -246,6 +257,7 @@ def _run_unit(task: StudyTask, R: float, options: StudyOptions) -> UnitResult:
     length = np.full(len(q0), np.nan)
     solve_seconds = np.zeros(len(q0))
     status = [""] * len(q0)
+    cycle_time = None if options.timing is None else np.full(len(q0), np.nan)
     spec = options.collisions
     collisions = spec.build(arm) if spec is not None else None
     todo = np.arange(len(q0))
@@ -259,6 +271,12 @@ def _run_unit(task: StudyTask, R: float, options: StudyOptions) -> UnitResult:
         solve_seconds[i] = seconds
         if result.converged and collisions is not None and spec is not None:
             result = mark_collision(result, check_loop(collisions, result, spec.options))
+        if cycle_time is not None and options.timing is not None and result.converged:
+            try:
+                timed = time_loop(arm, loop, result, options.timing, options.band, options.backend)
+                cycle_time[i] = timed.duration
+            except RikError:  # a loop that cannot be timed keeps NaN
+                pass
         if result.status in (StopReason.REJECTED, StopReason.COLLISION):
             status[i] = f"{result.status.value}: {result.message}"
         else:
@@ -295,6 +313,7 @@ def _run_unit(task: StudyTask, R: float, options: StudyOptions) -> UnitResult:
             optimized_loop.length_deg if optimized_loop.converged else float("nan")
         ),
         optimize_seconds=optimize_seconds,
+        cycle_time=cycle_time,
     )
 
 
@@ -425,7 +444,7 @@ def run_sweep(
     for task, R in units:
         path = unit_dir / f"{unit_key(task_number(task), R)}.json"
         unit, differs = _stored_unit(path, unit_parameters(task, R, options))
-        if unit is not None:
+        if unit is not None and not (options.timing is not None and unit.cycle_time is None):
             results[path.stem] = unit
             continue
         if differs is not None:

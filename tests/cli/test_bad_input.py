@@ -195,9 +195,8 @@ def test_an_output_that_fails_at_the_end_is_saved_elsewhere(scratch, capsys, mon
     monkeypatch.setattr(SolveRun, "write", write)
     monkeypatch.setattr("tempfile.tempdir", str(tmp / "fallback"))
     (tmp / "fallback").mkdir()
-    code, err = run_cli(
-        ["solve", "--robot", "pend3", "--samples", "2", "--out", str(target)], capsys
-    )
+    argv = ["solve", "--robot", "pend3", "--samples", "2", "--no-timing", "--out", str(target)]
+    code, err = run_cli(argv, capsys)
     assert code == 1 and not target.exists()
     match = re.search(r"No space left on device\); written to (\S+) instead", err)
     assert match, err

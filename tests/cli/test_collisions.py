@@ -48,12 +48,12 @@ def test_panda_in_the_work_cell_ranks_only_collision_free_loops(
     argv = ["--robot", "panda", "--check-collisions", "--obstacles", "examples/table.yaml"]
     assert main([*argv, "--samples", "40", "--quiet", "--out", str(out)]) == 0
     text = capsys.readouterr().out
-    assert re.search(r"^rank\s+cand\s+L \[deg\]\s+max err \[m\]\s+nodes\s+clear \[m\]\s+status$",
-                     text, re.M)  # fmt: skip
+    header = r"^rank\s+cand\s+L \[deg\]\s+T \[s\]\s+max err \[m\]\s+nodes\s+clear \[m\]\s+status$"
+    assert re.search(header, text, re.M)
     pre = re.search(r"pre-check at q0 and q_m: (\d+) of 40 entries collide", text)
     assert pre is not None
     summary = re.search(
-        r"^(\d+) of 40 loops converged and collision-free; dropped for collisions: (\d+) of "
+        r"^(\d+) of 40 loops converged and collision-free\ndropped for collisions: (\d+) of "
         r"(\d+) converged loops collide along the loop.*, (\d+) entries rejected by the pre-check",
         text, re.M,
     )  # fmt: skip
