@@ -461,7 +461,12 @@ def run(args: argparse.Namespace) -> int:
     """
     check_arguments(args)
     check_outputs(
-        {"--out": args.out, "--html": args.html},
+        {
+            "--out": args.out,
+            "--html": args.html,
+            "--trajectory": args.trajectory,
+            "--plot": args.plot,
+        },  # fmt: skip
         {
             "--urdf": None if args.urdf is None else Path(args.urdf),
             "--csv": args.csv,

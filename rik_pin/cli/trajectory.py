@@ -30,6 +30,7 @@ from ..timing import (
     time_candidates,
 )
 from ..timing.trajectory import check_rate, check_trajectory_suffix
+from .checks import POSITIVE, Range, number, output_path, refuse_unused
 
 
 class RankBy(str, Enum):
@@ -39,6 +40,10 @@ class RankBy(str, Enum):
     TIME = "time"
 
 
+#: Largest --rate [Hz].
+MAX_RATE = 10_000.0
+
+
 def add_trajectory_arguments(parser: argparse.ArgumentParser) -> None:
     """The "timed trajectory" option group of ``rik-pin solve``."""
     group = parser.add_argument_group(
@@ -46,7 +51,7 @@ def add_trajectory_arguments(parser: argparse.ArgumentParser) -> None:
     )
     group.add_argument(
         "--trajectory",
-        type=Path,
+        type=output_path,
         default=None,
         metavar="FILE",
         help="write the timed trajectory of --trajectory-candidate (default: the shortest "
@@ -62,14 +67,14 @@ def add_trajectory_arguments(parser: argparse.ArgumentParser) -> None:
     )
     group.add_argument(
         "--rate",
-        type=float,
-        default=DEFAULT_RATE,
+        type=number(Range(0.0, MAX_RATE, low_open=True)),
+        default=None,
         metavar="HZ",
-        help="sampling rate of --trajectory [Hz] (default: %(default)s)",
+        help=f"sampling rate of --trajectory [Hz], in (0, {MAX_RATE:g}] (default: {DEFAULT_RATE})",
     )
     group.add_argument(
         "--plot",
-        type=Path,
+        type=output_path,
         default=None,
         metavar="FILE.png",
         help="plot q(t), qd(t), qdd(t) of the shortest- and longest-time cycles with the "
@@ -78,13 +83,13 @@ def add_trajectory_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument(
         "--cycle",
         choices=[m.value for m in CycleMode],
-        default=CycleMode.STOP.value,
+        default=None,
         help="stop: at rest at the entry each cycle; continuous: the seam speed carried from "
-        "one cycle into the next (default: %(default)s)",
+        f"one cycle into the next (default: {CycleMode.STOP.value})",
     )
     group.add_argument(
         "--accel-limit",
-        type=float,
+        type=POSITIVE,
         nargs="+",
         default=None,
         metavar="A",
@@ -93,7 +98,7 @@ def add_trajectory_arguments(parser: argparse.ArgumentParser) -> None:
     )
     group.add_argument(
         "--velocity-limit",
-        type=float,
+        type=POSITIVE,
         nargs="+",
         default=None,
         metavar="V",
@@ -101,10 +106,10 @@ def add_trajectory_arguments(parser: argparse.ArgumentParser) -> None:
     )
     group.add_argument(
         "--velocity-scale",
-        type=float,
-        default=1.0,
+        type=number(Range(0.0, 1.0, low_open=True)),
+        default=None,
         metavar="F",
-        help="fraction of the velocity limits used, in (0, 1] (default: %(default)s)",
+        help="fraction of the velocity limits used, in (0, 1] (default: 1)",
     )
     group.add_argument(
         "--rank-by",
@@ -139,19 +144,23 @@ def timing_options(args: argparse.Namespace, arm: Arm) -> TimingOptions | None:
         DimensionError: a per-joint limit has the wrong length.
         MissingLimitError: a joint has no velocity limit and an output needs the times.
     """
+    if args.trajectory is None:
+        refuse_unused(args, ["rate", "trajectory_candidate"], "without --trajectory")
+    if args.no_timing:
+        unused = ["cycle", "accel_limit", "velocity_limit", "velocity_scale"]
+        refuse_unused(args, unused, "with --no-timing")
+    rate = DEFAULT_RATE if args.rate is None else args.rate
     if args.trajectory is not None:
         check_trajectory_suffix(args.trajectory)
     if args.plot is not None:
         check_trajectory_suffix(args.plot, (".png",))
     try:
-        check_rate(args.rate)
+        check_rate(rate)
     except InvalidOptionError:
-        raise InvalidOptionError(
-            f"--rate must be a positive number [Hz], got {args.rate}"
-        ) from None
+        raise InvalidOptionError(f"--rate must be a positive number [Hz], got {rate}") from None
     _finite("--accel-limit", args.accel_limit)
     _finite("--velocity-limit", args.velocity_limit)
-    scale = args.velocity_scale
+    scale = 1.0 if args.velocity_scale is None else args.velocity_scale
     if not (np.isfinite(scale) and 0 < scale <= 1):
         raise InvalidOptionError(f"--velocity-scale must be in (0, 1], got {scale}")
     index = args.trajectory_candidate
@@ -164,7 +173,7 @@ def timing_options(args: argparse.Namespace, arm: Arm) -> TimingOptions | None:
             )
         return None
     options = TimingOptions(
-        mode=CycleMode(args.cycle),
+        mode=CycleMode(args.cycle or CycleMode.STOP.value),
         acceleration=None if args.accel_limit is None else tuple(args.accel_limit),
         velocity=None if args.velocity_limit is None else tuple(args.velocity_limit),
         velocity_scale=scale,
@@ -269,11 +278,12 @@ def write_outputs(
             )
         chosen = times.loops[index]
         assert chosen is not None
-        trajectory = chosen.sample(args.rate)
+        rate = DEFAULT_RATE if args.rate is None else args.rate
+        trajectory = chosen.sample(rate)
         trajectory.write(args.trajectory)
         print(
             f"wrote {args.trajectory}: candidate {index}, T = {trajectory.duration:.3f} s, "
-            f"{len(trajectory.t)} samples at {args.rate:g} Hz ({trajectory.mode.value})"
+            f"{len(trajectory.t)} samples at {rate:g} Hz ({trajectory.mode.value})"
         )
     if args.plot is not None:
         from ..timing.plots import plot_cycles  # matplotlib only when plotting

@@ -30,7 +30,7 @@ from ..viz import (
     write_html,
 )
 from .arguments import run_guarded
-from .checks import Range, check_outputs, number, output_path
+from .checks import Range, check_outputs, number, output_path, refuse_unused
 from .collisions import collision_playback
 
 #: Largest --frames-per-meter (a 10 m loop then has 100 000 frames).
@@ -75,8 +75,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--cycle",
         choices=[m.value for m in CycleMode],
-        default=CycleMode.STOP.value,
-        help="with --real-time: how cycles join (default: %(default)s)",
+        default=None,
+        help=f"with --real-time: how cycles join (default: {CycleMode.STOP.value})",
     )
     return parser
 
@@ -91,13 +91,15 @@ def band_of(record: dict[str, Any]) -> BandOptions:
 def run(args: argparse.Namespace) -> int:
     """The view job."""
     check_outputs({"--html": args.html}, {"results": args.results})
+    if not args.real_time:
+        refuse_unused(args, ["cycle"], "without --real-time")
     results = SolveRun.read(args.results)
     arm = ArmSpec.from_record(results.robot).build()
     loop = loop_from_record(results.loop)
     options = PlaybackOptions(frames_per_meter=args.frames_per_meter)
     timed: list[TimedLoop] | None = None
     if args.real_time:
-        timing = TimingOptions(mode=CycleMode(args.cycle))
+        timing = TimingOptions(mode=CycleMode(args.cycle or CycleMode.STOP.value))
         times = time_candidates(arm, loop, results.candidates, timing, band_of(results.options))
         entries, timed = timed_playback_entries(results.candidates, times, args.candidates)
     else:

@@ -127,6 +127,20 @@ CASES = [
     # 15. a directory where a file is expected
     ("solve --urdf {tmp}", 2, r"URDF file is a directory"),
     ("solve --loop csv --csv {tmp}", 2, r"CSV file is a directory"),
+    # the timing and collision options follow the same rules
+    ("solve --rate 0", 2, r"argument --rate: got 0; expected .* in \(0, 10000\]"),
+    ("solve --rate 100", 2, r"--rate has no effect without --trajectory"),
+    ("solve --trajectory-candidate 3", 2, r"--trajectory-candidate has no effect without"),
+    ("solve --no-timing --cycle continuous", 2, r"--cycle has no effect with --no-timing"),
+    ("solve --no-timing --trajectory {tmp}/t.csv", 2, r"--no-timing cannot be combined"),
+    ("solve --trajectory {tmp}/t.txt", 2, r"unknown file type '.txt'; valid: .csv, .json"),
+    ("solve --plot {tmp}/t.jpg", 2, r"unknown file type '.jpg'; valid: .png"),
+    ("solve --out {tmp}/a.json --trajectory {tmp}/a.json", 2, r"--trajectory .*: it is also --out"),
+    ("solve --velocity-scale 2", 2, r"argument --velocity-scale: got 2; .* in \(0, 1\]"),
+    ("solve --accel-limit -1", 2, r"argument --accel-limit: got -1; expected .* > 0"),
+    ("view {out} --cycle continuous --html {tmp}/p.html", 2, r"--cycle has no effect without"),
+    ("solve --obstacles {tmp}/closed.csv", 2, r"--obstacles need --check-collisions"),
+    ("solve --check-collisions --collision-step 0", 2, r"--collision-step must be a finite"),
     # unknown names list the valid ones
     ("solve --robot nosuch", 2, r"unknown robot 'nosuch'; valid choices: .*panda"),
     ("solve --frame nosuch", 2, r"unknown frame 'nosuch'; frames of this model: .*tip"),

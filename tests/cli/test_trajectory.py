@@ -66,21 +66,28 @@ def test_continuous_json_export_of_a_chosen_candidate(tmp_path, capsys):
 @pytest.mark.parametrize(
     ("extra", "message"),
     [
-        (["--rate", "0"], "--rate must be a positive number"),
-        (["--rate", "nan"], "--rate must be a positive number"),
-        (["--accel-limit", "-1"], "--accel-limit must be positive"),
+        (["--rate", "0"], r"argument --rate: got 0; expected a finite number in \(0, 10000\]"),
+        (["--rate", "nan"], r"argument --rate: got nan"),
+        (["--accel-limit", "-1"], r"argument --accel-limit: got -1; expected a finite number > 0"),
         (["--accel-limit", "1", "2"], "2 acceleration limits for 5 joints"),
-        (["--velocity-limit", "inf"], "--velocity-limit must be positive"),
-        (["--velocity-scale", "1.5"], r"--velocity-scale must be in \(0, 1\]"),
-        (["--velocity-scale", "0"], r"--velocity-scale must be in \(0, 1\]"),
+        (["--velocity-limit", "inf"], r"argument --velocity-limit: got inf"),
+        (["--velocity-scale", "1.5"], r"argument --velocity-scale: got 1.5; .* in \(0, 1\]"),
+        (["--velocity-scale", "0"], r"argument --velocity-scale: got 0"),
         (["--trajectory", "out.txt"], r"unknown file type '.txt'; valid: .csv, .json"),
         (["--plot", "out.jpg"], r"unknown file type '.jpg'; valid: .png"),
         (["--no-timing", "--rank-by", "time"], "--no-timing cannot be combined"),
-        (["--trajectory-candidate", "-1"], "--trajectory-candidate must be an index"),
+        (
+            ["--trajectory", "t.csv", "--trajectory-candidate", "-1"],
+            "--trajectory-candidate must be an index",
+        ),
     ],
 )
-def test_bad_options_exit_2_before_solving(extra, message, capsys):
-    code = main(["--robot", "pend5", "--samples", "3", "--quiet", *extra])
+def test_bad_options_exit_2_before_solving(extra, message, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    try:
+        code = main(["--robot", "pend5", "--samples", "3", "--quiet", *extra])
+    except SystemExit as stop:  # argparse's range checks
+        code = stop.code
     captured = capsys.readouterr()
     assert code == 2
     assert re.search(message, captured.err), captured.err
