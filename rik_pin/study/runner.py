@@ -387,10 +387,13 @@ def _stored_unit(
     except (FileNotFoundError, KeyError, ValueError, TypeError):
         return None, None
     stored = data.get("parameters")
-    if stored is None or data.get("fingerprint") != fingerprint(expected):
-        return None, ["(no parameters recorded)"] if stored is None else _differences(
-            stored, expected
-        )
+    if stored is None:
+        return None, ["(no parameters recorded)"]
+    if data.get("fingerprint") != fingerprint(expected):
+        differs = _differences(stored, expected)
+        if all(name.startswith("options.timing") for name in differs):
+            return None, None  # timing adds T to the same loops: run it again, no conflict
+        return None, differs
     return unit, None
 
 
@@ -425,9 +428,10 @@ def run_sweep(
     """Run every unit not already in ``<out_dir>/units/``, on ``executor`` or a process pool.
 
     Each unit file records its parameters (:func:`unit_parameters`) and their fingerprint; a
-    stored unit is reused only if they match. A unit that raises is recorded in
-    ``<out_dir>/units/<key>.error.txt`` with its real cause and the sweep goes on;
-    re-running the sweep retries it and skips every finished unit.
+    stored unit is reused only if they match (one that differs only in its timing options is
+    run again without a conflict: timing adds T to the same loops). A unit that raises is
+    recorded in ``<out_dir>/units/<key>.error.txt`` with its real cause and the sweep goes
+    on; re-running the sweep retries it and skips every finished unit.
 
     Raises:
         StudyFolderError: the folder holds one of these units computed with other
