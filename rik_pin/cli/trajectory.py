@@ -29,7 +29,7 @@ from ..timing import (
     TimingOptions,
     time_candidates,
 )
-from ..timing.trajectory import check_rate, check_trajectory_suffix
+from ..timing.trajectory import check_trajectory_suffix
 from .checks import POSITIVE, Range, number, output_path, refuse_unused
 
 
@@ -124,11 +124,6 @@ def add_trajectory_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _finite(name: str, values: list[float] | None) -> None:
-    if values is not None and not all(np.isfinite(v) and v > 0 for v in values):
-        raise InvalidOptionError(f"{name} must be positive finite numbers, got {values}")
-
-
 def wants_timing(args: argparse.Namespace) -> bool:
     """Whether an output needs the cycle times (then a missing limit is an error)."""
     return args.trajectory is not None or args.plot is not None or args.rank_by == RankBy.TIME
@@ -138,9 +133,9 @@ def timing_options(args: argparse.Namespace, arm: Arm) -> TimingOptions | None:
     """The timing options of the arguments, checked against the arm; None with --no-timing.
 
     Raises:
-        InvalidOptionError: --rate, --accel-limit, --velocity-limit or --velocity-scale is
-            out of range, a file suffix is wrong, or --no-timing is given with an output
-            that needs the times.
+        InvalidOptionError: an option with no effect, a negative --trajectory-candidate, a
+            file suffix is wrong, or --no-timing is given with an output that needs the times
+            (the ranges of --rate, the limits and --velocity-scale are argparse's).
         DimensionError: a per-joint limit has the wrong length.
         MissingLimitError: a joint has no velocity limit and an output needs the times.
     """
@@ -149,20 +144,13 @@ def timing_options(args: argparse.Namespace, arm: Arm) -> TimingOptions | None:
     if args.no_timing:
         unused = ["cycle", "accel_limit", "velocity_limit", "velocity_scale"]
         refuse_unused(args, unused, "with --no-timing")
-    rate = DEFAULT_RATE if args.rate is None else args.rate
     if args.trajectory is not None:
         check_trajectory_suffix(args.trajectory)
     if args.plot is not None:
         check_trajectory_suffix(args.plot, (".png",))
-    try:
-        check_rate(rate)
-    except InvalidOptionError:
-        raise InvalidOptionError(f"--rate must be a positive number [Hz], got {rate}") from None
-    _finite("--accel-limit", args.accel_limit)
-    _finite("--velocity-limit", args.velocity_limit)
+    # --rate, the limits and --velocity-scale are range-checked by argparse (and the limits
+    # and scale again by TimingOptions)
     scale = 1.0 if args.velocity_scale is None else args.velocity_scale
-    if not (np.isfinite(scale) and 0 < scale <= 1):
-        raise InvalidOptionError(f"--velocity-scale must be in (0, 1], got {scale}")
     index = args.trajectory_candidate
     if index is not None and index < 0:
         raise InvalidOptionError(f"--trajectory-candidate must be an index >= 0, got {index}")
