@@ -142,20 +142,20 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--pend3-grid",
         type=number(Range(0.0, 360.0, low_open=True)),
-        default=StudyOptions().pend3_grid_deg,
-        help="pend3 grid step [deg] (default: %(default)s)",
+        default=None,
+        help=f"pend3 grid step [deg] (default: {StudyOptions().pend3_grid_deg})",
     )
     parser.add_argument(
         "--pend5-grid",
         type=number(Range(0.0, 360.0, low_open=True)),
-        default=StudyOptions().pend5_grid_deg,
-        help="pend5 grid step [deg] (default: %(default)s)",
+        default=None,
+        help=f"pend5 grid step [deg] (default: {StudyOptions().pend5_grid_deg})",
     )
     parser.add_argument(
         "--arm22-samples",
         type=integer(1, MAX_SAMPLES),
-        default=StudyOptions().arm22_samples,
-        help="arm22 random entries per R (default: %(default)s)",
+        default=None,
+        help=f"arm22 random entries per R (default: {StudyOptions().arm22_samples})",
     )
     parser.add_argument(
         "--seed",
@@ -200,7 +200,7 @@ def check_arguments(args: argparse.Namespace) -> None:
     """Refuse options with no effect, and an --out that is a file, before any work."""
     custom = bool(args.robot or args.urdf)
     if custom:
-        refuse_unused(args, [n for n in PAPER_OPTIONS if _changed(args, n)], "with --robot/--urdf")
+        refuse_unused(args, PAPER_OPTIONS, "with --robot/--urdf")
     else:
         refuse_unused(args, CUSTOM_OPTIONS, "without --robot or --urdf (the paper's arms)")
     if args.scheduler:
@@ -210,16 +210,6 @@ def check_arguments(args: argparse.Namespace) -> None:
     parent = args.out.resolve().parent
     if not args.out.exists() and not parent.is_dir():
         raise OutputPathError(f"--out {args.out}: the folder {parent} does not exist")
-
-
-def _changed(args: argparse.Namespace, name: str) -> bool:
-    """Whether a paper option differs from its default (it cannot default to None: help)."""
-    defaults = {
-        "pend3_grid": StudyOptions().pend3_grid_deg,
-        "pend5_grid": StudyOptions().pend5_grid_deg,
-        "arm22_samples": StudyOptions().arm22_samples,
-    }
-    return bool(getattr(args, name) != defaults[name])
 
 
 def run(args: argparse.Namespace, argv: list[str]) -> int:
@@ -259,10 +249,10 @@ def run(args: argparse.Namespace, argv: list[str]) -> int:
         if not units:
             valid = sorted({R for t in tasks for R in resolve_task(t).r_values})
             raise InvalidOptionError(f"no unit has R in {sorted(wanted)}; valid R: {valid}")
+    paper = {"pend3_grid_deg": args.pend3_grid, "pend5_grid_deg": args.pend5_grid,
+             "arm22_samples": args.arm22_samples}  # fmt: skip
     options = StudyOptions(
-        pend3_grid_deg=args.pend3_grid,
-        pend5_grid_deg=args.pend5_grid,
-        arm22_samples=args.arm22_samples,
+        **{name: value for name, value in paper.items() if value is not None},
         seed=args.seed,
         backend=Backend(args.backend),
         collisions=collisions,
