@@ -448,7 +448,7 @@ def run_sweep(
     for task, R in units:
         path = unit_dir / f"{unit_key(task_number(task), R)}.json"
         unit, differs = _stored_unit(path, unit_parameters(task, R, options))
-        if unit is not None and not (options.timing is not None and unit.cycle_time is None):
+        if unit is not None:  # its parameters, timing included, are these
             results[path.stem] = unit
             continue
         if differs is not None:
