@@ -75,7 +75,6 @@ def number(valid: Range = Range()) -> Callable[[str], float]:  # noqa: B008 - fr
             raise argparse.ArgumentTypeError(f"got {text}; expected {valid.describe()}")
         return int(value) if valid.integer else value
 
-    parse.__name__ = "integer" if valid.integer else "number"
     return parse
 
 
