@@ -175,16 +175,10 @@ def write_outputs(
     if table1:
         plots.plot_table1(table1, PAPER_TABLE1, figures / "table1.png")
     text = _report(
-        units, corr, table1, claims, regret_rules, optimizer, figure_names, command, tasks
-    )
+        units, corr, table1, claims, regret_rules, optimizer, figure_names, command, tasks,
+        failed,
+    )  # fmt: skip
     text += "\n".join(_timing_section(timed_units, time_corr, time_regret))
-    if failed:
-        listed = "\n".join(f"- `{key}`: {error}" for key, error in sorted(failed.items()))
-        title, _, rest = text.partition("\n")
-        text = (
-            f"{title}\n\n**{len(failed)} units failed and are left out of every table below** "
-            f"(re-run the same command to retry them):\n\n{listed}\n{rest}"
-        )
     return write_text_atomic(out_dir / "report.md", text)
 
 
@@ -198,8 +192,17 @@ def _report(
     figure_names: dict[int, list[str]],
     command: str,
     tasks: Mapping[int, StudyTask],
+    failed: Mapping[str, str],
 ) -> str:
     lines = ["# rik_pin study: correlation of Q-loop length with fast scores", ""]
+    if failed:
+        lines += [
+            f"**{len(failed)} units failed and are left out of every table below** (re-run the "
+            "same command to retry them):",
+            "",
+            *(f"- `{key}`: {error}" for key, error in sorted(failed.items())),
+            "",
+        ]
     if command:
         lines += [f"Produced by `{command}`.", ""]
     total = sum(len(u.q0) for u in units)
