@@ -340,8 +340,8 @@ def loop_spec(args: argparse.Namespace, arm: Arm) -> LoopSpec | None:
 
 
 def limits_on(args: argparse.Namespace) -> bool:
-    """Whether the solver keeps the joint limits (not --ignore-limits, not --faithful)."""
-    return not (args.ignore_limits or args.faithful)
+    """Whether the solver keeps the joint limits, as the band options built from args say."""
+    return band_options(args).newton.joint_limits
 
 
 def start_configuration(args: argparse.Namespace, arm: Arm) -> np.ndarray | None:
@@ -526,13 +526,12 @@ def run(args: argparse.Namespace) -> int:
         collisions=hook.record() if hook else None,
     )
     times = time_run(arm, loop, run, timing, options, args.backend)
-    durations = None if times is None else times.durations
     order = table_order(run, times, args.rank_by)
     if hook:
         label = "converged and collision-free"
-        print_table(run, args.show, durations, order, [hook.column()], converged=label)
+        print_table(run, args.show, times, order, [hook.column()], converged=label)
     else:
-        print_table(run, args.show, durations, order)
+        print_table(run, args.show, times, order)
     if hook:
         hook.print_summary(run)
     print_timing_summary(run, times)

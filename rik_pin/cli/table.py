@@ -12,6 +12,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..solver import SolveRun
+from ..timing import CandidateTimes
 
 
 class Column(NamedTuple):
@@ -30,25 +31,22 @@ def time_column(times: np.ndarray) -> Column:
 def print_table(
     run: SolveRun,
     show: int,
-    times: np.ndarray | None = None,
+    times: CandidateTimes | None = None,
     order: list[int] | None = None,
     columns: Sequence[Column] = (),
     converged: str = "converged",
 ) -> None:
     """Ranked table of the converged loops (by L, or ``order``), then the others.
 
-    ``times`` adds the cycle time T [s] of each candidate after L (NaN where untimed) and
-    marks the fastest and slowest; ``columns`` go after ``nodes``; ``converged`` names what the last
+    ``times`` adds the cycle time T [s] of each candidate after L (``-`` where untimed) and
+    marks its fastest and slowest; ``columns`` go after ``nodes``; ``converged`` names what the last
     line counts (e.g. ``converged and collision-free``).
     """
     order = run.ranking() if order is None else order
-    first = [time_column(times)] if times is not None else []  # T next to L
+    first = [time_column(times.durations)] if times is not None else []  # T next to L
     extra = list(columns)
-    fastest = slowest = None
-    if times is not None and np.isfinite(times[order]).any():
-        timed = [i for i in order if np.isfinite(times[i])]
-        fastest = min(timed, key=lambda i: times[i])
-        slowest = max(timed, key=lambda i: times[i])
+    fastest = None if times is None else times.fastest
+    slowest = None if times is None else times.slowest
     after_l = "".join(f" {c.header:>{c.width}}" for c in first)
     heads = "".join(f" {c.header:>{c.width}}" for c in extra)
     print(
