@@ -32,6 +32,7 @@ from .sampling import (
     pendulum_grid,
     sample_entry_configurations,
 )
+from .storage import pack_loops, unpack_loops
 from .sweep import SweepInterrupted, solve_all, solve_each
 from .tracking import TrackingError, segment_error, tracking_error
 
@@ -63,6 +64,7 @@ __all__ = [
     "newton_solve",
     "newton_solve_batch",
     "null_space_step",
+    "pack_loops",
     "pendulum_grid",
     "pseudo_inverse",
     "pseudo_inverse_batch",
@@ -76,5 +78,6 @@ __all__ = [
     "solve_native",
     "solve_problem",
     "tracking_error",
+    "unpack_loops",
     "use_threads",
 ]
