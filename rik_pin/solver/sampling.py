@@ -13,16 +13,18 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.spatial import cKDTree
-from tqdm.auto import tqdm
 
 from .._values import ArrayValue
 from ..errors import InvalidOptionError, RikError, UnreachableTargetError
 from ..kinematics import Arm, TaskMapKind
 from .native import Backend, newton_batch
 from .newton import NewtonOptions, newton_solve
+
+if TYPE_CHECKING:
+    from scipy.spatial import cKDTree
 
 
 @dataclass(frozen=True)
@@ -93,6 +95,8 @@ class _Distinct:
         """Keep ``q``."""
         self.kept.append(q)
         if self.arm.is_vector_space and len(self.kept) - self.in_tree >= self.REBUILD:
+            from scipy.spatial import cKDTree  # scipy.spatial only when sampling
+
             self.tree = cKDTree(np.asarray(self.kept))
             self.in_tree = len(self.kept)
 
@@ -140,6 +144,8 @@ def sample_entry_configurations(
     kept = distinct.kept
     failed = duplicates = attempts = 0
     max_attempts = max(count * options.max_attempts_factor, 50)
+    from tqdm.auto import tqdm  # tqdm only when sampling
+
     bar = tqdm(total=count, desc="sampling entries", unit="entry", disable=not progress)
     while len(kept) < count and attempts < max_attempts:
         size = min(max(count - len(kept), 8), max_attempts - attempts, BATCH)

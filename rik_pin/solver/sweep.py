@@ -6,7 +6,6 @@ import time
 from collections.abc import Iterable, Iterator
 
 import numpy as np
-from tqdm.auto import tqdm
 
 from ..errors import RikError
 from ..kinematics import Arm
@@ -58,6 +57,8 @@ def solve_all(
     kinematics raise) is recorded as a ``rejected`` loop with the reason, and the sweep goes
     on. The native backend solves ``threads`` entries at once (default: one per core).
     """
+    from tqdm.auto import tqdm  # tqdm only when solving
+
     problem = Problem(arm, loop, options)
     if Backend.parse(backend) is Backend.PYTHON:
         entries = tqdm(

@@ -20,17 +20,18 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
+from functools import cache
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import toppra
-import toppra.algorithm
-import toppra.constraint
-from toppra.interpolator import AbstractGeometricPath
 
 from .._values import ArrayValue
 from ..errors import TimingError
 from .limits import CycleMode, TimingLimits, TimingOptions
 from .spline import PeriodicSpline
+
+if TYPE_CHECKING:
+    import toppra.algorithm
 
 #: Sub-points per toppra grid segment of the limit check.
 CHECK_REFINE = 16
@@ -38,25 +39,43 @@ CHECK_REFINE = 16
 logging.getLogger("toppra").setLevel(logging.ERROR)  # infeasible probes are expected
 
 
-class SplinePath(AbstractGeometricPath):
-    """A :class:`PeriodicSpline` as toppra's geometric path."""
+@cache
+def _spline_path_class() -> type[Any]:
+    """The class of a :class:`PeriodicSpline` as toppra's geometric path.
 
-    def __init__(self, spline: PeriodicSpline):
-        self.spline = spline
+    Defined on first use, so that ``toppra`` (about 0.4 s, with matplotlib) is imported only
+    when a loop is timed, not with the package.
+    """
+    from toppra.interpolator import AbstractGeometricPath
 
-    def __call__(self, path_positions: np.ndarray | float, order: int = 0) -> np.ndarray:
-        """p(s) and its derivatives (``order`` 0, 1, 2) at the path positions s [m]."""
-        return self.spline(path_positions, order)
+    class SplinePath(AbstractGeometricPath):
+        """A :class:`PeriodicSpline` as toppra's geometric path."""
 
-    @property
-    def dof(self) -> int:
-        """Number of joints."""
-        return self.spline.dof
+        def __init__(self, spline: PeriodicSpline):
+            self.spline = spline
 
-    @property
-    def path_interval(self) -> np.ndarray:
-        """[0, s_max] [m]."""
-        return np.array([0.0, self.spline.s_max])
+        def __call__(self, path_positions: np.ndarray | float, order: int = 0) -> np.ndarray:
+            """p(s) and its derivatives (``order`` 0, 1, 2) at the path positions s [m]."""
+            return self.spline(path_positions, order)
+
+        @property
+        def dof(self) -> int:
+            """Number of joints."""
+            return self.spline.dof
+
+        @property
+        def path_interval(self) -> np.ndarray:
+            """[0, s_max] [m]."""
+            return np.array([0.0, self.spline.s_max])
+
+    return SplinePath
+
+
+def __getattr__(name: str) -> Any:
+    """``SplinePath``, the class of :func:`_spline_path_class`, built on first access."""
+    if name == "SplinePath":
+        return _spline_path_class()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -165,7 +184,10 @@ def _limit_ratio(
     return max(top, float(np.max(_ratios(spline, grid, sd, limits, zi, zs))))
 
 
-def _instance(path: SplinePath, grid: np.ndarray, limits: TimingLimits) -> toppra.algorithm.TOPPRA:
+def _instance(path: Any, grid: np.ndarray, limits: TimingLimits) -> toppra.algorithm.TOPPRA:
+    import toppra.algorithm
+    import toppra.constraint
+
     constraints = [
         toppra.constraint.JointVelocityConstraint(limits.velocity),
         toppra.constraint.JointAccelerationConstraint(limits.acceleration),
@@ -278,7 +300,7 @@ def time_path(
     """
     if spline.dof != len(limits.velocity):
         raise TimingError(f"the path has {spline.dof} joints and the limits {len(limits.velocity)}")
-    path = SplinePath(spline)
+    path = _spline_path_class()(spline)
     grid = timing_grid(spline, options)
     instance = _instance(path, grid, limits)
     speed = 0.0

@@ -18,9 +18,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from .._values import ArrayValue
 from ..errors import SplineTrackingError
@@ -28,6 +28,9 @@ from ..kinematics import Arm
 from ..loops import XLoop
 from ..solver import Backend, BandOptions, QLoop, newton_solve_batch
 from ..solver.native import native_arm, native_module, native_newton_options
+
+if TYPE_CHECKING:
+    from scipy.interpolate import CubicSpline
 
 #: Points per spline segment of the fine grid on which tracking is checked.
 CHECK_POINTS = 16
@@ -88,6 +91,8 @@ class PeriodicSpline(ArrayValue):
 
     @cached_property
     def _spline(self) -> CubicSpline:
+        from scipy.interpolate import CubicSpline  # scipy.interpolate only when a loop is timed
+
         ramp = np.outer(self.s / self.s_max, self.winding)
         return CubicSpline(self.s, self.p - ramp, axis=0, bc_type="periodic")
 

@@ -1,0 +1,125 @@
+"""``import rik_pin`` stays light: heavy optional modules load where they are used.
+
+Each check runs in a fresh interpreter, since the test process itself has long imported
+toppra, matplotlib and the rest. ``pinocchio`` itself loads coal's bindings, so a module
+counts as rik_pin's doing only when ``import rik_pin`` loads it and ``import pinocchio``
+does not.
+"""
+
+import json
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+#: Modules that ``import rik_pin`` must not load (beyond what ``import pinocchio`` loads).
+HEAVY = (
+    "toppra",
+    "coal",
+    "matplotlib",
+    "meshcat",
+    "scipy.optimize",
+    "scipy.interpolate",
+    "scipy.spatial",
+    "yaml",
+    "tqdm",
+)
+
+#: Heavy modules still loaded with the package, and where: not yet lazy (see the reason).
+#: When one becomes lazy its strict xfail fails: remove its entry here.
+_REACH = (
+    "rik_pin/solver/reach.py imports scipy.optimize.least_squares at module level "
+    "(scipy.optimize imports scipy.spatial); it should import it in _IK.least_squares"
+)
+NOT_YET_LAZY = {"scipy.optimize": _REACH, "scipy.spatial": _REACH}
+
+
+def run_python(code: str) -> object:
+    """The JSON value the last line of ``code``'s output holds, run in a fresh interpreter."""
+    out = subprocess.run(
+        [sys.executable, "-c", textwrap.dedent(code)],
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=300,
+    )
+    assert out.returncode == 0, out.stderr
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def loaded_after(module: str) -> set[str]:
+    """The heavy modules in ``sys.modules`` after ``import module`` in a fresh interpreter."""
+    code = f"""
+        import json, sys
+        import {module}
+        print(json.dumps([m for m in {HEAVY!r} if m in sys.modules]))
+    """
+    value = run_python(code)
+    assert isinstance(value, list)
+    return set(value)
+
+
+@pytest.fixture(scope="module")
+def loaded() -> tuple[set[str], set[str]]:
+    """(heavy modules after ``import rik_pin``, after ``import pinocchio``)."""
+    return loaded_after("rik_pin"), loaded_after("pinocchio")
+
+
+@pytest.mark.parametrize(
+    "module",
+    [
+        pytest.param(m, marks=pytest.mark.xfail(reason=NOT_YET_LAZY[m], strict=True))
+        if m in NOT_YET_LAZY
+        else m
+        for m in HEAVY
+    ],
+)
+def test_import_rik_pin_leaves_heavy_module_out(module, loaded):
+    """``import rik_pin`` loads ``module`` only if ``import pinocchio`` already does."""
+    ours, pinocchio = loaded
+    assert module not in ours - pinocchio
+
+
+def test_lazy_paths_work_after_a_plain_import():
+    """After ``import rik_pin`` alone, timing (toppra, scipy.interpolate), sampling
+    (scipy.spatial past the k-d tree's first rebuild, tqdm) and a collision model with an
+    obstacle (coal's shapes) all work, and load their modules only then."""
+    value = run_python(
+        f"""
+        import json, sys
+        import numpy as np
+        import rik_pin as rk
+
+        before = [m for m in {HEAVY!r} if m in sys.modules]
+        pend5 = rk.load_robot("pend5")
+        loop = rk.line(start=[3.5, 0.1], delta=[0.0, 1.0])
+        entries = rk.sample_entry_configurations(pend5, loop.start, 300, np.random.default_rng(0))
+        qloop = rk.solve(pend5, loop, entries.configurations[0])
+        timed = rk.time_loop(pend5, loop, qloop)
+
+        import toppra.interpolator
+        from rik_pin.timing.parametrize import SplinePath
+
+        ur5 = rk.load_robot("ur5")
+        box = {{"name": "table", "shape": "box", "size": [1, 1, 0.05], "position": [0.5, 0, -0.3]}}
+        model = rk.collision_model(ur5, rk.Scene.from_dict({{"obstacles": [box]}}))
+        print(json.dumps({{
+            "before": before,
+            "after": [m for m in {HEAVY!r} if m in sys.modules],
+            "entries": len(entries.configurations),
+            "duration": timed.duration,
+            "spline_path": issubclass(SplinePath, toppra.interpolator.AbstractGeometricPath),
+            "obstacle_pairs": model.obstacle_pairs,
+            "self_pairs": model.self_pairs,
+        }}))
+        """
+    )
+    assert isinstance(value, dict)
+    lazy = {"toppra", "scipy.interpolate", "scipy.spatial", "tqdm"} - set(NOT_YET_LAZY)
+    assert not lazy & set(value["before"])
+    assert {"toppra", "scipy.interpolate", "scipy.spatial", "tqdm", "coal"} <= set(value["after"])
+    assert value["entries"] == 300
+    assert 0.0 < value["duration"] < float("inf")
+    assert value["spline_path"]
+    assert value["obstacle_pairs"] > 0 and value["self_pairs"] > 0
