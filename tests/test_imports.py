@@ -26,14 +26,6 @@ HEAVY = (
     "tqdm",
 )
 
-#: Heavy modules still loaded with the package, and where: not yet lazy (see the reason).
-#: When one becomes lazy its strict xfail fails: remove its entry here.
-_REACH = (
-    "rik_pin/solver/reach.py imports scipy.optimize.least_squares at module level "
-    "(scipy.optimize imports scipy.spatial); it should import it in _IK.least_squares"
-)
-NOT_YET_LAZY = {"scipy.optimize": _REACH, "scipy.spatial": _REACH}
-
 
 def run_python(code: str) -> object:
     """The JSON value the last line of ``code``'s output holds, run in a fresh interpreter."""
@@ -68,12 +60,7 @@ def loaded() -> tuple[set[str], set[str]]:
 
 @pytest.mark.parametrize(
     "module",
-    [
-        pytest.param(m, marks=pytest.mark.xfail(reason=NOT_YET_LAZY[m], strict=True))
-        if m in NOT_YET_LAZY
-        else m
-        for m in HEAVY
-    ],
+    HEAVY,
 )
 def test_import_rik_pin_leaves_heavy_module_out(module, loaded):
     """``import rik_pin`` loads ``module`` only if ``import pinocchio`` already does."""
@@ -116,7 +103,7 @@ def test_lazy_paths_work_after_a_plain_import():
         """
     )
     assert isinstance(value, dict)
-    lazy = {"toppra", "scipy.interpolate", "scipy.spatial", "tqdm"} - set(NOT_YET_LAZY)
+    lazy = {"toppra", "scipy.interpolate", "scipy.spatial", "tqdm"}
     assert not lazy & set(value["before"])
     assert {"toppra", "scipy.interpolate", "scipy.spatial", "tqdm", "coal"} <= set(value["after"])
     assert value["entries"] == 300

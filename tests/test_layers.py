@@ -2,7 +2,8 @@
 
 Layers, lowest first: the private base modules (``errors``, then ``_enums``, ``_io``,
 ``_values``, ``_version``, which may import ``errors`` only), then ``kinematics``,
-``loops``, ``solver``, ``collision``, ``timing``, ``scores``, ``study``, ``viz``, ``cli``. A
+``loops``, ``solver``, ``collision``, ``timing``, ``scores``, ``job``, ``study``, ``viz``,
+``cli``. A
 module may import its own layer and the layers below it, except that ``viz`` may not use
 ``scores`` or ``study``. ``rik_pin/__init__.py`` (which re-exports every layer) and
 ``__main__.py`` are exempt.
@@ -18,7 +19,15 @@ import rik_pin
 
 PACKAGE = Path(rik_pin.__file__).resolve().parent
 
-BASE = ("errors", "_enums", "_io", "_values", "_version", "_native")  # _native: the compiled core
+BASE = (
+    "errors",
+    "_enums",
+    "_io",
+    "_ranking",
+    "_values",
+    "_version",
+    "_native",
+)  # _native: the compiled core
 LAYERS = (
     "kinematics",
     "loops",
@@ -26,6 +35,7 @@ LAYERS = (
     "collision",
     "timing",
     "scores",
+    "job",
     "study",
     "viz",
     "cli",

@@ -2,9 +2,8 @@
 
 ``rik-pin solve`` and ``rik-pin study`` add these arguments with
 :func:`add_collision_arguments`, read them with :func:`collision_spec` (before any solving,
-so a bad file fails at once), and ``solve`` runs its collision work through
-:class:`CollisionHook`: the pre-check of the entries at q0 and q_m, the check of every
-converged loop along its path, and the ranked table with each loop's clearance.
+so a bad file fails at once); the job does the collision work, and the functions here print
+its pre-check, the clearance column and the summary of a :class:`~rik_pin.job.JobResult`.
 """
 
 from __future__ import annotations
@@ -12,29 +11,16 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
-import time
 from collections import Counter
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from ..collision import (
-    CollisionModel,
-    CollisionOptions,
-    CollisionSpec,
-    EntryPrecheck,
-    LoopCollisions,
-    Scene,
-    check_loops,
-    precheck_entries,
-)
+from ..collision import CollisionOptions, CollisionSpec, Scene
 from ..errors import InvalidOptionError
+from ..job import JobResult
 from ..kinematics import Arm
-from ..loops import XLoop
-from ..scores import first_band_steps
-from ..solver import Backend, BandOptions, QLoop, SolveRun, StopReason
+from ..solver import QLoop, StopReason
 from .table import Column
 
 _DEFAULTS = CollisionOptions()
@@ -124,112 +110,74 @@ def collision_spec(args: argparse.Namespace) -> CollisionSpec | None:
     return spec
 
 
-class CollisionHook:
-    """The collision work of one ``rik-pin solve`` run.
+def print_collision_model(result: JobResult) -> None:
+    """The collision model of a job: its pairs, obstacles and step."""
+    record, spec = result.collision_model, result.job.collisions
+    if record is None or spec is None:
+        return
+    srdf = record.get("srdf")
+    print(
+        f"collisions: {record['self_pairs']} self pairs"
+        + (f" (SRDF {Path(srdf).name})" if srdf else " (no SRDF)")
+        + f", {len(record.get('obstacles') or [])} obstacles ({record['obstacle_pairs']} "
+        f"pairs), step {spec.options.step:g} m"
+    )
 
-    Args:
-        spec: what to check.
-        arm, loop: the arm and X-loop being solved.
-        options, backend: the band's options and backend (for q_m of the pre-check).
-    """
 
-    def __init__(
-        self,
-        spec: CollisionSpec,
-        arm: Arm,
-        loop: XLoop,
-        options: BandOptions,
-        backend: Backend | str,
-    ):
-        begin = time.perf_counter()
-        self.spec = spec
-        self.model: CollisionModel = spec.build(arm)
-        self.arm, self.loop, self.options, self.backend = arm, loop, options, backend
-        self.precheck: EntryPrecheck | None = None
-        self.rejected: list[QLoop] = []
-        self.checks: tuple[LoopCollisions | None, ...] = ()
-        self.check_seconds = 0.0
-        m = self.model
-        print(
-            f"collisions: {m.self_pairs} self pairs"
-            + (f" (SRDF {Path(m.srdf).name})" if m.srdf else " (no SRDF)")
-            + f", {len(m.scene.obstacles)} obstacles ({m.obstacle_pairs} pairs), step "
-            f"{spec.options.step:g} m; model built in {time.perf_counter() - begin:.3f} s"
-        )
+def print_precheck(result: JobResult) -> None:
+    """How many entries the pre-check at q0 and q_m rejected, and where."""
+    check = result.precheck
+    if check is None:
+        return
+    where = Counter(w for w in check.where if w)
+    print(
+        f"pre-check at q0 and q_m: {check.rejected} of {len(result.entries)} entries collide "
+        f"({', '.join(f'{n} at {w}' for w, n in sorted(where.items())) or 'none'}); "
+        f"{check.rejected} loop solves saved, model and pre-check in "
+        f"{result.seconds.precheck:.3f} s"
+    )
 
-    def filter_entries(self, entries: np.ndarray) -> np.ndarray:
-        """The entries that pass the pre-check at q0 and q_m.
 
-        The others become never-solved loops with status ``collision``, added to the run
-        after the solved ones.
-        """
-        q_m = first_band_steps(self.arm, self.loop, entries, self.options, self.backend)
-        check = precheck_entries(self.model, entries, q_m, self.spec.options)
-        self.precheck = check
-        self.rejected = [
-            check.rejected_loop(self.loop, entries[i], int(i))
-            for i in np.flatnonzero(check.colliding)
-        ]
-        where = Counter(w for w in check.where if w)
-        print(
-            f"pre-check at q0 and q_m: {check.rejected} of {len(entries)} entries collide "
-            f"({', '.join(f'{n} at {w}' for w, n in sorted(where.items())) or 'none'}); "
-            f"{check.rejected} loop solves saved, in {check.seconds:.3f} s"
-        )
-        return entries[check.free]
+def clearance_column(result: JobResult) -> Column:
+    """The table column of each candidate's clearance along its loop [m]."""
 
-    def check(self, loops: list[QLoop] | tuple[QLoop, ...]) -> tuple[QLoop, ...]:
-        """Every converged loop checked along its path (colliding ones marked).
+    def cell(index: int) -> str:
+        check = result.checks[index] if index < len(result.checks) else None
+        return f"{check.min_distance:.4f}" if check is not None else "-"
 
-        The loops of the entries the pre-check rejected follow.
-        """
-        begin = time.perf_counter()
-        marked, self.checks = check_loops(self.model, loops, self.spec.options)
-        self.check_seconds = time.perf_counter() - begin
-        self.checks = self.checks + (None,) * len(self.rejected)
-        return marked + tuple(self.rejected)
+    return Column("clear [m]", 10, cell)
 
-    def record(self) -> dict[str, Any]:
-        """The results file's ``collisions`` entry: the model, options and every check."""
-        check = self.precheck
-        return {
-            **self.model.describe(),
-            "options": self.spec.to_dict(),
-            "precheck_rejected": 0 if check is None else check.rejected,
-            "checks": [None if c is None else c.to_dict() for c in self.checks],
-        }
 
-    def playback_options(self, played: Sequence[tuple[str, QLoop]], run: SolveRun) -> Any:
-        """Playback options drawing the obstacles, and the first contact of a played loop."""
-        from ..viz import PlaybackOptions
+def print_collision_summary(result: JobResult) -> None:
+    """How many loops were dropped for collisions, and why."""
+    checks = result.checks
+    along = [c for c, k in zip(result.candidates, checks, strict=False) if k is not None]
+    colliding = [c for c in along if c.status is StopReason.COLLISION]
+    pairs = Counter(k.contact_pair for k in checks if k is not None and k.contact_pair is not None)
+    shown = ", ".join(f"{a}-{b} ({n})" for (a, b), n in pairs.most_common(4))
+    rejected = 0 if result.precheck is None else result.precheck.rejected
+    print(
+        f"dropped for collisions: {len(colliding)} of {len(along)} converged loops "
+        f"collide along the loop{': ' + shown if shown else ''} (checked in "
+        f"{result.seconds.check:.3f} s), {rejected} entries rejected by the "
+        "pre-check at q0 and q_m before solving"
+    )
 
-        index = {id(c): i for i, c in enumerate(run.candidates)}
-        contacts = tuple(self.checks[index[id(loop)]] for _, loop in played)
-        return PlaybackOptions(obstacles=self.model.scene.obstacles, contacts=contacts)
 
-    def column(self) -> Column:
-        """The table column of each candidate's clearance along its loop [m]."""
+def collision_playback(result: JobResult, played: Sequence[tuple[str, QLoop]], options: Any) -> Any:
+    """``options`` with the obstacles of a job and the first contact of each played loop."""
+    from ..viz import PlaybackOptions
 
-        def cell(index: int) -> str:
-            check = self.checks[index] if index < len(self.checks) else None
-            return f"{check.min_distance:.4f}" if check is not None else "-"
-
-        return Column("clear [m]", 10, cell)
-
-    def print_summary(self, run: SolveRun) -> None:
-        """How many loops were dropped for collisions, and why."""
-        along = [c for c, k in zip(run.candidates, self.checks, strict=False) if k is not None]
-        colliding = [c for c in along if c.status is StopReason.COLLISION]
-        pairs = Counter(
-            k.contact_pair for k in self.checks if k is not None and k.contact_pair is not None
-        )
-        shown = ", ".join(f"{a}-{b} ({n})" for (a, b), n in pairs.most_common(4))
-        print(
-            f"dropped for collisions: {len(colliding)} of {len(along)} converged loops "
-            f"collide along the loop{': ' + shown if shown else ''} (checked in "
-            f"{self.check_seconds:.3f} s), {len(self.rejected)} entries rejected by the "
-            "pre-check at q0 and q_m before solving"
-        )
+    assert isinstance(options, PlaybackOptions)
+    if result.collision_model is None:
+        return options
+    scene = Scene.from_dict({"obstacles": result.collision_model.get("obstacles") or []})
+    index = {id(c): i for i, c in enumerate(result.candidates)}
+    contacts = []
+    for _, loop in played:
+        i = index[id(loop)]
+        contacts.append(result.checks[i] if i < len(result.checks) else None)
+    return dataclasses.replace(options, obstacles=scene.obstacles, contacts=tuple(contacts))
 
 
 def study_collisions(spec: CollisionSpec | None, arm: Arm | None) -> CollisionSpec | None:
@@ -272,20 +220,3 @@ def report_study_collisions(units: Sequence[Any]) -> None:
         "entries were rejected by the pre-check at q0 and q_m (not solved); both are left "
         "out of the statistics and the regret"
     )
-
-
-def collision_playback(run: SolveRun, played: Sequence[tuple[str, QLoop]], options: Any) -> Any:
-    """``options`` with the obstacles and the checks of the played loops of a results file."""
-    from ..viz import PlaybackOptions
-
-    record = run.collisions or {}
-    scene = Scene.from_dict({"obstacles": record.get("obstacles") or []})
-    checks = record.get("checks") or []
-    index = {id(c): i for i, c in enumerate(run.candidates)}
-    contacts = []
-    for _, loop in played:
-        i = index[id(loop)]
-        check = checks[i] if i < len(checks) else None
-        contacts.append(None if check is None else LoopCollisions.from_dict(check))
-    assert isinstance(options, PlaybackOptions)
-    return dataclasses.replace(options, obstacles=scene.obstacles, contacts=tuple(contacts))

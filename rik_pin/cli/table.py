@@ -1,7 +1,7 @@
 """The ranked table that ``rik-pin solve`` prints: one row per converged loop, then the others.
 
-Extra columns (the cycle time T, the collision clearance) are :class:`Column` values, so each
-feature adds its column without a copy of the table.
+Extra columns (the collision clearance) are :class:`Column` values, so each feature adds its
+column without a copy of the table. Rows follow the job result's own order.
 """
 
 from __future__ import annotations
@@ -11,8 +11,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..solver import SolveRun
-from ..timing import CandidateTimes
+from ..job import OPTIMUM, JobResult
 
 
 class Column(NamedTuple):
@@ -28,32 +27,46 @@ def time_column(times: np.ndarray) -> Column:
     return Column("T [s]", 8, lambda i: f"{times[i]:.3f}" if np.isfinite(times[i]) else "-")
 
 
+def entry_column(result: JobResult) -> Column:
+    """The entry each candidate was solved from (``opt``: the optimised entry)."""
+
+    def cell(i: int) -> str:
+        entry = int(result.entry_index[i])
+        return "opt" if entry == OPTIMUM else str(entry)
+
+    return Column("entry", 5, cell)
+
+
 def print_table(
-    run: SolveRun,
+    result: JobResult,
     show: int,
-    times: CandidateTimes | None = None,
-    order: list[int] | None = None,
     columns: Sequence[Column] = (),
     converged: str = "converged",
 ) -> None:
-    """Ranked table of the converged loops (by L, or ``order``), then the others.
+    """Ranked table of the converged loops (in the result's order), then the others.
 
-    ``times`` adds the cycle time T [s] of each candidate after L (``-`` where untimed) and
-    marks its fastest and slowest; ``columns`` go after ``nodes``; ``converged`` names what the last
-    line counts (e.g. ``converged and collision-free``).
+    A timed result adds the cycle time T [s] of each candidate after L (``-`` where untimed);
+    a result whose candidates are not entries 0, 1, ... adds the entry of each; ``columns``
+    go after ``nodes``; ``converged`` names what the last line counts (e.g. ``converged and
+    collision-free``).
     """
-    order = run.ranking() if order is None else order
-    first = [time_column(times.durations)] if times is not None else []  # T next to L
+    loops = result.candidates
+    first = [time_column(result.cycle_times)] if result.timed else []  # T next to L
+    if not np.array_equal(result.entry_index, np.arange(len(loops))):
+        first.insert(0, entry_column(result))
     extra = list(columns)
-    fastest = None if times is None else times.fastest
-    slowest = None if times is None else times.slowest
+    marks_of: dict[int, list[str]] = {}
+    for name in ("shortest", "longest", "fastest", "slowest"):
+        index = getattr(result, name)
+        if index is not None:
+            marks_of.setdefault(index, []).append(name)
     after_l = "".join(f" {c.header:>{c.width}}" for c in first)
     heads = "".join(f" {c.header:>{c.width}}" for c in extra)
     print(
         f"\n{'rank':>4} {'cand':>5} {'L [deg]':>9}{after_l} {'max err [m]':>12} {'nodes':>6}{heads}"
         "  status"
     )
-    rows: list[tuple[int, int] | None] = list(enumerate(order))
+    rows: list[tuple[int, int] | None] = list(enumerate(int(i) for i in result.order))
     if len(rows) > 2 * show:
         rows = rows[:show] + [None] + rows[-show:]
     for row in rows:
@@ -61,10 +74,8 @@ def print_table(
             print(f"{'...':>4}")
             continue
         rank, index = row
-        c = run.candidates[index]
-        named = [("shortest", run.shortest), ("longest", run.longest)]
-        named += [("fastest", fastest), ("slowest", slowest)]
-        marks = [name for name, i in named if i == index]
+        c = loops[index]
+        marks = marks_of.get(index, [])
         mark = f"  <- {', '.join(marks)}" if marks else ""
         near = "".join(f" {col.cell(index):>{col.width}}" for col in first)
         cells = "".join(f" {col.cell(index):>{col.width}}" for col in extra)
@@ -72,12 +83,15 @@ def print_table(
             f"{rank + 1:>4} {index:>5} {c.length_deg:>9.2f}{near} {c.max_error:>12.2e} "
             f"{c.node_count:>6}{cells}  {c.status.value}{mark}"
         )
-    near_dashes = "".join(f" {'-':>{col.width}}" for col in first)
     dashes = "".join(f" {'-':>{col.width}}" for col in extra)
-    for index, c in enumerate(run.candidates):
+    for index, c in enumerate(loops):
         if not c.converged:
+            near = "".join(
+                f" {col.cell(index) if col.header == 'entry' else '-':>{col.width}}"
+                for col in first
+            )
             print(
-                f"{'-':>4} {index:>5} {'-':>9}{near_dashes} {'-':>12} {c.node_count:>6}{dashes}  "
+                f"{'-':>4} {index:>5} {'-':>9}{near} {'-':>12} {c.node_count:>6}{dashes}  "
                 f"{c.status.value}: {c.message}"
             )
-    print(f"\n{len(order)} of {len(run.candidates)} loops {converged}")
+    print(f"\n{len(result.order)} of {len(loops)} loops {converged}")

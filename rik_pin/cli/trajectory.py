@@ -1,44 +1,29 @@
 """``rik-pin solve`` options for timed trajectories: cycle times, ranking, export and plots.
 
-:func:`add_trajectory_arguments` adds the option group; :func:`timing_options` checks it
-(before any solving); :func:`time_run` times every converged candidate; :func:`write_outputs`
-writes the trajectory file and the figure.
+:func:`add_trajectory_arguments` adds the option group; :func:`timing_options` reads it
+(before any solving) into the job's timing options; :func:`print_timing_summary`,
+:func:`write_outputs` and :func:`playback_of` read a job's result.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-from enum import Enum
-from pathlib import Path
-from typing import Any
 
 import numpy as np
 
-from .._io import write_json_atomic
-from ..errors import InvalidOptionError, MissingLimitError
+from ..errors import InvalidOptionError
+from ..job import JobResult, RankBy
 from ..kinematics import Arm
-from ..loops import XLoop
-from ..solver import BandOptions, QLoop, SolveRun
+from ..solver import QLoop
 from ..timing import (
     DEFAULT_RATE,
-    CandidateTimes,
     CycleMode,
     TimedLoop,
-    TimingLimits,
     TimingOptions,
-    time_candidates,
 )
 from ..timing.trajectory import check_trajectory_suffix
 from .checks import POSITIVE, Range, number, output_path, refuse_unused
-
-
-class RankBy(str, Enum):
-    """What the ranked table sorts by."""
-
-    LENGTH = "length"
-    TIME = "time"
-
 
 #: Largest --rate [Hz].
 MAX_RATE = 10_000.0
@@ -129,15 +114,16 @@ def wants_timing(args: argparse.Namespace) -> bool:
     return args.trajectory is not None or args.plot is not None or args.rank_by == RankBy.TIME
 
 
-def timing_options(args: argparse.Namespace, arm: Arm) -> TimingOptions | None:
-    """The timing options of the arguments, checked against the arm; None with --no-timing.
+def timing_options(args: argparse.Namespace) -> TimingOptions | None:
+    """The timing options of the arguments; None with --no-timing.
+
+    Whether the arm has the limits is the job's check (a missing velocity limit is an error
+    when an output needs the times, :func:`wants_timing`, else the loops go untimed).
 
     Raises:
         InvalidOptionError: an option with no effect, a negative --trajectory-candidate, a
             file suffix is wrong, or --no-timing is given with an output that needs the times
             (the ranges of --rate, the limits and --velocity-scale are argparse's).
-        DimensionError: a per-joint limit has the wrong length.
-        MissingLimitError: a joint has no velocity limit and an output needs the times.
     """
     if args.trajectory is None:
         refuse_unused(args, ["rate", "trajectory_candidate"], "without --trajectory")
@@ -148,9 +134,6 @@ def timing_options(args: argparse.Namespace, arm: Arm) -> TimingOptions | None:
         check_trajectory_suffix(args.trajectory)
     if args.plot is not None:
         check_trajectory_suffix(args.plot, (".png",))
-    # --rate, the limits and --velocity-scale are range-checked by argparse (and the limits
-    # and scale again by TimingOptions)
-    scale = 1.0 if args.velocity_scale is None else args.velocity_scale
     index = args.trajectory_candidate
     if index is not None and index < 0:
         raise InvalidOptionError(f"--trajectory-candidate must be an index >= 0, got {index}")
@@ -160,82 +143,37 @@ def timing_options(args: argparse.Namespace, arm: Arm) -> TimingOptions | None:
                 "--no-timing cannot be combined with --trajectory, --plot or --rank-by time"
             )
         return None
-    options = TimingOptions(
+    return TimingOptions(
         mode=CycleMode(args.cycle or CycleMode.STOP.value),
         acceleration=None if args.accel_limit is None else tuple(args.accel_limit),
         velocity=None if args.velocity_limit is None else tuple(args.velocity_limit),
-        velocity_scale=scale,
+        velocity_scale=1.0 if args.velocity_scale is None else args.velocity_scale,
     )
-    try:
-        TimingLimits.for_arm(arm, options)
-    except MissingLimitError as exc:
-        if wants_timing(args):
-            raise
-        print(f"note: loops not timed: {exc}", file=sys.stderr)
-        return None
-    return options
 
 
-def time_run(
-    arm: Arm, loop: XLoop, run: SolveRun, options: TimingOptions | None, band: BandOptions,
-    backend: str,
-) -> CandidateTimes | None:  # fmt: skip
-    """The cycle of every converged candidate (None without timing options)."""
-    if options is None:
-        return None
-    times = time_candidates(arm, loop, run.candidates, options, band, backend)
-    for index, message in enumerate(times.messages):
+def report_timing(result: JobResult) -> None:
+    """Warnings: candidates that could not be timed, splines outside the position limits."""
+    for index, message in enumerate(result.timing_messages):
         if message:
             print(f"warning: candidate {index} not timed: {message}", file=sys.stderr)
-    excess = [c.smooth.limit_excess for c in times.loops if c is not None]
+    excess = [c.smooth.limit_excess for c in result.cycles if c is not None]
     outside = [e for e in excess if e > 0]
-    if band.newton.joint_limits and outside:
+    if result.job.band.newton.joint_limits and outside:
         print(
             f"warning: the periodic splines of {len(outside)} of {len(excess)} timed loops "
             f"leave the joint position limits between nodes, by up to {max(outside):.2g} rad",
             file=sys.stderr,
         )
-    return times
 
 
-def table_order(run: SolveRun, times: CandidateTimes | None, rank_by: str) -> list[int]:
-    """Converged candidates in table order: by L, or by T (untimed ones last, by L)."""
-    order = run.ranking()
-    if times is None or RankBy(rank_by) is RankBy.LENGTH:
-        return order
-    durations = times.durations
-    return sorted(order, key=lambda i: (not np.isfinite(durations[i]), durations[i], i))
-
-
-def timing_record(times: CandidateTimes) -> dict[str, Any]:
-    """The ``timing`` record of a results file."""
-    return {
-        "options": times.options.to_dict(),
-        "limits": times.limits.to_dict(),
-        "fastest": times.fastest,
-        "slowest": times.slowest,
-    }
-
-
-def write_results(run: SolveRun, path: Path, times: CandidateTimes | None) -> Path:
-    """The results file, each candidate with its ``cycle_time`` [s] (null if untimed)."""
-    if times is None:
-        return run.write(path)
-    record = run.to_dict()
-    for candidate, duration in zip(record["candidates"], times.durations, strict=True):
-        candidate["cycle_time"] = float(duration)
-    record["timing"] = timing_record(times)
-    return write_json_atomic(path, record)
-
-
-def print_timing_summary(run: SolveRun, times: CandidateTimes | None) -> None:
+def print_timing_summary(result: JobResult) -> None:
     """Fastest and slowest cycles, and whether the shortest loop is the fastest."""
-    if times is None or times.fastest is None or times.slowest is None:
+    fast, slow, shortest = result.fastest, result.slowest, result.shortest
+    if result.job.timing is None or fast is None or slow is None:
         return
-    T = times.durations
-    fast, slow, shortest = times.fastest, times.slowest, run.shortest
+    T = result.cycle_times
     print(
-        f"cycle time ({times.options.mode.value}): fastest T = {T[fast]:.3f} s (candidate "
+        f"cycle time ({result.job.timing.mode.value}): fastest T = {T[fast]:.3f} s (candidate "
         f"{fast}), slowest T = {T[slow]:.3f} s (candidate {slow}), "
         f"{100 * (1 - T[fast] / T[slow]):.1f}% faster"
     )
@@ -247,17 +185,16 @@ def print_timing_summary(run: SolveRun, times: CandidateTimes | None) -> None:
         )
 
 
-def write_outputs(
-    args: argparse.Namespace, arm: Arm, loop: XLoop, run: SolveRun, times: CandidateTimes | None
-) -> int:
+def write_outputs(args: argparse.Namespace, arm: Arm, result: JobResult) -> int:
     """--trajectory and --plot; returns the exit code (1 if nothing could be timed)."""
+    times = result.candidate_times()
     if times is None or (args.trajectory is None and args.plot is None):
         return 0
-    if times.fastest is None or times.slowest is None:
+    if result.fastest is None or result.slowest is None:
         print("error: no loop was timed, no trajectory to write", file=sys.stderr)
         return 1
     if args.trajectory is not None:
-        index = times.fastest if args.trajectory_candidate is None else args.trajectory_candidate
+        index = result.fastest if args.trajectory_candidate is None else args.trajectory_candidate
         if index >= len(times.loops) or times.loops[index] is None:
             timed = [i for i, c in enumerate(times.loops) if c is not None]
             raise InvalidOptionError(
@@ -276,14 +213,12 @@ def write_outputs(
     if args.plot is not None:
         from ..timing.plots import plot_cycles  # matplotlib only when plotting
 
-        plot_cycles(args.plot, arm, loop, times, run)
+        plot_cycles(args.plot, arm, result.loop, times, result.solve_run())
         print(f"wrote {args.plot}")
     return 0
 
 
-def playback_of(
-    run: SolveRun, times: CandidateTimes | None
-) -> tuple[list[tuple[str, QLoop]], list[TimedLoop] | None]:
+def playback_of(result: JobResult) -> tuple[list[tuple[str, QLoop]], list[TimedLoop] | None]:
     """What --view / --html play, and their timed cycles.
 
     The fastest and slowest cycles in real time, labelled with L and T; untimed, the
@@ -291,7 +226,8 @@ def playback_of(
     """
     from ..viz import playback_entries, timed_playback_entries  # meshcat only when playing
 
-    if times is not None and times.fastest is not None:
-        entries, cycles = timed_playback_entries(run.candidates, times)
+    times = result.candidate_times()
+    if times is not None and result.fastest is not None:
+        entries, cycles = timed_playback_entries(result.candidates, times)
         return entries, cycles
-    return playback_entries(run.candidates), None
+    return playback_entries(result.candidates), None

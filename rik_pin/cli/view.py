@@ -1,27 +1,26 @@
 """Replay a saved results file in meshcat: live on 127.0.0.1, or as an offline HTML page.
 
 By default the shortest and longest converged loops play side by side, evenly in s;
---candidates picks others by index. --real-time times the loops again (their periodic
-splines, toppra within the URDF's velocity limits and the default acceleration limits) and
-plays the fastest and slowest (or the chosen) cycles at their real speed.
+--candidates picks others by index. --real-time times the loops again with the options
+they were solved and timed with (--cycle changes the cycle mode) and plays the fastest and
+slowest (or the chosen) cycles at their real speed. Results files of earlier versions (JSON)
+play too.
 
 Examples:
-    rik-pin solve --robot pend5 --out results.json
-    rik-pin view results.json
-    rik-pin view results.json --candidates 0 3 7 --html loops.html
-    rik-pin view results.json --real-time --cycle continuous
+    rik-pin solve --robot pend5 --out results.npz
+    rik-pin view results.npz
+    rik-pin view results.npz --candidates 0 3 7 --html loops.html
+    rik-pin view results.npz --real-time --cycle continuous
 """
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
 
-from ..kinematics import ArmSpec
-from ..loops import loop_from_record
-from ..solver import BandOptions, SolveRun
-from ..timing import CycleMode, TimedLoop, TimingOptions, time_candidates
+from ..errors import ResultsFileError
+from ..job import JobResult, retime
+from ..timing import CycleMode, TimedLoop
 from ..viz import (
     PlaybackOptions,
     play_live,
@@ -44,7 +43,11 @@ def build_parser() -> argparse.ArgumentParser:
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("results", type=Path, help="results file written by solve --out")
+    parser.add_argument(
+        "results",
+        type=Path,
+        help="results file of solve --out (.npz, or an earlier version's JSON)",
+    )
     parser.add_argument(
         "--candidates",
         type=int,  # checked against the file's candidates, with the valid range named
@@ -81,37 +84,41 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def band_of(record: dict[str, Any]) -> BandOptions:
-    """The solver's tolerance and joint-limit choice from a results file's options."""
-    band = BandOptions(tolerance=float(record.get("tolerance", BandOptions().tolerance)))
-    keeps_limits = bool(record.get("newton", {}).get("joint_limits", True))
-    return band if keeps_limits else band.without_limits()
-
-
 def run(args: argparse.Namespace) -> int:
     """The view job."""
     check_outputs({"--html": args.html}, {"results": args.results})
     if not args.real_time:
         refuse_unused(args, ["cycle"], "without --real-time")
-    results = SolveRun.read(args.results)
-    arm = ArmSpec.from_record(results.robot).build()
-    loop = loop_from_record(results.loop)
+    result = JobResult.read(args.results)
+    arm = result.job.arm.build()
+    _check_sizes(result, arm.nq, args.results)
     options = PlaybackOptions(frames_per_meter=args.frames_per_meter)
     timed: list[TimedLoop] | None = None
-    if args.real_time:
-        timing = TimingOptions(mode=CycleMode(args.cycle or CycleMode.STOP.value))
-        times = time_candidates(arm, loop, results.candidates, timing, band_of(results.options))
-        entries, timed = timed_playback_entries(results.candidates, times, args.candidates)
+    if args.real_time:  # the job's own band and timing options, so T is the solve's
+        mode = None if args.cycle is None else CycleMode(args.cycle)
+        result = retime(result, arm, mode)
+        times = result.candidate_times()
+        assert times is not None
+        entries, timed = timed_playback_entries(result.candidates, times, args.candidates)
     else:
-        entries = playback_entries(results.candidates, args.candidates)
-    if results.collisions is not None:  # obstacles, and the first contact of colliding loops
-        options = collision_playback(results, entries, options)
+        entries = playback_entries(result.candidates, args.candidates)
+    options = collision_playback(result, entries, options)  # obstacles, first contacts
     if args.html is not None:
-        write_html(args.html, arm, loop, entries, options, timed)
+        write_html(args.html, arm, result.loop, entries, options, timed)
         print(f"wrote {args.html}")
     else:
-        play_live(arm, loop, entries, options, timed=timed)
+        play_live(arm, result.loop, entries, options, timed=timed)
     return 0
+
+
+def _check_sizes(result: JobResult, nq: int, path: Path) -> None:
+    """Refuse a results file whose nodes do not fit the arm it names."""
+    for index, loop in enumerate(result.candidates):
+        if loop.q.ndim != 2 or (loop.q.size and loop.q.shape[1] != nq):
+            raise ResultsFileError(
+                f"{path}: candidate {index} has configurations of shape {loop.q.shape}; the "
+                f"arm {result.robot.get('source', '')!r} has nq = {nq}"
+            )
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -24,7 +24,6 @@ import time
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from .._values import ArrayValue
 from ..errors import InvalidOptionError
@@ -118,10 +117,12 @@ class _IK:
         return (q_ls, error_ls) if error_ls < error else (q_newton, error)
 
     def least_squares(self, q: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, float]:
+        from scipy.optimize import least_squares as scipy_least_squares  # only where Newton misses
+
         arm = self.arm
         x0, lower, upper, to_q = arm.chart(self.clamp(q), bounded=self.joint_limits)
         bounded = bool(np.isfinite(lower).any() or np.isfinite(upper).any())
-        result = least_squares(
+        result = scipy_least_squares(
             lambda x: arm.residual(to_q(x), target),
             np.clip(x0, lower, upper),
             jac=lambda x: -arm.jacobian(to_q(x)),

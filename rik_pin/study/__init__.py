@@ -31,15 +31,12 @@ from .statistics import (
 )
 from .tasks import (
     DEFAULT_TASKS,
-    DEFAULT_TOOL_LOOP,
     PAPER_TABLE1,
     PAPER_TASKS,
     CustomTask,
     PaperTask,
     StudyTask,
     all_tasks,
-    default_loop,
-    default_loop_checked,
     paper_task,
     resolve_task,
 )
@@ -48,7 +45,6 @@ __all__ = [
     "Correlation",
     "CustomTask",
     "DEFAULT_TASKS",
-    "DEFAULT_TOOL_LOOP",
     "PAPER_TABLE1",
     "PAPER_TASKS",
     "PaperTask",
@@ -63,8 +59,6 @@ __all__ = [
     "all_tasks",
     "check_claims",
     "correlations",
-    "default_loop",
-    "default_loop_checked",
     "failed_units",
     "fingerprint",
     "load_unit",

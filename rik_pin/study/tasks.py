@@ -12,7 +12,7 @@ import numpy as np
 
 from .._enums import parse_choice
 from ..errors import InvalidOptionError, UnknownChoiceError
-from ..kinematics import Arm, ArmSpec, TaskMapKind, robot_name
+from ..kinematics import Arm, ArmSpec, TaskMapKind
 from ..loops import (
     TOOL_KINDS,
     LoopFrame,
@@ -23,7 +23,6 @@ from ..loops import (
     parallelogram,
     rectangle,
 )
-from ..solver import ReachReport, check_loop_reach, shrink_until_reachable
 
 
 @dataclass(frozen=True)
@@ -120,49 +119,6 @@ def paper_task(number: int) -> PaperTask:
 def all_tasks() -> list[int]:
     """The five tasks and Table 1 (number 0)."""
     return [1, 2, 3, 4, 5, 0]
-
-
-#: The loop of an arm with no paper task: a 10 cm square in the tool's x-y plane.
-DEFAULT_TOOL_LOOP = LoopSpec(LoopKind.RECTANGLE, LoopFrame.TOOL, width=0.1, height=0.1)
-
-
-def default_loop(arm: Arm, q_start: np.ndarray | None = None) -> XLoop:
-    """The loop an arm runs when none is given.
-
-    A bundled arm with its own task map runs its paper task (pend3: the Task 1 line from
-    (2, 0.1) to (2, 0.6); pend5: the Task 3 line from (3.5, 0.1) to (3.5, 1.1); arm22: the
-    Task 4 line from (1, 0, 0.5) shifted by (0.5, 0.5, 0.5)); any other arm a 10 cm square in
-    the tool's x-y plane at ``q_start`` (default: its start posture), halved until it is
-    within reach (:func:`default_loop_checked`).
-    """
-    return default_loop_checked(arm, q_start)[0]
-
-
-def default_loop_checked(
-    arm: Arm,
-    q_start: np.ndarray | None = None,
-    max_halvings: int = 4,
-    joint_limits: bool = True,
-) -> tuple[XLoop, ReachReport, int]:
-    """:func:`default_loop`, its reach report and how many times the square was halved.
-
-    A paper task's loop is checked but never shrunk (halvings 0). The tool-frame square
-    :data:`DEFAULT_TOOL_LOOP` is halved (10 cm, 5 cm, 2.5 cm, ...) up to ``max_halvings``
-    times until :func:`~rik_pin.solver.check_loop_reach` passes; if it never does, the last
-    (smallest) square is returned with its failing report. ``joint_limits`` False checks
-    the reach with the joint limits ignored (as the solver's ``without_limits``).
-    """
-    name = robot_name(arm)
-    if name in DEFAULT_TASKS and q_start is None:
-        number, R = DEFAULT_TASKS[name]
-        task = paper_task(number)
-        if arm.kind is task.task_map:
-            loop = task.loop(R)
-            return loop, check_loop_reach(arm, loop, joint_limits=joint_limits), 0
-    loop, _, report, halvings = shrink_until_reachable(
-        arm, DEFAULT_TOOL_LOOP, q_start, max_halvings=max_halvings, joint_limits=joint_limits
-    )
-    return loop, report, halvings
 
 
 @dataclass(frozen=True)

@@ -9,8 +9,8 @@ import pytest
 
 from rik_pin import load_robot, sample_entry_configurations
 from rik_pin.cli.solve import build_parser, main
+from rik_pin.job import default_loop
 from rik_pin.solver import SolveRun
-from rik_pin.study import default_loop
 
 ROW = re.compile(
     r"^\s*(\d+)\s+(\d+)\s+([\d.]+)\s+([\d.]+|nan)\s+([\d.e+-]+)\s+(\d+)\s+converged"

@@ -207,7 +207,7 @@ def test_choose_entries(task):
 def test_selection_with_collision_checks_skips_colliding_candidates():
     from conftest import ROOT
     from rik_pin import collision_model, load_robot, load_scene, sample_entry_configurations
-    from rik_pin.study import default_loop_checked
+    from rik_pin.job import default_loop_checked
 
     arm = load_robot("panda")
     loop, _, _ = default_loop_checked(arm, None)

@@ -8,10 +8,10 @@ import pytest
 import rik_pin as rk
 from rik_pin.cli.solve import main
 from rik_pin.errors import InvalidOptionError, UnreachableLoopError, UnreachableTargetError
+from rik_pin.job import default_loop_checked
 from rik_pin.loops import LoopFrame, LoopKind, LoopSpec
 from rik_pin.solver import REACH_TOLERANCE, check_loop_reach, shrink_until_reachable
 from rik_pin.solver.reach import reach_samples
-from rik_pin.study import default_loop_checked
 
 
 @pytest.fixture(scope="module")

@@ -5,6 +5,7 @@ import pytest
 
 from rik_pin import load_robot, start_posture
 from rik_pin.errors import RikError, UnknownChoiceError
+from rik_pin.job import DEFAULT_LOOPS, default_loop
 from rik_pin.kinematics import ArmSpec, TaskMapKind
 from rik_pin.loops import LoopFrame, LoopKind
 from rik_pin.study import (
@@ -15,7 +16,6 @@ from rik_pin.study import (
     PaperTask,
     StudyOptions,
     all_tasks,
-    default_loop,
     paper_task,
     resolve_task,
     study_entries,
@@ -225,3 +225,13 @@ def test_custom_entries_are_seeded_samples_on_the_self_motion_manifold(ur5_spec)
     np.testing.assert_array_equal(first, again)
     assert not np.allclose(first, other)
     np.testing.assert_allclose(arm.fk_batch(first), np.tile(loop.start, (5, 1)), atol=1e-6)
+
+
+@pytest.mark.parametrize("name", sorted(DEFAULT_TASKS))
+def test_default_loops_are_the_paper_task_members(name):
+    """The job layer's default loops are the study's tasks at their default R."""
+    number, R = DEFAULT_TASKS[name]
+    task = paper_task(number)
+    kind, spec = DEFAULT_LOOPS[name]
+    assert kind is task.task_map
+    assert spec.build() == task.loop(R)

@@ -1,0 +1,365 @@
+"""What a job found: every candidate by entry, the choice, the checks, the cycle times, the order.
+
+A :class:`JobResult` is a typed value (it compares, hashes and pickles) and owns its file:
+:meth:`JobResult.write` stores the per-candidate arrays (entries, nodes, lengths, errors,
+statuses, cycle times) in one ``.npz`` that numpy opens directly, with a JSON summary inside
+(the job, the arm, the loop, the pre-check, the collision checks, the timing record);
+:meth:`JobResult.read` gives back an equal value. Results files of earlier rik_pin versions
+(JSON, schema 1) still load.
+"""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._io import read_npz, write_npz_atomic
+from .._values import ArrayValue
+from ..collision import EntryPrecheck, LoopCollisions
+from ..errors import ResultsFileError
+from ..kinematics import ArmSpec
+from ..loops import XLoop, loop_from_record, loop_to_record
+from ..scores import EntryScores, OptimizedEntry
+from ..solver import BandOptions, QLoop, ReachReport, SolveRun, pack_loops, unpack_loops
+from ..timing import CandidateTimes, TimedLoop, TimingLimits
+from .records import pack_value, unpack_value
+from .spec import GivenEntries, SampledEntries, SolveJob
+
+#: Version of the results-file layout written by :meth:`JobResult.write` (1: JSON SolveRun).
+SCHEMA_VERSION = 2
+
+#: Index of the optimised entry in :attr:`JobResult.entry_index` (it is not one of the entries).
+OPTIMUM = -1
+
+
+@dataclass(frozen=True)
+class StageSeconds:
+    """Wall time of each stage of a job [s] (not compared)."""
+
+    prepare: float = 0.0
+    precheck: float = 0.0
+    choice: float = 0.0
+    solve: float = 0.0
+    check: float = 0.0
+    timing: float = 0.0
+
+    @property
+    def total(self) -> float:
+        """All stages [s]."""
+        return self.prepare + self.precheck + self.choice + self.solve + self.check + self.timing
+
+
+@dataclass(frozen=True, eq=False)
+class JobResult(ArrayValue):
+    """Every candidate of one job, in entry order, and how each fared.
+
+    Candidate ``i`` is entry ``entry_index[i]`` (or the optimised entry, index
+    :data:`OPTIMUM`, first). Every entry the job considered is a candidate: an entry the
+    pre-check rejected keeps its index with status ``collision`` and the reason; an entry the
+    choice left out is not a candidate.
+
+    Attributes:
+        job: the job.
+        robot: the arm's record (:meth:`~rik_pin.kinematics.Arm.describe`).
+        loop: the X-loop.
+        reach: its reach report.
+        entries: every entry configuration (N, nq).
+        entry_index: the entry of each candidate (C,), :data:`OPTIMUM` for the optimum.
+        candidates: one Q-loop per candidate (C).
+        precheck: the collision pre-check at q0 and q_m of every entry (None without checks).
+        checks: the collision check along each candidate's loop (None where not checked:
+            not converged, or rejected before solving); empty without checks.
+        collision_model: the collision model's record (pairs, SRDF, obstacles), if any.
+        scores: the scores of every entry (None when nothing was scored).
+        ranking: the entries by the choice's score, best first (None without a score).
+        optimum: the optimised entry (None unless asked for).
+        cycle_times: T of each candidate [s] (C,), NaN where there is none.
+        timing_messages: why a converged candidate has no cycle ("" otherwise), per candidate.
+        timing_limits: the limits the cycles were timed within (None: not timed).
+        order: the converged candidates, ranked by the job's ``rank_by``.
+        shortest, longest: candidates with the shortest and longest converged loop.
+        fastest, slowest: candidates with the shortest and longest cycle time.
+        halvings: how many times the default square was halved.
+        interrupted: Ctrl-C stopped the job; the candidates are those finished.
+        notes: what the job decided for the user, in sentences.
+        seconds: wall time of each stage (not compared).
+        loop_seconds: wall time of solving each candidate [s] (C,), NaN where not measured
+            (measured when the job's ``threads`` is 1; not compared).
+        cycles: the timed cycle of each candidate (None where untimed); kept in memory
+            only, not written (:func:`~rik_pin.job.retime` rebuilds them from a file).
+    """
+
+    job: SolveJob
+    robot: dict[str, Any]
+    loop: XLoop
+    reach: ReachReport | None
+    entries: np.ndarray
+    entry_index: np.ndarray
+    candidates: tuple[QLoop, ...]
+    precheck: EntryPrecheck | None = None
+    checks: tuple[LoopCollisions | None, ...] = ()
+    collision_model: dict[str, Any] | None = None
+    scores: EntryScores | None = None
+    ranking: np.ndarray | None = None
+    optimum: OptimizedEntry | None = None
+    cycle_times: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    timing_messages: tuple[str, ...] = ()
+    timing_limits: TimingLimits | None = None
+    order: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    shortest: int | None = None
+    longest: int | None = None
+    fastest: int | None = None
+    slowest: int | None = None
+    halvings: int = 0
+    interrupted: bool = False
+    notes: tuple[str, ...] = ()
+    seconds: StageSeconds = field(default_factory=StageSeconds, compare=False)
+    loop_seconds: np.ndarray = field(default_factory=lambda: np.zeros(0), compare=False)
+    cycles: tuple[TimedLoop | None, ...] = field(default=(), compare=False)
+
+    # --- views -----------------------------------------------------------------------------
+    @property
+    def converged(self) -> list[int]:
+        """Candidates whose loop converged (collision-free when checked), in candidate order."""
+        return [i for i, c in enumerate(self.candidates) if c.converged]
+
+    @property
+    def timed(self) -> bool:
+        """Whether the loops were timed."""
+        return self.timing_limits is not None
+
+    def label(self, index: int) -> str:
+        """How a candidate is named to a person: ``entry 43`` or ``the optimum``."""
+        entry = int(self.entry_index[index])
+        return "the optimum" if entry == OPTIMUM else f"entry {entry}"
+
+    def candidate_times(self) -> CandidateTimes | None:
+        """The cycles as the timing layer's :class:`~rik_pin.timing.CandidateTimes`.
+
+        None when the loops were not timed, or the cycles are not in memory (a result read
+        from a file: :func:`~rik_pin.job.retime` rebuilds them).
+        """
+        if self.timing_limits is None or self.job.timing is None:
+            return None
+        if len(self.cycles) != len(self.candidates):
+            return None
+        return CandidateTimes(
+            self.cycles, self.timing_messages, self.timing_limits, self.job.timing
+        )
+
+    def best(self) -> QLoop:
+        """The loop first in :attr:`order`.
+
+        Raises:
+            ResultsFileError: no loop converged.
+        """
+        if len(self.order) == 0:
+            raise ResultsFileError("no loop of this result converged")
+        return self.candidates[int(self.order[0])]
+
+    def solve_run(self) -> SolveRun:
+        """The candidates as a :class:`~rik_pin.solver.SolveRun` (schema 1 view)."""
+        return SolveRun(
+            robot=self.robot,
+            loop=loop_to_record(self.loop),
+            options=self.job.band.to_dict(),
+            candidates=self.candidates,
+            seed=self.job.entries.seed if isinstance(self.job.entries, SampledEntries) else None,
+        )
+
+    # --- files -----------------------------------------------------------------------------
+    def write(self, path: str | Path) -> Path:
+        """Write the result to ``path`` (``.npz``), atomically; :meth:`read` gives it back.
+
+        The arrays a numpy user wants are top-level keys: ``entries``, ``entry_index``,
+        ``cycle_times``, ``order``, and the candidates' ``cand/...`` arrays (see
+        :func:`~rik_pin.solver.pack_loops`); everything else is the JSON ``summary.json``.
+        """
+        arrays: dict[str, np.ndarray] = {
+            "entries": self.entries,
+            "entry_index": np.asarray(self.entry_index, np.int64),
+            "cycle_times": np.asarray(self.cycle_times, float),
+            "order": np.asarray(self.order, np.int64),
+            "loop_seconds": np.asarray(self.loop_seconds, float),
+            **pack_loops(self.candidates, prefix="cand/"),
+        }
+        parts: dict[str, Any] = {}
+        for name, value in (
+            ("reach", self.reach),
+            ("precheck", self.precheck),
+            ("scores", self.scores),
+            ("optimum", self.optimum),
+            ("timing_limits", self.timing_limits),
+        ):
+            if value is None:
+                parts[name] = None
+                continue
+            record, extra = pack_value(value, f"{name}/")
+            parts[name] = record
+            arrays.update(extra)
+        if self.ranking is not None:
+            arrays["ranking"] = np.asarray(self.ranking, np.int64)
+        summary = {
+            "schema_version": SCHEMA_VERSION,
+            "job": self.job.to_dict(),
+            "robot": self.robot,
+            "loop": loop_to_record(self.loop),
+            **parts,
+            "ranking": self.ranking is not None,
+            "checks": [None if c is None else c.to_dict() for c in self.checks],
+            "collision_model": self.collision_model,
+            "timing_messages": list(self.timing_messages),
+            "shortest": self.shortest,
+            "longest": self.longest,
+            "fastest": self.fastest,
+            "slowest": self.slowest,
+            "halvings": self.halvings,
+            "interrupted": self.interrupted,
+            "notes": list(self.notes),
+            "seconds": self.seconds.__dict__,
+        }
+        return write_npz_atomic(path, arrays, summary)
+
+    @classmethod
+    def read(cls, path: str | Path) -> JobResult:
+        """Read a result written by :meth:`write`, or an earlier JSON results file.
+
+        Raises:
+            ResultsFileError: the file is missing, truncated, of another schema or lacks a
+                key (the message names the file and what is wrong).
+        """
+        path = Path(path)
+        if path.is_file() and not zipfile.is_zipfile(path):
+            return cls._from_json(path)
+        summary, arrays = read_npz(path)
+        version = summary.get("schema_version")
+        if version != SCHEMA_VERSION:
+            raise ResultsFileError(
+                f"{path}: schema version {version!r}; this rik_pin reads {SCHEMA_VERSION} "
+                "(.npz) and 1 (JSON)"
+            )
+        try:
+            return cls._from_parts(summary, arrays)
+        except KeyError as exc:
+            raise ResultsFileError(f"{path}: the results file lacks {exc}") from None
+        except ResultsFileError as exc:
+            raise ResultsFileError(f"{path}: {exc}") from None
+        except (TypeError, ValueError) as exc:
+            raise ResultsFileError(f"{path}: malformed results file ({exc})") from None
+
+    @classmethod
+    def _from_parts(cls, summary: dict[str, Any], arrays: dict[str, np.ndarray]) -> JobResult:
+        kinds = {
+            "reach": ReachReport,
+            "precheck": EntryPrecheck,
+            "scores": EntryScores,
+            "optimum": OptimizedEntry,
+            "timing_limits": TimingLimits,
+        }
+        parts: dict[str, Any] = {
+            name: None if summary[name] is None else unpack_value(kind, summary[name], arrays, name)
+            for name, kind in kinds.items()
+        }
+        checks = tuple(
+            None if c is None else LoopCollisions.from_dict(c) for c in summary["checks"]
+        )
+        seconds = StageSeconds(**summary.get("seconds", {}))
+        return cls(
+            job=SolveJob.from_dict(summary["job"]),
+            robot=dict(summary["robot"]),
+            loop=loop_from_record(summary["loop"]),
+            entries=np.asarray(arrays["entries"], float),
+            entry_index=np.asarray(arrays["entry_index"], np.int64),
+            candidates=unpack_loops(arrays, prefix="cand/"),
+            checks=checks,
+            collision_model=summary["collision_model"],
+            ranking=np.asarray(arrays["ranking"], np.int64) if summary["ranking"] else None,
+            cycle_times=np.asarray(arrays["cycle_times"], float),
+            timing_messages=tuple(str(m) for m in summary["timing_messages"]),
+            order=np.asarray(arrays["order"], np.int64),
+            loop_seconds=np.asarray(arrays["loop_seconds"], float),
+            shortest=summary["shortest"],
+            longest=summary["longest"],
+            fastest=summary["fastest"],
+            slowest=summary["slowest"],
+            halvings=int(summary["halvings"]),
+            interrupted=bool(summary["interrupted"]),
+            notes=tuple(str(n) for n in summary["notes"]),
+            seconds=seconds,
+            **parts,
+        )
+
+    @classmethod
+    def _from_json(cls, path: Path) -> JobResult:
+        """A result of a schema-1 results file (JSON), with its cycle times if it has them."""
+        run = SolveRun.read(path)  # names what is wrong with the file
+        data = json.loads(path.read_text())
+        times = [c.get("cycle_time") for c in data.get("candidates", [])]
+        timing = data.get("timing")
+        try:
+            limits = None if timing is None else TimingLimits.from_dict(timing["limits"])
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ResultsFileError(f"{path}: malformed timing record ({exc})") from None
+        return cls.from_solve_run(
+            run, np.array([np.nan if t is None else float(t) for t in times]), limits
+        )
+
+    @classmethod
+    def from_solve_run(
+        cls,
+        run: SolveRun,
+        cycle_times: np.ndarray | None = None,
+        timing_limits: TimingLimits | None = None,
+    ) -> JobResult:
+        """A result of a schema-1 run: its candidates, arm, loop, options and cycle times.
+
+        The job is rebuilt from the run's arm record and band options, with the candidates'
+        q0 as given entries; candidate i is entry i.
+        """
+        from .ranking import rank_result
+        from .records import from_plain
+
+        band = from_plain(BandOptions, _band_record(run.options), "options")
+        loops = tuple(run.candidates)
+        count = len(loops)
+        entries = np.array([c.q0 for c in loops]) if count else np.zeros((0, 0))
+        job = SolveJob(
+            arm=ArmSpec.from_record(run.robot),
+            entries=GivenEntries(entries) if count else SampledEntries(),
+            band=band,
+            timing=None,
+        )
+        times = np.full(count, np.nan) if cycle_times is None else np.asarray(cycle_times, float)
+        if len(times) != count:
+            raise ResultsFileError(f"{count} candidates but {len(times)} cycle times")
+        return rank_result(
+            cls(
+                job=job,
+                robot=dict(run.robot),
+                loop=loop_from_record(run.loop),
+                reach=None,
+                entries=entries,
+                entry_index=np.arange(count, dtype=np.int64),
+                candidates=loops,
+                cycle_times=times,
+                timing_messages=("",) * count,
+                timing_limits=timing_limits,
+                notes=("read from a schema-1 JSON results file",),
+            )
+        )
+
+
+def _band_record(options: dict[str, Any]) -> dict[str, Any]:
+    """A schema-1 file's ``options`` as a :class:`BandOptions` record (unknown keys dropped)."""
+    import dataclasses
+
+    names = {f.name for f in dataclasses.fields(BandOptions)}
+    return {k: v for k, v in options.items() if k in names}
+
+
+__all__ = ["OPTIMUM", "SCHEMA_VERSION", "JobResult", "StageSeconds"]

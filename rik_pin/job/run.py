@@ -1,0 +1,249 @@
+"""The one place a whole job runs: pre-check, choose, solve, check, time, rank.
+
+Policies (each once, for the command line, the study and any Python or Dask caller):
+
+* **q_m once.** The first band step q_m of every entry is computed once, when the
+  pre-check or a score variant needs it, and shared by both.
+* **The pre-check tests q0 and q_m**, whatever the score variant (q_m is computed for it
+  when the variant has none).
+* **Entries keep their index.** Candidate i names its entry (``entry_index``); an entry the
+  pre-check rejects stays a candidate with status ``collision`` and the reason, in entry
+  order among the others; the optimised entry comes first, with index ``OPTIMUM``.
+* **Only entries that pass the pre-check are chosen**: the ``top`` of a selection, and the
+  optimiser's starts, are the best-scored entries that passed.
+* **Every entry is scored** when anything is scored, so the scores' rows are the entries.
+* **A loop that cannot be timed** keeps T = NaN and the reason in ``timing_messages``;
+  nothing is printed and nothing is swallowed.
+* **One ranking**, computed once: converged (and collision-free) first, then by L or T,
+  stable, NaN last (:func:`~rik_pin.job.rank_result`).
+* **Ctrl-C** returns what is finished, marked ``interrupted``: the candidates solved so
+  far, checked and timed.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from dataclasses import replace
+
+import numpy as np
+
+from .._ranking import rank_order
+from ..collision import LoopCollisions, check_loops, precheck_entries
+from ..kinematics import Arm
+from ..scores import Variant, entry_scores, first_band_steps, optimize_entry
+from ..solver import Problem, QLoop, SweepInterrupted, solve_all, solve_each
+from ..timing import CycleMode, TimedLoop, TimingOptions, time_candidates
+from .ranking import rank_result
+from .result import OPTIMUM, JobResult, StageSeconds
+from .setup import JobSetup, prepare_job
+from .spec import SolveJob
+
+_VARIANTS = (Variant.Q0, Variant.ZERO_M, Variant.BAND)
+
+
+def run_job(job: SolveJob | JobSetup, progress: bool = False) -> JobResult:
+    """Run a whole job (or a prepared one) and return every candidate, checked, timed, ranked.
+
+    Args:
+        job: the job, or its :class:`~rik_pin.job.JobSetup` from
+            :func:`~rik_pin.job.prepare_job`.
+        progress: progress bars on sampling (1000 entries or more) and solving.
+
+    Raises:
+        RikError: bad input, before any loop is solved (see :func:`prepare_job`).
+    """
+    begin = time.perf_counter()
+    setup = job if isinstance(job, JobSetup) else prepare_job(job, progress)
+    job = setup.job
+    arm, loop, entries, band = setup.arm, setup.loop, setup.entries, job.band
+    prepared = time.perf_counter()
+    notes = list(setup.notes)
+    choice = job.choice
+    count = len(entries)
+
+    # --- q_m, pre-check ------------------------------------------------------------------
+    spec = job.collisions
+    model = spec.build(arm) if spec is not None else None
+    variant = _widest(choice.variant if choice.scores else None, job.score_all)
+    q_m = None
+    if model is not None or variant not in (None, Variant.Q0):
+        q_m = first_band_steps(arm, loop, entries, band)
+    precheck = None
+    free = np.ones(count, bool)
+    if model is not None and spec is not None:
+        precheck = precheck_entries(model, entries, q_m, spec.options)
+        free = ~precheck.colliding
+        if precheck.rejected:
+            where = Counter(w for w in precheck.where if w)
+            notes.append(
+                f"pre-check at q0 and q_m: {precheck.rejected} of {count} entries collide "
+                f"({', '.join(f'{n} at {w}' for w, n in sorted(where.items()))}); not solved"
+            )
+    checked = time.perf_counter()
+
+    # --- choice ----------------------------------------------------------------------------
+    scores = ranking = optimum = None
+    kept = np.flatnonzero(free)
+    if variant is not None:
+        scores = entry_scores(arm, loop, entries, variant, band, q_m=q_m)
+    if choice.scores:
+        assert scores is not None and choice.score is not None
+        values = scores.column(choice.score, choice.variant)
+        ranking = rank_order(values, free)[: int(np.count_nonzero(free))]
+        if choice.select is not None:
+            top = len(ranking) if choice.top is None else choice.top
+            if top > len(ranking):
+                notes.append(
+                    f"top {top} asked for, {len(ranking)} entries "
+                    f"{'passed the pre-check' if precheck is not None else 'drawn'}: all solved"
+                )
+            kept = np.sort(ranking[:top])
+        elif choice.top is not None:
+            kept = np.sort(ranking[: choice.top])
+        if choice.optimize is not None:
+            starts = entries[ranking[: choice.optimize_starts]]
+            if len(starts):
+                optimum = optimize_entry(arm, loop, starts, choice.optimize, choice.variant, band)
+            else:
+                notes.append("no entry passed the pre-check: nothing to optimise from")
+    chosen = time.perf_counter()
+
+    # --- candidates: the optimum, then the kept and the rejected entries in entry order -----
+    rejected = np.flatnonzero(~free)
+    solved_index = [OPTIMUM] * (optimum is not None) + kept.tolist()
+    starts = [optimum.q0] if optimum is not None else []
+    starts += [entries[i] for i in kept]
+    loops, interrupted, solve_seconds = _solve(job, setup, starts, progress)
+    solved = dict(zip(solved_index, loops, strict=False))
+    solved_at = time.perf_counter()
+
+    # --- collision checks along the solved loops --------------------------------------------
+    checks_of: dict[int, LoopCollisions | None] = {}
+    if model is not None and spec is not None:
+        order = list(solved)
+        marked, found = check_loops(model, [solved[i] for i in order], spec.options)
+        solved = dict(zip(order, marked, strict=True))
+        checks_of = dict(zip(order, found, strict=True))
+    index = [OPTIMUM] if OPTIMUM in solved else []
+    index += sorted([i for i in solved if i != OPTIMUM] + rejected.tolist())
+    if interrupted:  # the entries never reached are not candidates
+        index = [i for i in index if i in solved or i in set(rejected.tolist())]
+    candidates: list[QLoop] = []
+    for i in index:
+        if i in solved:
+            candidates.append(solved[i])
+        else:
+            assert precheck is not None
+            candidates.append(precheck.rejected_loop(loop, entries[i], int(i)))
+    checks = tuple(checks_of.get(i) for i in index) if model is not None else ()
+    took = dict(zip(solved_index, solve_seconds, strict=False)) if solve_seconds is not None else {}
+    loop_seconds = np.array([took.get(i, np.nan) for i in index], float)
+    check_done = time.perf_counter()
+
+    # --- timing -----------------------------------------------------------------------------
+    times = np.full(len(candidates), np.nan)
+    messages: tuple[str, ...] = ("",) * len(candidates)
+    cycles: tuple[TimedLoop | None, ...] = ()
+    if setup.timing_limits is not None and job.timing is not None:
+        timed = time_candidates(arm, loop, candidates, job.timing, band)
+        times, messages, cycles = timed.durations, timed.messages, timed.loops
+    done = time.perf_counter()
+
+    result = JobResult(
+        job=job,
+        robot=arm.describe(),
+        loop=loop,
+        reach=setup.reach,
+        entries=entries,
+        entry_index=np.array(index, np.int64),
+        candidates=tuple(candidates),
+        precheck=precheck,
+        checks=checks,
+        collision_model=None if model is None else model.describe(),
+        scores=scores,
+        ranking=ranking,
+        optimum=optimum,
+        cycle_times=times,
+        timing_messages=tuple(messages),
+        timing_limits=setup.timing_limits,
+        halvings=setup.halvings,
+        interrupted=interrupted,
+        notes=tuple(notes),
+        loop_seconds=loop_seconds,
+        cycles=cycles,
+        seconds=StageSeconds(
+            prepare=prepared - begin,
+            precheck=checked - prepared,
+            choice=chosen - checked,
+            solve=solved_at - chosen if solve_seconds is None else float(solve_seconds.sum()),
+            check=check_done - solved_at,
+            timing=done - check_done,
+        ),
+    )
+    return rank_result(result)
+
+
+def _widest(*variants: Variant | None) -> Variant | None:
+    """The variant that computes all the given ones (q0 < 0m < band), or None."""
+    given = [v for v in variants if v is not None]
+    return max(given, key=_VARIANTS.index) if given else None
+
+
+def _solve(
+    job: SolveJob, setup: JobSetup, starts: list[np.ndarray], progress: bool
+) -> tuple[list[QLoop], bool, np.ndarray | None]:
+    """The loops of ``starts``, whether Ctrl-C cut them short, and each one's seconds.
+
+    With ``threads`` 1 the loops are solved one at a time and each one's wall time is kept
+    (the study's cost side); else the native core solves them in parallel chunks.
+    """
+    arm, loop, band = setup.arm, setup.loop, job.band
+    if not starts:
+        return [], False, None
+    configurations = np.array(starts)
+    if job.threads == 1:
+        loops: list[QLoop] = []
+        seconds: list[float] = []
+        try:
+            for result, took in solve_each(Problem(arm, loop, band), configurations):
+                loops.append(result)
+                seconds.append(took)
+        except KeyboardInterrupt:
+            return loops, True, np.array(seconds)
+        return loops, False, np.array(seconds)
+    try:
+        return (
+            solve_all(arm, loop, configurations, band, progress=progress, threads=job.threads),
+            False,
+            None,
+        )
+    except SweepInterrupted as stop:
+        return list(stop.finished), True, None
+
+
+def retime(result: JobResult, arm: Arm, mode: CycleMode | None = None) -> JobResult:
+    """``result`` with every converged candidate timed again, with the job's exact options.
+
+    A result read from a file has its cycle times but not the cycles themselves; this
+    rebuilds them with the job's band and timing options (``mode`` overrides the cycle mode),
+    so T is the one the job found.
+
+    Raises:
+        MissingLimitError: a joint has no velocity limit (the job's options give none).
+    """
+    options = result.job.timing or TimingOptions()
+    if mode is not None:
+        options = replace(options, mode=mode)
+    timed = time_candidates(arm, result.loop, result.candidates, options, result.job.band)
+    job = replace(result.job, timing=options)
+    return rank_result(
+        replace(
+            result,
+            job=job,
+            cycle_times=timed.durations,
+            timing_messages=timed.messages,
+            timing_limits=timed.limits,
+            cycles=timed.loops,
+        )
+    )
