@@ -11,13 +11,13 @@ import numpy as np
 
 
 def rank_order(key: np.ndarray, eligible: np.ndarray | None = None) -> np.ndarray:
-    """Every index: the eligible by the key (finite, then +inf, then NaN), then the rest.
+    """Every index: the eligible by the key (finite, then +-inf, then NaN), then the rest.
 
     Ties keep their index order (a stable sort), so the same values always rank the same.
 
     Args:
-        key: the value to sort by, lower first (N,); NaN and +-inf go last among the eligible
-            (+inf before NaN).
+        key: the value to sort by, lower first (N,); +-inf and NaN go last among the
+            eligible (-inf, then +inf, then NaN), so the finite keys are a prefix.
         eligible: which indices rank at all (N,) bool; default all.
 
     Returns:
@@ -29,8 +29,10 @@ def rank_order(key: np.ndarray, eligible: np.ndarray | None = None) -> np.ndarra
         raise ValueError(f"key {key.shape} and eligible {eligible.shape} must be equal 1-D shapes")
     nan = np.isnan(key)
     filled = np.where(nan, np.inf, key)
+    # finite (0), then +-inf (1, -inf before +inf), then NaN (2): -inf is not a best value
+    tier = np.where(np.isfinite(key), 0, np.where(nan, 2, 1))
     # np.lexsort sorts by the last key first and is stable
-    return np.lexsort((filled, nan, ~eligible)).astype(np.int64)
+    return np.lexsort((filled, tier, ~eligible)).astype(np.int64)
 
 
 def ranked(key: np.ndarray, eligible: np.ndarray | None = None) -> np.ndarray:
