@@ -1,6 +1,7 @@
 """Value semantics for frozen dataclasses that hold numpy arrays.
 
-Equality and hashing by content: arrays by shape, dtype and bytes; NaN equals NaN.
+Equality and hashing by content: arrays by shape, dtype and bytes; NaN equals NaN. Caches an
+object keeps in its ``__dict__`` (native handles) are left out of its pickled state.
 """
 
 from __future__ import annotations
@@ -50,3 +51,13 @@ class ArrayValue:
 
     def __hash__(self) -> int:
         return hash(self._value_key())
+
+
+#: Attribute-name prefixes of caches kept in an object's ``__dict__`` (native handles, lazily
+#: read geometry): left out of the pickled and deep-copied state and rebuilt on first use.
+CACHE_PREFIXES = ("_native", "_cached")
+
+
+def without_caches(state: dict[str, Any]) -> dict[str, Any]:
+    """A copy of an object's ``__dict__`` without its cache entries (:data:`CACHE_PREFIXES`)."""
+    return {k: v for k, v in state.items() if not k.startswith(CACHE_PREFIXES)}

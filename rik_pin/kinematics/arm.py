@@ -3,20 +3,24 @@
 Every solver and score of rik_pin takes one :class:`Arm`. It holds the Pinocchio ``model``
 (and the visual geometry, for playback), the tip frame, the :class:`~.task_maps.TaskMap`
 and the :class:`~.limits.JointLimits`, and it owns one ``pin.Data`` that nothing outside it
-writes into (use :meth:`Arm.copy` for another thread). It is the only place where
-configurations are subtracted, interpolated or stepped, always through Pinocchio's
-configuration-space operations (``pin.difference``, ``pin.interpolate``, ``pin.integrate``)
-so that joints whose nq differs from nv (continuous joints) stay right.
+writes into (use :meth:`Arm.copy` for another thread). An arm is a value: it compares and
+hashes by what defines it, and it pickles and deep-copies at any time (its ``pin.Data`` is
+rebuilt from the model, the native twin the solver caches on it is left out). It is the
+only place where configurations are subtracted, interpolated or stepped, always through
+Pinocchio's configuration-space operations (``pin.difference``, ``pin.interpolate``,
+``pin.integrate``) so that joints whose nq differs from nv (continuous joints) stay right.
 """
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
+from .._values import without_caches
 from ..errors import DimensionError, RedundancyError, UnknownFrameError
 from .chain import frame_index
 from .limits import JointLimits, scipy_bounds
@@ -50,8 +54,18 @@ class Chart(NamedTuple):
         return scipy_bounds(self.lower, self.upper)
 
 
+def _same(x: np.ndarray) -> np.ndarray:
+    """The coordinates of a Euclidean chart are the configuration (a picklable identity)."""
+    return x
+
+
 class Arm:
     """A redundant arm with a tip frame and a task map.
+
+    Two arms are equal when what defines them is: the Pinocchio model (structure, placements,
+    limits, inertias: ``pin.Model ==``), the tip frame, the task map, the locked joints and
+    their values, the source, the URDF and SRDF files and the package folders. The notes
+    and the visual geometry follow from those and are not compared.
 
     Args:
         model: Pinocchio model of the arm.
@@ -111,6 +125,36 @@ class Arm:
                 "needs redundancy n - m > 0 (choose a smaller task map among "
                 f"{', '.join(k.value for k in TaskMapKind)}, or unlock joints)"
             )
+
+    def _key(self) -> tuple[Any, ...]:
+        """What defines the arm besides its model (compared and hashed)."""
+        return (
+            self.source,
+            self.urdf_file,
+            self.srdf_file,
+            tuple(self.package_dirs),
+            self.frame_name,
+            self.task_map,
+            tuple(self.locked.items()),
+        )
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Arm):
+            return NotImplemented
+        return self._key() == other._key() and bool(self.model == other.model)
+
+    def __hash__(self) -> int:
+        return hash((self._key(), self.nq, self.nv, tuple(self.model.names)))
+
+    def __getstate__(self) -> dict[str, Any]:
+        """The pickled state: no ``pin.Data`` or native twin."""
+        state = without_caches(self.__dict__)
+        del state["_data"]
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._data = self.model.createData()
 
     def copy(self) -> Arm:
         """The same arm with its own ``pin.Data`` (for use in another thread)."""
@@ -379,12 +423,12 @@ class Arm:
         if self.is_vector_space:
             lower = limits.lower if bounded else np.full(self.nq, -np.inf)
             upper = limits.upper if bounded else np.full(self.nq, np.inf)
-            return Chart(q_ref.copy(), lower.copy(), upper.copy(), lambda x: x)
+            return Chart(q_ref.copy(), lower.copy(), upper.copy(), _same)
         lower, upper = np.full(self.nv, -np.inf), np.full(self.nv, np.inf)
         if bounded:
             vi, qi = limits.v_index, limits.q_index
             lower[vi], upper[vi] = limits.lower[qi] - q_ref[qi], limits.upper[qi] - q_ref[qi]
-        return Chart(np.zeros(self.nv), lower, upper, lambda v: self.integrate(q_ref, v))
+        return Chart(np.zeros(self.nv), lower, upper, functools.partial(self.integrate, q_ref))
 
     def wrap(self, q: np.ndarray) -> np.ndarray:
         """Revolute angles shifted by multiples of 2 pi into [-pi, pi) where the limits allow."""

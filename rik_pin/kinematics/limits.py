@@ -11,13 +11,15 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from .._values import ArrayValue
+
 #: How close [rad or m] to a limit a joint counts as at it.
 AT_LIMIT = 1e-12
 
 
 @dataclass(frozen=True, eq=False)
-class JointLimits:
-    """Position limits of the bounded joints of a model.
+class JointLimits(ArrayValue):
+    """Position limits of the bounded joints of a model (compared and hashed by content).
 
     Attributes:
         lower, upper: limits of every configuration coordinate (nq,) [rad or m]; inf where

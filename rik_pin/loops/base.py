@@ -3,7 +3,8 @@
 Every loop has ``point(s)`` for s in [0, s_max] (vectorised), ``tangent(s)`` (unit, dx/ds),
 ``start`` = x(0) = x(s_max) and, when it is made of straight runs, the run ``directions``
 (unit, up to sign) with their ``weights`` (fraction of arc length along each). Loops are
-frozen dataclasses of tuples: they compare and hash as values.
+frozen dataclasses of tuples: they compare and hash as values, and they pickle and deep-copy
+at any time (the native twin the solver caches on a loop is left out and rebuilt on use).
 """
 
 from __future__ import annotations
@@ -14,6 +15,8 @@ from functools import cached_property
 from typing import Any
 
 import numpy as np
+
+from .._values import without_caches
 
 
 class LoopKind(str, Enum):
@@ -29,6 +32,10 @@ class LoopKind(str, Enum):
 
 class XLoop(ABC):
     """Base of every X-loop; subclasses give the geometry."""
+
+    def __getstate__(self) -> dict[str, Any]:
+        """The pickled state: the fields and computed values, without native handles."""
+        return without_caches(self.__dict__)
 
     @property
     @abstractmethod

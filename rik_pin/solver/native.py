@@ -5,6 +5,10 @@ the same algorithm as the Python modules of this layer, step for step; the tests
 together (same stop reasons, node counts and node parameters, configurations within 1e-8
 rad). The arm crosses the boundary as Pinocchio's own text archive of its model
 (``model.saveToString()``), so both sides use the identical, possibly reduced, model.
+
+The native twins of an arm and of a loop are caches kept in their ``__dict__`` under a
+``_native`` key (:data:`rik_pin._values.CACHE_PREFIXES`): the values leave them out of their
+pickled and deep-copied state, and the first native call on the copy builds them again.
 """
 
 from __future__ import annotations
@@ -96,7 +100,7 @@ def use_threads(count: int | None) -> Iterator[None]:
 
 
 def native_arm(arm: Arm) -> Any:
-    """The native twin of ``arm`` (built once per arm and kept on it)."""
+    """The native twin of ``arm`` (built on first use and cached on it, never pickled)."""
     cached = arm.__dict__.get("_native_arm")
     if cached is None:
         cached = native_module().Arm(
@@ -107,7 +111,7 @@ def native_arm(arm: Arm) -> Any:
 
 
 def native_loop(loop: XLoop) -> Any:
-    """The native twin of a polygon, circle or pose loop (built once per loop, kept on it).
+    """The native twin of a polygon, circle or pose loop (cached on it, never pickled).
 
     Raises:
         NativeUnavailableError: the loop type has no native form.
