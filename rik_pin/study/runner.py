@@ -13,7 +13,6 @@ from __future__ import annotations
 import hashlib
 import json
 import signal
-import time
 from collections.abc import Iterable, Sequence
 from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
@@ -27,23 +26,21 @@ from tqdm.auto import tqdm
 from .._io import from_json_array, from_json_float, write_json_atomic, write_text_atomic
 from .._values import ArrayValue
 from .._version import __version__
-from ..collision import CollisionSpec, check_loop, mark_collision, precheck_entries
-from ..errors import InvalidOptionError, RikError, StudyFolderError
+from ..collision import CollisionSpec
+from ..errors import InvalidOptionError, StudyFolderError
+from ..job import OPTIMUM, Choice, GivenEntries, SolveJob, prepare_job, run_job
 from ..kinematics import Arm
-from ..scores import Score, ScoreTimings, Variant, combine, entry_scores, optimize_entry
+from ..scores import Score, ScoreTimings, Variant, combine, entry_scores
 from ..solver import (
     MAX_GRID_HEADS,
     Backend,
     BandOptions,
-    Problem,
     StopReason,
     pendulum_grid,
     sample_entry_configurations,
-    solve,
-    solve_each,
     use_threads,
 )
-from ..timing import TimingOptions, time_loop
+from ..timing import TimingOptions
 from .tasks import CustomTask, StudyTask, resolve_task
 
 #: The paper's R for the scatter plot and the posture figure (Fig. 2 and 3).
@@ -128,6 +125,8 @@ class UnitResult(ArrayValue):
         optimize_seconds: time of the optimisation and of solving its loop [s].
         cycle_time: time-optimal cycle time T of each loop [s] (NaN unless converged and
             timed); None if the unit was run without timing.
+        timing_messages: why a converged loop has no cycle time ("" where it has one or
+            did not converge); None without timing.
     """
 
     task: int
@@ -145,6 +144,7 @@ class UnitResult(ArrayValue):
     optimized_length_deg: float
     optimize_seconds: float
     cycle_time: np.ndarray | None = None
+    timing_messages: tuple[str, ...] | None = None
 
     @property
     def key(self) -> str:
@@ -186,6 +186,7 @@ class UnitResult(ArrayValue):
             "optimized_length_deg": self.optimized_length_deg,
             "optimize_seconds": self.optimize_seconds,
             "cycle_time": self.cycle_time,
+            "timing_messages": None if self.timing_messages is None else list(self.timing_messages),
         }
 
     @classmethod
@@ -211,6 +212,9 @@ class UnitResult(ArrayValue):
             cycle_time=None
             if data.get("cycle_time") is None
             else from_json_array(data["cycle_time"]),
+            timing_messages=None
+            if data.get("timing_messages") is None
+            else tuple(str(m) for m in data["timing_messages"]),
         )
 
 
@@ -246,60 +250,73 @@ def run_unit(
         return _run_unit(resolve_task(task), R, options)
 
 
+def unit_job(task: StudyTask, R: float, options: StudyOptions, entries: np.ndarray) -> SolveJob:
+    """The job of one unit of the study.
+
+    Every entry is scored (band variant) and solved one at a time (each loop's wall time
+    kept), the optimum of the study's score is solved too, collisions and timing as the
+    options say; the loop is solved even where part of it is out of reach.
+    """
+    return SolveJob(
+        arm=task.spec,
+        loop=task.loop_spec(R),
+        q_start=task.q_start if isinstance(task, CustomTask) else None,
+        allow_unreachable=True,
+        entries=GivenEntries(entries),
+        choice=Choice(
+            optimize=options.optimize_score,
+            top=None,
+            variant=options.optimize_variant,
+            optimize_starts=options.optimize_starts,
+        ),
+        band=options.band,
+        collisions=options.collisions,
+        timing=options.timing,
+        score_all=Variant.BAND,
+        threads=1,
+    )
+
+
 def _run_unit(task: StudyTask, R: float, options: StudyOptions) -> UnitResult:
     arm = task.spec.build()
-    loop = task.loop(R, arm)
-    q0 = study_entries(task, arm, loop.start, options)
+    q0 = study_entries(task, arm, task.loop(R, arm).start, options)
+    job = unit_job(task, R, options, q0)
+    setup = prepare_job(job)
     # warm-up: one-time costs of a fresh process are not timed
-    entry_scores(arm, loop, q0[:2], Variant.BAND, options.band, backend=options.backend)
-    scores = entry_scores(arm, loop, q0, Variant.BAND, options.band, backend=options.backend)
-    assert scores.q_m is not None and scores.at_qm is not None and scores.at_band is not None
-    length = np.full(len(q0), np.nan)
-    solve_seconds = np.zeros(len(q0))
-    status = [""] * len(q0)
-    cycle_time = None if options.timing is None else np.full(len(q0), np.nan)
-    spec = options.collisions
-    collisions = spec.build(arm) if spec is not None else None
-    todo = np.arange(len(q0))
-    if collisions is not None and spec is not None:  # entries colliding at q0 or q_m
-        checked = precheck_entries(collisions, q0, scores.q_m, spec.options)
-        for i in np.flatnonzero(checked.colliding):
-            status[i] = f"collision: {checked.reason(int(i))}"
-        todo = checked.free
-    solved = solve_each(Problem(arm, loop, options.band), q0[todo], options.backend)
-    for i, (result, seconds) in zip(todo, solved, strict=True):
-        solve_seconds[i] = seconds
-        if result.converged and collisions is not None and spec is not None:
-            result = mark_collision(result, check_loop(collisions, result, spec.options))
-        if cycle_time is not None and options.timing is not None and result.converged:
-            try:
-                timed = time_loop(arm, loop, result, options.timing, options.band, options.backend)
-                cycle_time[i] = timed.duration
-            except RikError:  # a loop that cannot be timed keeps NaN
-                pass
-        if result.status in (StopReason.REJECTED, StopReason.COLLISION):
-            status[i] = f"{result.status.value}: {result.message}"
+    entry_scores(setup.arm, setup.loop, q0[:2], Variant.BAND, options.band)
+    result = run_job(setup)
+    scores = result.scores
+    assert scores is not None and scores.q_m is not None
+    assert scores.at_qm is not None and scores.at_band is not None
+    count = len(q0)
+    length = np.full(count, np.nan)
+    solve_seconds = np.zeros(count)
+    status = [""] * count
+    cycle_time = None if options.timing is None else np.full(count, np.nan)
+    timing_message = [""] * count
+    optimized_length, optimize_seconds = float("nan"), 0.0
+    for i, (entry, loop) in enumerate(zip(result.entry_index, result.candidates, strict=True)):
+        if entry == OPTIMUM:
+            assert result.optimum is not None
+            optimized_length = loop.length_deg if loop.converged else float("nan")
+            optimize_seconds = result.optimum.seconds + float(np.nan_to_num(result.loop_seconds[i]))
+            continue
+        if np.isfinite(result.loop_seconds[i]):
+            solve_seconds[entry] = result.loop_seconds[i]
+        if loop.status in (StopReason.REJECTED, StopReason.COLLISION):
+            status[entry] = f"{loop.status.value}: {loop.message}"
         else:
-            status[i] = result.status.value
-        if result.converged:
-            length[i] = result.length_deg
-    ranked = scores.column(options.optimize_score, options.optimize_variant)
-    order = np.argsort(np.where(np.isfinite(ranked), ranked, np.inf))
-    begin = time.perf_counter()
-    optimized = optimize_entry(
-        arm, loop, q0[order[: options.optimize_starts]], options.optimize_score,
-        options.optimize_variant, options.band, backend=options.backend,
-    )  # fmt: skip
-    optimized_loop = solve(arm, loop, optimized.q0, options.band, options.backend)
-    if optimized_loop.converged and collisions is not None and spec is not None:
-        optimized_loop = mark_collision(
-            optimized_loop, check_loop(collisions, optimized_loop, spec.options)
-        )
-    optimize_seconds = time.perf_counter() - begin
+            status[entry] = loop.status.value
+        if loop.converged:
+            length[entry] = loop.length_deg
+        if cycle_time is not None:
+            cycle_time[entry] = result.cycle_times[i]
+            timing_message[entry] = result.timing_messages[i]
+    assert result.optimum is not None
     return UnitResult(
         task=task.number,
         R=float(R),
-        q0=q0,
+        q0=result.entries,
         q_m=scores.q_m,
         status=tuple(status),
         length_deg=length,
@@ -308,12 +325,11 @@ def _run_unit(task: StudyTask, R: float, options: StudyOptions) -> UnitResult:
         scores_band=scores.at_band,
         solve_seconds=solve_seconds,
         timings=scores.timings,
-        optimized_q0=optimized.q0,
-        optimized_length_deg=(
-            optimized_loop.length_deg if optimized_loop.converged else float("nan")
-        ),
+        optimized_q0=result.optimum.q0,
+        optimized_length_deg=optimized_length,
         optimize_seconds=optimize_seconds,
         cycle_time=cycle_time,
+        timing_messages=None if cycle_time is None else tuple(timing_message),
     )
 
 

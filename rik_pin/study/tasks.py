@@ -19,9 +19,6 @@ from ..loops import (
     LoopKind,
     LoopSpec,
     XLoop,
-    line,
-    parallelogram,
-    rectangle,
 )
 
 
@@ -50,20 +47,25 @@ class PaperTask:
         """The arm to build."""
         return ArmSpec(robot=self.arm, task_map=self.task_map)
 
+    def loop_spec(self, R: float) -> LoopSpec:
+        """The X-loop of this task for parameter R [m], as a spec in the world frame."""
+        R = float(R)
+        line_, poly = LoopKind.LINE, LoopKind.PARALLELOGRAM
+        if self.number == 1:
+            return LoopSpec(line_, start=(2.0, 0.1), delta=(0.0, R))
+        if self.number == 2:
+            return LoopSpec(LoopKind.RECTANGLE, start=(2.0 - R, 0.1), width=R, height=2 * R)
+        if self.number == 3:
+            return LoopSpec(line_, start=(3.5, 0.1), delta=(0.0, R))
+        if self.number == 4:
+            return LoopSpec(line_, start=(1.0, 0.0, 0.5), delta=(R, R, R))
+        if self.number == 5:
+            return LoopSpec(poly, start=(1.0, 0.0, 0.5), side1=(R, R, R), side2=(0.0, R, 0.0))
+        return LoopSpec(line_, start=(R, 0.1), delta=(0.0, 2.0))  # Table 1
+
     def loop(self, R: float, arm: Arm | None = None) -> XLoop:
         """The X-loop of this task for parameter R [m] (``arm`` is not needed)."""
-        R = float(R)
-        if self.number == 1:
-            return line([2.0, 0.1], [0.0, R])
-        if self.number == 2:
-            return rectangle([2.0 - R, 0.1], R, 2 * R)
-        if self.number == 3:
-            return line([3.5, 0.1], [0.0, R])
-        if self.number == 4:
-            return line([1.0, 0.0, 0.5], [R, R, R])
-        if self.number == 5:
-            return parallelogram([1.0, 0.0, 0.5], [R, R, R], [0.0, R, 0.0])
-        return line([R, 0.1], [0.0, 2.0])  # Table 1
+        return self.loop_spec(R).build()
 
 
 def _steps(first: float, last: float, step: float) -> tuple[float, ...]:

@@ -10,7 +10,7 @@ import pytest
 
 import rik_pin as rk
 from rik_pin.errors import RedundancyError, ToolFrameError
-from rik_pin.study import default_loop
+from rik_pin.job import default_loop
 
 #: (robot, tool frame or None for its default).
 ARMS = [
