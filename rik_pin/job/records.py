@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ResultsFileError
+from ..errors import ResultsFileError, RikError
 
 
 def to_plain(value: Any) -> Any:
@@ -82,7 +82,11 @@ def from_plain(kind: Any, data: Any, where: str = "record") -> Any:
             *(from_plain(hints[n], v, where) for n, v in zip(kind._fields, data, strict=True))
         )
     if isinstance(kind, type) and issubclass(kind, Enum):
-        return kind(data)
+        try:
+            return kind(data)
+        except ValueError:
+            valid = ", ".join(str(m.value) for m in kind)
+            raise ResultsFileError(f"{where}: {data!r} is not one of {valid}") from None
     if isinstance(kind, type) and dataclasses.is_dataclass(kind):
         if not isinstance(data, dict):
             raise ResultsFileError(f"{where}: expected a {kind.__name__} record, got {data!r}")
@@ -94,7 +98,10 @@ def from_plain(kind: Any, data: Any, where: str = "record") -> Any:
         unknown = set(data) - {f.name for f in dataclasses.fields(kind)}
         if unknown:
             raise ResultsFileError(f"{where}: unknown keys {sorted(unknown)} of {kind.__name__}")
-        return kind(**values)
+        try:
+            return kind(**values)
+        except (RikError, TypeError, ValueError) as exc:  # the value's own checks refuse it
+            raise ResultsFileError(f"{where}: {exc}") from None
     if kind is float:
         if isinstance(data, bool) or not isinstance(data, int | float):
             raise ResultsFileError(f"{where}: expected a number, got {data!r}")

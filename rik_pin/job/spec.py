@@ -300,7 +300,13 @@ class SolveJob:
         if kind is None:
             raise ResultsFileError(f"job.entries: unknown kind; valid: {', '.join(kinds)}")
         if kind is GivenEntries:
-            source: EntrySource = GivenEntries(np.asarray(entries["configurations"], float))
+            try:
+                rows = np.asarray(entries["configurations"], float)
+                source: EntrySource = GivenEntries(rows)
+            except KeyError:
+                raise ResultsFileError("job.entries: lacks 'configurations'") from None
+            except (RikError, TypeError, ValueError) as exc:
+                raise ResultsFileError(f"job.entries: {exc}") from None
         else:
             source = from_plain(kind, entries, "job.entries")
         rest = {k: v for k, v in record.items() if k != "entries"}
