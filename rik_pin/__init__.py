@@ -105,11 +105,9 @@ from .scores import (
     EntryScores,
     Score,
     Variant,
-    choose_entries,
     entry_scores,
     optimize_entry,
     rank_candidates,
-    select_and_solve,
 )
 from .solver import (
     BandOptions,
@@ -232,7 +230,6 @@ __all__ = [
     "check_loop",
     "check_loop_reach",
     "check_loops",
-    "choose_entries",
     "circle",
     "collision_model",
     "default_loop",
@@ -257,7 +254,6 @@ __all__ = [
     "robot_names",
     "run_job",
     "sample_entry_configurations",
-    "select_and_solve",
     "shrink_until_reachable",
     "smooth_loop",
     "solve",

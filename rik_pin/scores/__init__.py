@@ -19,14 +19,10 @@ from .jacobian import (
     weighted_directional_score,
 )
 from .selection import (
-    EntryChoice,
     OptimizedEntry,
     Ranking,
-    Selection,
-    choose_entries,
     optimize_entry,
     rank_candidates,
-    select_and_solve,
 )
 from .variants import (
     CoarseBand,
@@ -42,7 +38,6 @@ from .variants import (
 
 __all__ = [
     "CoarseBand",
-    "EntryChoice",
     "EntryScores",
     "JacobianSVD",
     "OptimizedEntry",
@@ -50,11 +45,9 @@ __all__ = [
     "Ranking",
     "Score",
     "ScoreTimings",
-    "Selection",
     "SubspaceManipulability",
     "SvdMethod",
     "Variant",
-    "choose_entries",
     "coarse_band_steps",
     "combine",
     "directional_score",
@@ -72,6 +65,5 @@ __all__ = [
     "rank_candidates",
     "score_matrix",
     "scores_at",
-    "select_and_solve",
     "weighted_directional_score",
 ]

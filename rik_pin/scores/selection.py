@@ -1,12 +1,13 @@
 """Choosing the entry configuration by score: rank candidates, or optimise over the manifold.
 
 * :func:`rank_candidates` orders candidates by a score (lower is better: a smaller score is
-  fewer radians of joint motion per metre of task motion); :func:`select_and_solve` solves
-  only the best ``top_k`` and keeps the shortest loop.
+  fewer radians of joint motion per metre of task motion).
 * :func:`optimize_entry` minimises a score over the self-motion manifold
   {q : k(q) = x(0)} with SLSQP (equality constraint k(q) = x(0) with its Jacobian, joint
   limits as bounds) from several starts, then polishes the optimum onto the manifold.
-* :func:`choose_entries` is both, as ``solve --select`` / ``--optimize`` run them.
+
+Choosing and solving together (the pre-check, the ``top`` kept, the optimiser's starts) is
+the job layer's :func:`~rik_pin.job.run_job`, with a :class:`~rik_pin.job.Choice`.
 """
 
 from __future__ import annotations
@@ -17,19 +18,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._ranking import rank_order
 from .._values import ArrayValue
-from ..collision import (
-    CollisionModel,
-    CollisionOptions,
-    EntryPrecheck,
-    LoopCollisions,
-    check_loops,
-    precheck_entries,
-)
-from ..errors import InvalidOptionError, RikError
+from ..errors import InvalidOptionError
 from ..kinematics import Arm
 from ..loops import XLoop
-from ..solver import Backend, BandOptions, NewtonOptions, QLoop, newton_solve, solve
+from ..solver import Backend, BandOptions, NewtonOptions, newton_solve
 from .jacobian import Score
 from .variants import EntryScores, Variant, entry_scores
 
@@ -66,82 +60,7 @@ def rank_candidates(
     score, variant = Score.parse(score), Variant.parse(variant)
     scores = entry_scores(arm, loop, configurations, variant, options, backend=backend)
     values = scores.column(score, variant)
-    order = np.argsort(np.where(np.isnan(values), np.inf, values), kind="stable")
-    return Ranking(order, values, scores, score, variant)
-
-
-@dataclass(frozen=True, eq=False)
-class Selection(ArrayValue):
-    """Outcome of choosing by score and solving the best ``top_k`` candidates.
-
-    Attributes:
-        ranking: the ranking of every candidate.
-        solved: indices of the candidates that were solved (the first ``top_k`` of the order).
-        loops: their loops, in the order of ``solved``.
-        chosen: index (into the candidates) of the shortest converged loop among ``solved``,
-            or -1 if none converged (with collision checks: the shortest collision-free).
-        seconds: wall time of scoring and solving [s].
-        precheck: the collision pre-check of every candidate (None without checks).
-        checks: the collision check of each solved loop (empty without checks).
-    """
-
-    ranking: Ranking
-    solved: np.ndarray
-    loops: tuple[QLoop, ...]
-    chosen: int
-    seconds: float = field(compare=False)
-    precheck: EntryPrecheck | None = None
-    checks: tuple[LoopCollisions | None, ...] = ()
-
-    @property
-    def best_loop(self) -> QLoop:
-        """The chosen loop.
-
-        Raises:
-            RikError: no selected candidate converged.
-        """
-        if self.chosen < 0:
-            raise RikError("no selected candidate converged")
-        return self.loops[list(self.solved).index(self.chosen)]
-
-
-def select_and_solve(
-    arm: Arm,
-    loop: XLoop,
-    configurations: np.ndarray,
-    score: Score | str = Score.LHAT,
-    variant: Variant | str = Variant.Q0,
-    top_k: int = 1,
-    options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
-    backend: Backend | str = Backend.NATIVE,
-    collisions: CollisionModel | None = None,
-    collision_options: CollisionOptions = CollisionOptions(),  # noqa: B008 - frozen
-) -> Selection:
-    """Rank candidates by ``score`` and solve only the best ``top_k``.
-
-    With a collision model, candidates colliding at q0 or q_m are dropped before the
-    ``top_k`` are taken (q_m from the scores of the ``0m`` and ``band`` variants), every
-    solved loop is checked along its path, and the chosen loop is the shortest
-    collision-free one.
-    """
-    start = time.perf_counter()
-    ranking = rank_candidates(arm, loop, configurations, score, variant, options, backend)
-    order = ranking.order
-    precheck = None
-    if collisions is not None:
-        precheck = precheck_entries(
-            collisions, configurations, ranking.scores.q_m, collision_options
-        )
-        order = order[~precheck.colliding[order]]
-    solved = order[: max(1, top_k)]
-    loops = tuple(solve(arm, loop, configurations[i], options, backend) for i in solved)
-    checks: tuple[LoopCollisions | None, ...] = ()
-    if collisions is not None:
-        loops, checks = check_loops(collisions, loops, collision_options)
-    converged = [(r.length_rad, int(i)) for i, r in zip(solved, loops, strict=True) if r.converged]
-    chosen = min(converged)[1] if converged else -1
-    seconds = time.perf_counter() - start
-    return Selection(ranking, solved, loops, chosen, seconds, precheck, checks)
+    return Ranking(rank_order(values), values, scores, score, variant)
 
 
 @dataclass(frozen=True, eq=False)
@@ -259,63 +178,3 @@ def _minimize_from(
         options={"maxiter": max_iterations, "ftol": 1e-10, "eps": 1e-6},
     )
     return to_q(result.x)
-
-
-@dataclass(frozen=True, eq=False)
-class EntryChoice(ArrayValue):
-    """The entries kept by :func:`choose_entries` and how they were chosen.
-
-    Attributes:
-        entries: the configurations to solve (N, nq); the optimum first when optimised.
-        ranking: the ranking of every input entry (None when neither selecting nor optimising).
-        kept: indices (into the input) of the selected entries, best first.
-        optimum: the optimised entry, if asked for.
-        seconds: wall time of the scoring (ranking) [s].
-    """
-
-    entries: np.ndarray
-    ranking: Ranking | None = None
-    kept: np.ndarray | None = None
-    optimum: OptimizedEntry | None = None
-    seconds: float = field(default=0.0, compare=False)
-
-
-def choose_entries(
-    arm: Arm,
-    loop: XLoop,
-    entries: np.ndarray,
-    select: Score | str | None = None,
-    top: int = 5,
-    optimize: Score | str | None = None,
-    variant: Variant | str = Variant.BAND,
-    options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
-    optimize_starts: int = 3,
-    backend: Backend | str = Backend.NATIVE,
-) -> EntryChoice:
-    """Keep the ``top`` best entries by ``select``, and/or put the optimum of ``optimize`` first.
-
-    The optimiser starts from the ``optimize_starts`` best-ranked entries.
-
-    Raises:
-        InvalidOptionError: ``top`` or ``optimize_starts`` is below 1.
-    """
-    entries = np.atleast_2d(np.asarray(entries, dtype=float))
-    if select is None and optimize is None:
-        return EntryChoice(entries)
-    if top < 1 or optimize_starts < 1:
-        raise InvalidOptionError(
-            f"top and optimize_starts must be at least 1, got {top} and {optimize_starts}"
-        )
-    begin = time.perf_counter()
-    ranking = rank_candidates(
-        arm, loop, entries, select or optimize or Score.LHAT, variant, options, backend
-    )
-    seconds = time.perf_counter() - begin
-    kept = ranking.order[:top] if select is not None else None
-    chosen = entries[kept] if kept is not None else np.zeros((0, arm.nq))
-    optimum = None
-    if optimize is not None:
-        starts = entries[ranking.order[:optimize_starts]]
-        optimum = optimize_entry(arm, loop, starts, optimize, variant, options, backend=backend)
-        chosen = np.vstack([optimum.q0[None], chosen])
-    return EntryChoice(chosen, ranking, kept, optimum, seconds)

@@ -1,28 +1,26 @@
 """Choosing entries by score: the ranking against scores computed with numpy and Pinocchio
-alone, solving the best few, and optimising the entry over the self-motion manifold."""
+alone, and optimising the entry over the self-motion manifold (choosing and solving together
+is the job's: tests/job/test_choice.py)."""
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
 import rik_pin.scores.selection as selection_module
-from rik_pin.errors import InvalidOptionError, RikError, UnknownScoreError
+from rik_pin.errors import InvalidOptionError, UnknownScoreError
 from rik_pin.loops import line, rectangle, tool_loop
 from rik_pin.scores import (
     EntryScores,
     Score,
     Variant,
-    choose_entries,
     optimize_entry,
     rank_candidates,
-    select_and_solve,
 )
 from rik_pin.solver import (
     BandOptions,
     newton_solve,
     pendulum_grid,
     sample_entry_configurations,
-    solve,
 )
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -113,39 +111,6 @@ def test_unknown_score_lists_choices(task):
         rank_candidates(arm, loop, Q, "manipulability")
 
 
-def test_select_solves_the_best_k_and_keeps_the_shortest(task):
-    arm, loop, Q = task
-    selection = select_and_solve(arm, loop, Q, "lhat", "0m", top_k=4)
-    np.testing.assert_array_equal(selection.solved, selection.ranking.order[:4])
-    assert len(selection.loops) == 4
-    for i, result in zip(selection.solved, selection.loops, strict=True):
-        assert result == solve(arm, loop, Q[i])
-    converged = [
-        (r.length_rad, int(i))
-        for i, r in zip(selection.solved, selection.loops, strict=True)
-        if r.converged
-    ]
-    assert converged
-    assert selection.chosen == min(converged)[1]
-    assert selection.best_loop.length_rad == min(converged)[0]
-    assert selection.seconds > 0
-
-
-def test_choosing_by_0m_lhat_lands_near_the_best_of_all(task):
-    arm, loop, Q = task
-    selection = select_and_solve(arm, loop, Q, "lhat", "0m", top_k=3)
-    best = min(r.length_rad for r in (solve(arm, loop, q) for q in Q) if r.converged)
-    assert selection.best_loop.length_rad <= 1.05 * best
-
-
-def test_no_converged_selection_has_no_best_loop(task):
-    arm, loop, Q = task
-    selection = select_and_solve(arm, loop, Q, "e2", top_k=2, options=BandOptions(max_nodes=3))
-    assert selection.chosen == -1 and not any(r.converged for r in selection.loops)
-    with pytest.raises(RikError, match="no selected candidate converged"):
-        _ = selection.best_loop
-
-
 def test_optimizer_stays_on_the_manifold_and_lowers_the_score(task):
     arm, loop, Q = task
     ranking = rank_candidates(arm, loop, Q, "lhat", "q0")
@@ -181,54 +146,3 @@ def test_optimizer_needs_a_start(task):
     arm, loop, _ = task
     with pytest.raises(InvalidOptionError, match="at least one start"):
         optimize_entry(arm, loop, np.zeros((0, 5)))
-
-
-def test_choose_entries(task):
-    arm, loop, Q = task
-    plain = choose_entries(arm, loop, Q)
-    np.testing.assert_array_equal(plain.entries, Q)
-    assert plain.ranking is None and plain.kept is None and plain.optimum is None
-
-    chosen = choose_entries(arm, loop, Q, select="lhat", top=3, variant="q0")
-    np.testing.assert_array_equal(chosen.kept, chosen.ranking.order[:3])
-    np.testing.assert_array_equal(chosen.entries, Q[chosen.ranking.order[:3]])
-
-    both = choose_entries(
-        arm, loop, Q, select="lhat", top=2, optimize="lhat", variant="q0", optimize_starts=1
-    )
-    assert len(both.entries) == 3 and both.optimum is not None
-    np.testing.assert_array_equal(both.entries[0], both.optimum.q0)
-    np.testing.assert_array_equal(both.entries[1:], Q[both.kept])
-
-    with pytest.raises(InvalidOptionError, match="at least 1"):
-        choose_entries(arm, loop, Q, select="lhat", top=0)
-
-
-def test_selection_with_collision_checks_skips_colliding_candidates():
-    from conftest import ROOT
-    from rik_pin import collision_model, load_robot, load_scene, sample_entry_configurations
-    from rik_pin.job import default_loop_checked
-
-    arm = load_robot("panda")
-    loop, _, _ = default_loop_checked(arm, None)
-    Q = sample_entry_configurations(arm, loop.start, 24, np.random.default_rng(0)).configurations
-    cell = collision_model(arm, load_scene(ROOT / "examples" / "table.yaml"))
-    plain = select_and_solve(arm, loop, Q, "lhat", "0m", top_k=24)
-    checked = select_and_solve(arm, loop, Q, "lhat", "0m", top_k=24, collisions=cell)
-    assert checked.precheck is not None and checked.precheck.rejected > 0
-    dropped = set(np.flatnonzero(checked.precheck.colliding))
-    assert not dropped & set(checked.solved.tolist())  # rejected before solving
-    assert len(checked.solved) == len(Q) - len(dropped)
-    assert len(checked.checks) == len(checked.loops)
-    best = checked.best_loop
-    assert (
-        best.converged and not checked.checks[list(checked.solved).index(checked.chosen)].collides
-    )
-    # the plain selection's shortest loop collides here, or it is the same loop
-    free = [
-        (r.length_rad, int(i))
-        for i, r, c in zip(checked.solved, checked.loops, checked.checks, strict=True)
-        if c is not None and not c.collides
-    ]
-    assert checked.chosen == min(free)[1]
-    assert plain.best_loop.length_rad <= best.length_rad
