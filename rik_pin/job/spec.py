@@ -106,6 +106,15 @@ class GridEntries:
         object.__setattr__(self, "step_deg", step)
 
 
+def _is_integer(value: Any) -> bool:
+    """Whether ``value`` is a whole number (an int, numpy integer or integral float), not a bool."""
+    if isinstance(value, bool | np.bool_):
+        return False
+    if isinstance(value, int | np.integer):
+        return True
+    return isinstance(value, float | np.floating) and math.isfinite(value) and value == int(value)
+
+
 #: Where a job's entry configurations come from.
 EntrySource = SampledEntries | GivenEntries | GridEntries
 
@@ -140,17 +149,20 @@ class Choice:
         if self.optimize is not None:
             object.__setattr__(self, "optimize", Score.parse(self.optimize))
         object.__setattr__(self, "variant", Variant.parse(self.variant))
-        if self.top is not None and (isinstance(self.top, bool) or int(self.top) != self.top):
-            raise InvalidOptionError(f"top must be an integer or None, got {self.top!r}")
+        if self.top is not None:
+            if not _is_integer(self.top):
+                raise InvalidOptionError(f"top must be an integer or None, got {self.top!r}")
+            object.__setattr__(self, "top", int(self.top))
         least = 1 if self.select is not None else 0
         if self.top is not None and self.top < least:
             raise InvalidOptionError(
                 f"top must be at least {least}{' with select' if least else ''}, got {self.top}"
             )
-        if self.optimize_starts < 1:
+        if not _is_integer(self.optimize_starts) or self.optimize_starts < 1:
             raise InvalidOptionError(
-                f"optimize_starts must be at least 1, got {self.optimize_starts}"
+                f"optimize_starts must be an integer, at least 1, got {self.optimize_starts!r}"
             )
+        object.__setattr__(self, "optimize_starts", int(self.optimize_starts))
 
     @classmethod
     def selecting(cls, score: Score | str, top: int = 5, variant: Variant | str = "band") -> Choice:
@@ -250,8 +262,12 @@ class SolveJob:
             object.__setattr__(self, "score_all", Variant.parse(self.score_all))
         if self.rank_by is RankBy.TIME and self.timing is None:
             raise InvalidOptionError("rank_by time needs timing options (timing is None)")
-        if self.threads is not None and (int(self.threads) != self.threads or self.threads < 1):
-            raise InvalidOptionError(f"threads must be an integer >= 1 or None, got {self.threads}")
+        if self.threads is not None:
+            if not _is_integer(self.threads) or self.threads < 1:
+                raise InvalidOptionError(
+                    f"threads must be an integer >= 1 or None, got {self.threads!r}"
+                )
+            object.__setattr__(self, "threads", int(self.threads))
 
     def check_files(self) -> None:
         """Check the files the job reads (URDF, waypoint CSV, obstacle scene, SRDF) exist.

@@ -115,15 +115,29 @@ def test_top_zero_is_fine_with_optimize_but_not_negative():
         Choice.optimizing("lhat", also=-1)
 
 
-@pytest.mark.parametrize("top", [2.5, "3", True])
+@pytest.mark.parametrize("top", [2.5, "3", True, np.nan])
 def test_top_not_an_integer(top):
     with pytest.raises(InvalidOptionError, match="top must be an integer"):
         Choice(select="e1", top=top)
 
 
-def test_optimize_starts_at_least_one():
-    with pytest.raises(InvalidOptionError, match="optimize_starts must be at least 1"):
-        Choice(optimize="lhat", optimize_starts=0)
+@pytest.mark.parametrize("starts", [0, -2, 2.5, "3", True, np.nan])
+def test_optimize_starts_a_whole_number_at_least_one(starts):
+    with pytest.raises(InvalidOptionError, match="optimize_starts must be an integer, at least 1"):
+        Choice(optimize="lhat", optimize_starts=starts)
+
+
+def test_whole_numbers_are_stored_as_ints_so_the_job_round_trips():
+    """top=3.0 or threads=np.int64(2) are accepted as 3 and 2: a float top would break the
+    slicing of the ranking and the record's int field."""
+    job = SolveJob(
+        PEND5,
+        choice=Choice(select="lhat", top=3.0, optimize="e1", optimize_starts=np.int64(2)),
+        threads=2.0,
+    )
+    assert type(job.choice.top) is int and type(job.choice.optimize_starts) is int
+    assert type(job.threads) is int and job.threads == 2
+    assert SolveJob.from_dict(json.loads(json.dumps(job.to_dict()))) == job
 
 
 def test_unknown_score_lists_the_scores():
@@ -183,7 +197,7 @@ def test_q_start_not_finite(q):
         SolveJob(PEND5, q_start=q)
 
 
-@pytest.mark.parametrize("threads", [0, -1, 1.5])
+@pytest.mark.parametrize("threads", [0, -1, 1.5, True, "4", np.nan])
 def test_bad_threads(threads):
     with pytest.raises(InvalidOptionError, match="threads must be an integer >= 1"):
         SolveJob(PEND5, threads=threads)
