@@ -12,7 +12,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .._io import write_json_atomic
+from .._ranking import ranked
 from ..errors import ResultsFileError
 from .qloop import QLoop
 
@@ -45,9 +48,10 @@ class SolveRun:
         return hash(self.candidates)
 
     def ranking(self) -> list[int]:
-        """Indices of the converged candidates, shortest loop first."""
-        done = [i for i, c in enumerate(self.candidates) if c.converged]
-        return sorted(done, key=lambda i: self.candidates[i].length_rad)
+        """Indices of the converged candidates, shortest loop first (ties by index)."""
+        lengths = np.array([c.length_rad for c in self.candidates], float)
+        converged = np.array([c.converged for c in self.candidates], bool)
+        return ranked(lengths, converged).tolist()
 
     @property
     def shortest(self) -> int | None:

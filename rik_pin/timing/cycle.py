@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._ranking import ranked
 from .._values import ArrayValue
 from ..errors import RikError
 from ..kinematics import Arm
@@ -97,9 +98,7 @@ class CandidateTimes:
 
     def ranking(self) -> list[int]:
         """Indices of the timed candidates, shortest cycle first."""
-        durations = self.durations
-        timed = [i for i, d in enumerate(durations) if np.isfinite(d)]
-        return sorted(timed, key=lambda i: durations[i])
+        return ranked(self.durations).tolist()
 
     @property
     def fastest(self) -> int | None:

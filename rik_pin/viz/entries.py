@@ -4,6 +4,9 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import numpy as np
+
+from .._ranking import ranked
 from ..errors import InvalidOptionError, RikError
 from ..solver import QLoop
 from ..timing import CandidateTimes, TimedLoop
@@ -55,11 +58,11 @@ def playback_entries(
         InvalidOptionError: ``indices`` is empty.
     """
     if indices is None:
-        done = [i for i, r in enumerate(loops) if r.converged]
-        if not done:
+        lengths = np.array([r.length_rad for r in loops], float)
+        order = ranked(lengths, np.array([r.converged for r in loops], bool))
+        if len(order) == 0:
             raise NoConvergedLoopError(len(loops))
-        shortest = min(done, key=lambda i: loops[i].length_rad)
-        longest = max(done, key=lambda i: loops[i].length_rad)
+        shortest, longest = int(order[0]), int(order[-1])
         chosen = [("shortest", shortest)] + ([("longest", longest)] if longest != shortest else [])
     else:
         if len(indices) == 0:
