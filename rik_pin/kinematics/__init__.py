@@ -1,19 +1,22 @@
-"""Kinematics layer: task maps, joint limits, the arm, and loading arms."""
+"""Kinematics layer: task maps, joint limits, the arm, and loading arms.
+
+Modules: ``task_maps``, ``limits``, ``chain`` (tool frames of a model), ``arm``, ``registry``
+(robot names and their defaults), ``locking``, ``loading`` (URDF files and robots by name),
+``posture`` (start postures) and ``paper_arms`` (the paper's URDFs).
+"""
 
 from .arm import Arm, Chart
 from .limits import JointLimits
-from .loading import (
+from .loading import ArmSpec, load_robot, load_urdf
+from .posture import start_posture
+from .registry import (
     BUNDLED_ARMS,
     ROBOT_DEFAULTS,
-    ArmSpec,
     RobotDefaults,
     bundled_urdf,
     default_task_map,
-    load_robot,
-    load_urdf,
     robot_name,
     robot_names,
-    start_posture,
 )
 from .task_maps import (
     ORIENTATION_WEIGHT,

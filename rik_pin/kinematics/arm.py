@@ -1,14 +1,16 @@
 """The arm: a Pinocchio model, its tip frame and a task map k(q).
 
 Every solver and score of rik_pin takes one :class:`Arm`. It holds the Pinocchio ``model``
-(and the visual geometry, for playback), the tip frame, the :class:`~.task_maps.TaskMap`
-and the :class:`~.limits.JointLimits`, and it owns one ``pin.Data`` that nothing outside it
-writes into (use :meth:`Arm.copy` for another thread). An arm is a value: it compares and
-hashes by what defines it, and it pickles and deep-copies at any time (its ``pin.Data`` is
-rebuilt from the model, the native twin the solver caches on it is left out). It is the
-only place where configurations are subtracted, interpolated or stepped, always through
-Pinocchio's configuration-space operations (``pin.difference``, ``pin.interpolate``,
-``pin.integrate``) so that joints whose nq differs from nv (continuous joints) stay right.
+(and the visual geometry for playback, read from its URDF when first drawn), the tip frame,
+the :class:`~.task_maps.TaskMap` and the :class:`~.limits.JointLimits`, and it owns one
+``pin.Data`` that nothing outside it writes into (use :meth:`Arm.copy` for another thread).
+An arm is a value, complete when constructed: it compares and hashes by what defines it,
+and it pickles and deep-copies at any time (its ``pin.Data`` is rebuilt from the model, the
+native twin the solver caches on it and the geometry read from the URDF are left out). It
+is the only place where configurations are subtracted, interpolated or stepped, always
+through Pinocchio's configuration-space operations (``pin.difference``,
+``pin.interpolate``, ``pin.integrate``) so that joints whose nq differs from nv
+(continuous joints) stay right.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from .._values import without_caches
 from ..errors import DimensionError, RedundancyError, UnknownFrameError
 from .chain import frame_index
 from .limits import JointLimits, scipy_bounds
+from .locking import reduced_geometry
 from .task_maps import ORIENTATION_WEIGHT, TaskMap, TaskMapKind
 from .task_maps import task_map as make_task_map
 
@@ -73,10 +76,15 @@ class Arm:
         task_map: a :class:`TaskMap`, or its kind (``xy``, ``xyz``, ``pose``).
         orientation_weight: w of the ``pose`` task map [m/rad] when ``task_map`` is a kind.
         source: where the model came from (a URDF path or ``robot:NAME``), for results files.
-        visual_model: Pinocchio visual geometry, used by the playback (optional).
+        visual_model: Pinocchio visual geometry, used by the playback; None reads it from
+            ``urdf_file`` on first access to :attr:`visual_model`.
         check_redundancy: raise :class:`RedundancyError` unless ``nv > m``.
-        locked: joints locked out of the model, name -> value [rad or m], for the record.
-        package_dirs: folders of ``package://`` paths, for the record.
+        locked: joints locked out of the model, name -> value [rad or m] (a continuous
+            joint's angle), for the record and for reducing the geometry alike.
+        package_dirs: folders of ``package://`` paths (meshes), for the record.
+        urdf_file: absolute path of the URDF file the model was read from, if any.
+        srdf_file: the robot's SRDF file (its disabled collision pairs), if known.
+        notes: what the loader decided for the user (joints locked off the chain, ...).
 
     Raises:
         UnknownFrameError: the frame name is not in the model (the message lists the frames).
@@ -95,6 +103,9 @@ class Arm:
         check_redundancy: bool = True,
         locked: Mapping[str, float] | None = None,
         package_dirs: Sequence[str] = (),
+        urdf_file: str | None = None,
+        srdf_file: str | None = None,
+        notes: Sequence[str] = (),
     ):
         self.task_map: TaskMap = make_task_map(task_map, orientation_weight)
         frame_names = [f.name for f in model.frames]
@@ -104,18 +115,15 @@ class Arm:
             raise UnknownFrameError(frame, frame_names)
         self.model = model
         self._data = model.createData()
-        self.visual_model = visual_model
+        self._visual_model = visual_model
         self.frame_name = frame
         self.frame_id = frame_index(model, frame)
         self.source = source
         self.locked = dict(locked or {})
         self.package_dirs = [str(d) for d in package_dirs]
-        #: absolute path of the URDF file the model was read from (set by the loaders)
-        self.urdf_file: str | None = None
-        #: SRDF file of the robot (its disabled collision pairs), when the loader knows one
-        self.srdf_file: str | None = None
-        #: what the loader decided for the user (locked joints off the chain, ...)
-        self.notes: tuple[str, ...] = ()
+        self.urdf_file = urdf_file
+        self.srdf_file = srdf_file
+        self.notes = tuple(notes)
         self.limits = JointLimits.from_model(model)
         self.is_vector_space = all(j.nq == j.nv for j in model.joints)
         if check_redundancy and self.redundancy <= 0:
@@ -147,7 +155,11 @@ class Arm:
         return hash((self._key(), self.nq, self.nv, tuple(self.model.names)))
 
     def __getstate__(self) -> dict[str, Any]:
-        """The pickled state: no ``pin.Data`` or native twin."""
+        """The pickled state: no ``pin.Data``, native twin or geometry read from the URDF.
+
+        A visual model given to the constructor is kept; one read from the URDF is read
+        again on first access.
+        """
         state = without_caches(self.__dict__)
         del state["_data"]
         return state
@@ -162,6 +174,27 @@ class Arm:
         other.__dict__.update(self.__dict__)
         other._data = self.model.createData()
         return other
+
+    @property
+    def visual_model(self) -> pin.GeometryModel | None:
+        """Visual geometry for the playback: the one given, else read from ``urdf_file``.
+
+        Read on first access (the meshes are parsed then, not at load) with the arm's
+        package folders and locks, and kept; None when the arm has no URDF file or its
+        meshes cannot be read (the playback draws sticks).
+        """
+        if self._visual_model is not None:
+            return self._visual_model
+        if "_cached_visual" not in self.__dict__:
+            self.__dict__["_cached_visual"] = (
+                None
+                if self.urdf_file is None
+                else reduced_geometry(
+                    self.urdf_file, self.package_dirs, self.locked, pin.GeometryType.VISUAL
+                )
+            )
+        cached: pin.GeometryModel | None = self.__dict__["_cached_visual"]
+        return cached
 
     # --- sizes -----------------------------------------------------------------------------
     @property

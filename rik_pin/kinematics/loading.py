@@ -2,118 +2,40 @@
 
 ``load_robot("pend5")`` finds the bundled pendulum in the installed package
 (``rik_pin/data/urdf``); ``load_robot("panda", task_map="pose")`` loads the URDF that
-example-robot-data ships (meshes through its package folder), locks the joints that are not
-part of the arm (panda's fingers) with Pinocchio's reduced model and picks the tool frame.
-:data:`ROBOT_DEFAULTS` gives each known arm its tool frame, default task map, locked joints
-and a *start posture* away from singularities, where tool-frame loops are placed.
+example-robot-data ships, locks the joints that are not part of the arm (panda's fingers)
+with Pinocchio's reduced model and picks the tool frame (the names and their defaults are
+in :mod:`.registry`, locking in :mod:`.locking`). Only the kinematics is read: the arm
+parses its meshes when something first draws it (:attr:`~.arm.Arm.visual_model`), and the
+collision layer reads the collision geometry when it builds a collision model.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
-from importlib import resources
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pinocchio as pin
 
-from ..errors import (
-    JointValueError,
-    ToolFrameError,
-    UnknownChoiceError,
-    UnknownFrameError,
-    UrdfNotFoundError,
-)
+from ..errors import ToolFrameError, UnknownChoiceError, UnknownFrameError, UrdfNotFoundError
 from .arm import Arm
 from .chain import frame_index, frame_moves, off_chain_joints, tool_frame_candidates
+from .locking import Lock, lock_joints, lock_values
+from .registry import (
+    BUNDLED_ARMS,
+    ROBOT_DEFAULTS,
+    RobotDefaults,
+    bundled_name,
+    bundled_urdf,
+    default_task_map,
+    robot_files,
+)
 from .task_maps import ORIENTATION_WEIGHT, TaskMap, TaskMapKind
-
-#: The arms shipped inside the package (``rik_pin/data/urdf/<name>.urdf``).
-BUNDLED_ARMS = ("arm22", "pend3", "pend5")
-
-
-@dataclass(frozen=True)
-class RobotDefaults:
-    """Defaults of one known arm.
-
-    Attributes:
-        frame: tool frame (None: the model's last frame).
-        task_map: task map used when none is asked for.
-        lock: joints that are not part of the arm, locked at their neutral value.
-        start: start posture, one value per joint of the arm (after locking) [rad].
-    """
-
-    frame: str | None = None
-    task_map: TaskMapKind = TaskMapKind.XYZ
-    lock: tuple[str, ...] = ()
-    start: tuple[float, ...] = field(default_factory=tuple)
-
-
-_UR_START = (0.0, -1.2, 1.6, -1.97, -1.57, 0.0)
-
-#: Known arms: tool frame, task map, locked joints and a start posture.
-ROBOT_DEFAULTS: dict[str, RobotDefaults] = {
-    "arm22": RobotDefaults("tip", TaskMapKind.XYZ, (), (0.0, 0.5, 0.5, 0.5)),
-    "pend3": RobotDefaults("tip", TaskMapKind.XY, (), (0.0, 0.6, 0.6)),
-    "pend5": RobotDefaults("tip", TaskMapKind.XY, (), (0.0, 0.4, 0.4, 0.4, 0.4)),
-    "ur5": RobotDefaults("tool0", TaskMapKind.XYZ, (), _UR_START),
-    "ur10": RobotDefaults("tool0", TaskMapKind.XYZ, (), _UR_START),
-    "ur3": RobotDefaults("tool0", TaskMapKind.XYZ, (), _UR_START),
-    **{
-        f"ur{size}_{variant}": RobotDefaults("tool0", TaskMapKind.XYZ, (), _UR_START)
-        for size in (3, 5, 10)
-        for variant in ("gripper", "limited")
-    },
-    "panda": RobotDefaults(
-        "panda_hand_tcp",
-        TaskMapKind.XYZ,
-        ("panda_finger_joint1", "panda_finger_joint2"),
-        (0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785),
-    ),
-    "kinova": RobotDefaults(
-        "j2s6s200_end_effector", TaskMapKind.XYZ, (), (0.0, 3.4, 1.6, 0.5, 1.2, 0.0)
-    ),
-    "z1": RobotDefaults(
-        "gripperMover", TaskMapKind.XYZ, ("jointGripper",), (0.0, 1.2, -1.0, -0.3, 0.0, 0.0)
-    ),
-}
-
-Lock = Sequence[str] | Mapping[str, float | None]
 
 #: Without a known tool frame, a model whose longest chain leaves more joints than this
 #: (a gripper's fingers) off is not guessed at: the user names the tool frame.
 MAX_GUESSED_OFF_CHAIN = 3
-
-
-def bundled_urdf(name: str) -> Path:
-    """Path of a bundled arm's URDF inside the installed package.
-
-    Raises:
-        UnknownChoiceError: ``name`` is not one of :data:`BUNDLED_ARMS`.
-    """
-    if name not in BUNDLED_ARMS:
-        raise UnknownChoiceError("bundled arm", name, BUNDLED_ARMS)
-    return Path(str(resources.files("rik_pin") / "data" / "urdf" / f"{name}.urdf"))
-
-
-def bundled_name(path: str | Path) -> str | None:
-    """The bundled arm a URDF path names (by its file name ``<name>.urdf``), or None."""
-    path = Path(path)
-    return path.stem if path.suffix == ".urdf" and path.stem in BUNDLED_ARMS else None
-
-
-def robot_names() -> list[str]:
-    """Names :func:`load_robot` takes: the bundled arms and example-robot-data's robots."""
-    import example_robot_data
-
-    return sorted(set(BUNDLED_ARMS) | set(example_robot_data.ROBOTS))
-
-
-def default_task_map(name: str | None) -> TaskMapKind:
-    """The task map of a known arm (``xyz`` for any other)."""
-    return ROBOT_DEFAULTS.get(name or "", RobotDefaults()).task_map
 
 
 def load_urdf(
@@ -125,8 +47,9 @@ def load_urdf(
     orientation_weight: float = ORIENTATION_WEIGHT,
     check_redundancy: bool = True,
     source: str | None = None,
+    srdf_file: str | None = None,
 ) -> Arm:
-    """Load an arm from a URDF file through Pinocchio.
+    """Load an arm from a URDF file through Pinocchio (its kinematics; meshes when drawn).
 
     Args:
         path: URDF file.
@@ -139,6 +62,7 @@ def load_urdf(
         orientation_weight: w of the ``pose`` task map [m/rad].
         check_redundancy: raise unless the arm is redundant for the task map.
         source: what to record as the arm's source (default: the path).
+        srdf_file: the robot's SRDF (its disabled collision pairs), if it has one.
 
     Raises:
         UrdfNotFoundError: the file does not exist or Pinocchio cannot parse it.
@@ -152,35 +76,21 @@ def load_urdf(
         model = pin.buildModelFromUrdf(str(path))
     except (RuntimeError, ValueError) as exc:
         raise UrdfNotFoundError(f"Pinocchio cannot parse URDF {str(path)!r}: {exc}") from exc
-    dirs = [str(d) for d in package_dirs] or [str(path.parent)]
-    try:
-        visual_model = pin.buildGeomFromUrdf(
-            model, str(path), pin.GeometryType.VISUAL, package_dirs=dirs
-        )
-    except (RuntimeError, ValueError):
-        visual_model = None  # meshes that cannot be found: the playback draws sticks
     frame, lock, notes = _tool_chain(model, frame, lock)
-    model, visual_model, locked = _lock_joints(model, visual_model, lock)
-    name = bundled_name(path)
-    arm = Arm(
+    model, locked = lock_joints(model, lock)
+    return Arm(
         model,
         frame=frame,
-        task_map=task_map if task_map is not None else default_task_map(name),
+        task_map=task_map if task_map is not None else default_task_map(bundled_name(path)),
         orientation_weight=orientation_weight,
         source=source or str(path),
-        visual_model=visual_model,
         check_redundancy=check_redundancy,
         locked=locked,
         package_dirs=[str(d) for d in package_dirs],
+        urdf_file=str(path.resolve()),
+        srdf_file=srdf_file,
+        notes=notes,
     )
-    arm.urdf_file = str(path.resolve())
-    arm.notes = tuple(notes)
-    return arm
-
-
-def _lock_values(lock: Lock) -> dict[str, float | None]:
-    """Joints to lock as name -> value (None: neutral), from names or a mapping."""
-    return dict(lock) if isinstance(lock, Mapping) else dict.fromkeys(lock)
 
 
 def _tool_chain(model: pin.Model, frame: str | None, lock: Lock) -> tuple[str, Lock, list[str]]:
@@ -215,7 +125,7 @@ def _tool_chain(model: pin.Model, frame: str | None, lock: Lock) -> tuple[str, L
             f"no joint moves the frame {frame!r} (its Jacobian is zero)",
             tool_frame_candidates(model),
         )
-    given = _lock_values(lock)
+    given = lock_values(lock)
     notes = []
     if bases:
         notes.append(f"the base joint {', '.join(bases)} is locked: the base is fixed here")
@@ -260,54 +170,18 @@ def load_robot(
             check_redundancy=check_redundancy,
             source=f"robot:{name}",
         )
-    import example_robot_data
-
-    if name not in example_robot_data.ROBOTS:
-        raise UnknownChoiceError("robot", name, robot_names())
-    instance = example_robot_data.ROBOTS[name]()
-    arm = load_urdf(
-        instance.df_path,
+    files = robot_files(name)
+    return load_urdf(
+        files.urdf,
         frame=frame or defaults.frame,
         task_map=kind,
-        # meshes are package://example-robot-data/robots/...: the share folder holds that package
-        package_dirs=[str(Path(instance.model_path).resolve().parent.parent), instance.model_path],
+        package_dirs=files.package_dirs,
         lock=locks,
         orientation_weight=orientation_weight,
         check_redundancy=check_redundancy,
         source=f"robot:{name}",
+        srdf_file=files.srdf,
     )
-    srdf = getattr(instance, "srdf_path", None)
-    arm.srdf_file = str(Path(srdf).resolve()) if srdf and Path(srdf).is_file() else None
-    return arm
-
-
-def robot_name(arm: Arm) -> str | None:
-    """The robot name of an arm: from its source ``robot:NAME``, else a bundled URDF's name.
-
-    None for any other arm.
-    """
-    source = arm.source or ""
-    if source.startswith("robot:"):
-        return source[len("robot:") :]
-    return bundled_name(source) if source else None
-
-
-def start_posture(arm: Arm, name: str | None = None, samples: int = 256) -> np.ndarray:
-    """A start configuration with room to move.
-
-    A known arm's ready posture (clamped into the limits); for any other arm, among
-    ``samples`` configurations drawn inside the limits (seed 0, so the choice is
-    reproducible) the one whose task Jacobian has the largest smallest singular value d_min
-    [m/rad]: the posture that moves the tool most easily along its weakest task direction.
-    ``name`` defaults to the robot name of an arm loaded by :func:`load_robot`.
-    """
-    defaults = ROBOT_DEFAULTS.get(name or robot_name(arm) or "")
-    if defaults is not None and len(defaults.start) == arm.nv:
-        return arm.limits.clamp(arm.configuration_from_angles(np.array(defaults.start)))
-    rng = np.random.default_rng(0)
-    candidates = np.array([arm.random_configuration(rng) for _ in range(samples)])
-    d_min = np.linalg.svd(arm.jacobian_batch(candidates), compute_uv=False)[:, -1]
-    return np.asarray(candidates[int(np.argmax(d_min))])
 
 
 @dataclass(frozen=True)
@@ -388,49 +262,3 @@ class ArmSpec:
             orientation_weight=float(record.get("orientation_weight", ORIENTATION_WEIGHT)),
             check_redundancy=False,
         )
-
-
-def _lock_joints(
-    model: pin.Model, visual_model: pin.GeometryModel | None, lock: Lock
-) -> tuple[pin.Model, pin.GeometryModel | None, dict[str, float]]:
-    """Pinocchio's reduced model with the ``lock`` joints fixed (neutral or given values)."""
-    if not lock:
-        return model, visual_model, {}
-    values = _lock_values(lock)
-    names = list(model.names)[1:]
-    reference = pin.neutral(model)
-    ids = []
-    locked: dict[str, float] = {}
-    for name, value in values.items():
-        if name not in names:
-            raise UnknownChoiceError("joint to lock", name, names)
-        joint_id = model.getJointId(name)
-        joint = model.joints[joint_id]
-        i = joint.idx_q
-        continuous = joint.nq == 2 and joint.nv == 1  # (cos, sin) of its angle
-        if value is not None:
-            if not np.isfinite(value):
-                raise JointValueError(f"joint {name!r} cannot be locked at {value}: not finite")
-            if continuous:
-                reference[i : i + 2] = np.cos(float(value)), np.sin(float(value))
-            elif joint.nq == 1:
-                low, high = model.lowerPositionLimit[i], model.upperPositionLimit[i]
-                if not low <= value <= high:
-                    raise JointValueError(
-                        f"joint {name!r} cannot be locked at {value:g}: outside its limits "
-                        f"[{low:g}, {high:g}]"
-                    )
-                reference[i] = float(value)
-            else:
-                raise UnknownChoiceError(
-                    "joint to lock at a value (one-dof or continuous joints only)", name, names
-                )
-        # continuous joints are recorded by their angle, so that the record locks them again
-        locked[name] = (
-            float(np.arctan2(reference[i + 1], reference[i])) if continuous else float(reference[i])
-        )
-        ids.append(joint_id)
-    if visual_model is None:
-        return pin.buildReducedModel(model, ids, reference), None, locked
-    reduced, geometry = pin.buildReducedModel(model, visual_model, ids, reference)
-    return reduced, geometry, locked
