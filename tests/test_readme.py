@@ -5,8 +5,10 @@ import re
 from conftest import ROOT
 
 
-def test_readme_python_examples_run(monkeypatch):
-    monkeypatch.chdir(ROOT)
+def test_readme_python_examples_run(monkeypatch, tmp_path):
+    for folder in ("examples", "urdf"):  # the README's relative paths, outputs in tmp_path
+        (tmp_path / folder).symlink_to(ROOT / folder)
+    monkeypatch.chdir(tmp_path)
     text = (ROOT / "README.md").read_text()
     blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
     assert len(blocks) >= 3
@@ -14,7 +16,8 @@ def test_readme_python_examples_run(monkeypatch):
     for block in blocks:
         exec(compile(block, "README.md", "exec"), namespace)  # noqa: S102 - our own README
     assert namespace["result"].converged
-    assert namespace["best"].best_loop.converged
+    assert namespace["best"].converged
+    assert (tmp_path / "panda.npz").is_file() and (tmp_path / "panda_cycle.csv").is_file()
 
 
 def test_readme_quick_start_has_the_two_commands():
