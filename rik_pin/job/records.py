@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import collections.abc
 import dataclasses
+import math
 import types
 import typing
 from enum import Enum
@@ -20,9 +21,18 @@ import numpy as np
 
 from ..errors import ResultsFileError, RikError
 
+#: How :func:`to_plain` writes the floats JSON has no number for (JSON writers make them null).
+NON_FINITE = {"nan": math.nan, "inf": math.inf, "-inf": -math.inf}
+
 
 def to_plain(value: Any) -> Any:
-    """``value`` as JSON-ready data: dataclasses as dicts, enums as values, tuples as lists."""
+    """``value`` as JSON-ready data: dataclasses as dicts, enums as values, tuples as lists.
+
+    A NaN or infinite float is written as the string ``"nan"``, ``"inf"`` or ``"-inf"``
+    (:data:`NON_FINITE`), which :func:`from_plain` reads back as that float.
+    """
+    if isinstance(value, float | np.floating) and not math.isfinite(value):
+        return "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf")
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return {f.name: to_plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
     if isinstance(value, Enum):
@@ -32,7 +42,8 @@ def to_plain(value: Any) -> Any:
     if isinstance(value, list | tuple):
         return [to_plain(v) for v in value]
     if isinstance(value, np.ndarray):
-        return value.tolist()
+        finite = value.dtype.kind not in "fc" or bool(np.all(np.isfinite(value)))
+        return value.tolist() if finite else to_plain(value.tolist())
     if isinstance(value, np.generic):
         return value.item()
     return value
@@ -103,6 +114,8 @@ def from_plain(kind: Any, data: Any, where: str = "record") -> Any:
         except (RikError, TypeError, ValueError) as exc:  # the value's own checks refuse it
             raise ResultsFileError(f"{where}: {exc}") from None
     if kind is float:
+        if isinstance(data, str) and data in NON_FINITE:
+            return NON_FINITE[data]
         if isinstance(data, bool) or not isinstance(data, int | float):
             raise ResultsFileError(f"{where}: expected a number, got {data!r}")
         return float(data)
