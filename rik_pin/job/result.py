@@ -26,8 +26,8 @@ from ..kinematics import ArmSpec
 from ..loops import XLoop, loop_from_record, loop_to_record
 from ..scores import EntryScores, OptimizedEntry
 from ..solver import BandOptions, QLoop, ReachReport, SolveRun, pack_loops, unpack_loops
-from ..timing import CandidateTimes, TimedLoop, TimingLimits
-from .records import pack_value, unpack_value
+from ..timing import CandidateTimes, TimedLoop, TimingLimits, TimingOptions
+from .records import from_plain, pack_value, unpack_value
 from .spec import GivenEntries, SampledEntries, SolveJob
 
 #: Version of the results-file layout written by :meth:`JobResult.write` (1: JSON SolveRun).
@@ -301,12 +301,15 @@ class JobResult(ArrayValue):
         data = json.loads(path.read_text())
         times = [c.get("cycle_time") for c in data.get("candidates", [])]
         timing = data.get("timing")
+        options = None
         try:
             limits = None if timing is None else TimingLimits.from_dict(timing["limits"])
+            if timing is not None and timing.get("options") is not None:
+                options = from_plain(TimingOptions, timing["options"], "timing.options")
         except (KeyError, TypeError, ValueError) as exc:
             raise ResultsFileError(f"{path}: malformed timing record ({exc})") from None
         return cls.from_solve_run(
-            run, np.array([np.nan if t is None else float(t) for t in times]), limits
+            run, np.array([np.nan if t is None else float(t) for t in times]), limits, options
         )
 
     @classmethod
@@ -315,14 +318,15 @@ class JobResult(ArrayValue):
         run: SolveRun,
         cycle_times: np.ndarray | None = None,
         timing_limits: TimingLimits | None = None,
+        timing: TimingOptions | None = None,
     ) -> JobResult:
         """A result of a schema-1 run: its candidates, arm, loop, options and cycle times.
 
-        The job is rebuilt from the run's arm record and band options, with the candidates'
-        q0 as given entries; candidate i is entry i.
+        The job is rebuilt from the run's arm record, band options and timing options (the
+        file's ``timing.options``, so :func:`~rik_pin.job.retime` gives its T), with the
+        candidates' q0 as given entries; candidate i is entry i.
         """
         from .ranking import rank_result
-        from .records import from_plain
 
         band = from_plain(BandOptions, _band_record(run.options), "options")
         loops = tuple(run.candidates)
@@ -332,7 +336,7 @@ class JobResult(ArrayValue):
             arm=ArmSpec.from_record(run.robot),
             entries=GivenEntries(entries) if count else SampledEntries(),
             band=band,
-            timing=None,
+            timing=timing,
         )
         times = np.full(count, np.nan) if cycle_times is None else np.asarray(cycle_times, float)
         if len(times) != count:
