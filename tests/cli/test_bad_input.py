@@ -2,19 +2,24 @@
 
 One table of cases (the argument vector, the exit code, a pattern the message must match);
 ``{tmp}`` in an argument is a scratch folder holding the files below, ``{out}`` a results
-file that already exists: a refused run must leave it as it was.
+file (``.npz``) that already exists: a refused run must leave it as it was. The ``.json``
+results files are of the earlier schema 1, which ``view`` still reads.
 """
 
 from __future__ import annotations
 
+import json
 import re
 import shlex
 import traceback
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from rik_pin.cli.main import main
+from rik_pin.job import JobResult
+from rik_pin.solver import StopReason
 
 ROOT = Path(__file__).resolve().parents[2]
 PEND5 = str(ROOT / "urdf" / "pend5.urdf")
@@ -33,6 +38,14 @@ FILES = {
     "list.json": "[]\n",
     "file.txt": "a file, not a folder\n",
 }
+
+#: rik_pin/job/result.py JobResult.read sends any file that is not a whole zip archive to the
+#: schema-1 JSON reader, so a cut-off or empty .npz is reported as bad JSON ("not a results
+#: file ('utf-8' codec can't decode ...)") instead of read_npz's "truncated .npz file".
+TRUNCATED = (
+    "job layer: JobResult.read gives a truncated or empty .npz to the JSON reader; it should "
+    "go to read_npz by its zip magic or .npz suffix"
+)
 
 #: (argument vector, exit code, pattern of the message on stderr)
 CASES = [
@@ -54,8 +67,14 @@ CASES = [
     ("solve --seed -1", 2, r"argument --seed: got -1; expected an integer >= 0"),
     ("study --table1 --jobs 0 --out {tmp}/st", 2, r"argument --jobs: got 0; .* \[1, 256\]"),
     # 5. outputs that cannot be written: refused before any work
-    ("solve --out /proc/rik.json", 2, r"--out /proc/rik.json: cannot write in /proc"),
-    ("solve --out {tmp}/file.txt/r.json", 2, r"the folder .*file.txt does not exist"),
+    ("solve --out /proc/rik.npz", 2, r"--out /proc/rik.npz: cannot write in /proc"),
+    ("solve --out {tmp}/file.txt/r.npz", 2, r"the folder .*file.txt does not exist"),
+    (
+        "solve --out {tmp}/r.json",
+        2,
+        r"--out .*r.json: the results file is a .npz .* ending in .npz",
+    ),
+    ("solve --out {tmp}/r", 2, r"--out .*/r: the results file is a .npz archive"),
     ("solve --out {tmp}", 2, r"--out .*: is a directory; give a file name"),
     ("solve --out ''", 2, r"argument --out: an empty file name"),
     ("solve --html /no/such/folder/p.html", 2, r"--html .*: the folder /no/such/folder"),
@@ -65,7 +84,25 @@ CASES = [
     ("view {tmp}/truncated.json --html {tmp}/p.html", 2, r"truncated.json: not a results file"),
     ("view {tmp}/nokeys.json --html {tmp}/p.html", 2, r"lacks the key 'robot'"),
     ("view {tmp}/list.json --html {tmp}/p.html", 2, r"a JSON object is expected"),
-    ("view {tmp} --html {tmp}/p.html", 2, r"not a results file \(.*Is a directory"),
+    ("view {tmp} --html {tmp}/p.html", 2, r": cannot be read \(.*Is a directory"),
+    ("view {tmp}/nosummary.npz --html {tmp}/p.html", 2, r"lacks its 'summary.json' array"),
+    ("view {tmp}/schema7.npz --html {tmp}/p.html", 2, r"schema version 7; this rik_pin reads 2"),
+    ("view {tmp}/nojob.npz --html {tmp}/p.html", 2, r"nojob.npz: the results file lacks"),
+    ("view {tmp}/missing.npz --html {tmp}/p.html", 2, r"results file not found"),
+    pytest.param(
+        "view {tmp}/truncated.npz --html {tmp}/p.html",
+        2,
+        r"truncated\.npz: truncated",
+        marks=pytest.mark.xfail(strict=True, reason=TRUNCATED),
+        id="view {tmp}/truncated.npz --html {tmp}/p.html",
+    ),
+    pytest.param(
+        "view {tmp}/empty.npz --html {tmp}/p.html",
+        2,
+        r"empty\.npz: .*the file is empty",
+        marks=pytest.mark.xfail(strict=True, reason=TRUNCATED),
+        id="view {tmp}/empty.npz --html {tmp}/p.html",
+    ),
     ("view {out} --html {out}", 2, r"--html .*: it is also results"),
     ("view {out} --candidates 7 --html {tmp}/p.html", 2, r"candidate 7 does not exist"),
     # 8. loop options without a loop, or without effect for the loop given
@@ -110,7 +147,7 @@ CASES = [
     ("solve --grid 1e-9", 2, r"grid step 1e-09 deg gives .* choose a step of at least 3.6 deg"),
     ("study --task 3 --pend5-grid 1 --out {tmp}/st", 2, r"choose at least 3.6"),
     # 12. no loop converges: exit 1, every loop still recorded
-    ("solve --max-nodes 3 --samples 3 --out {tmp}/none.json", 1, r"none of the 3 loops converged"),
+    ("solve --max-nodes 3 --samples 3 --out {tmp}/none.npz", 1, r"none of the 3 loops converged"),
     ("solve --loop line --x0 6 0 --delta 0 1", 2, r"the loop leaves the workspace"),
     # 13. messages that name the real cause
     ("solve --loop csv --csv {tmp}/nan.csv", 2, r"nan.csv: row 2 is not finite"),
@@ -141,6 +178,9 @@ CASES = [
     ("view {out} --cycle continuous --html {tmp}/p.html", 2, r"--cycle has no effect without"),
     ("solve --obstacles {tmp}/closed.csv", 2, r"--obstacles need --check-collisions"),
     ("solve --check-collisions --collision-step 0", 2, r"--collision-step must be a finite"),
+    # options that are gone (issue 17: the reference backend left the command line)
+    ("solve --backend native", 2, r"unrecognized arguments: --backend native"),
+    ("solve --backend python --samples 2", 2, r"unrecognized arguments: --backend python"),
     # unknown names list the valid ones
     ("solve --robot nosuch", 2, r"unknown robot 'nosuch'; valid choices: .*panda"),
     ("solve --frame nosuch", 2, r"unknown frame 'nosuch'; frames of this model: .*tip"),
@@ -153,8 +193,18 @@ CASES = [
 def scratch(tmp_path: Path) -> tuple[Path, Path]:
     for name, text in FILES.items():
         (tmp_path / name).write_text(text)
-    out = tmp_path / "existing.json"
+    out = tmp_path / "existing.npz"
     assert main(["solve", "--robot", "pend3", "--samples", "2", "--quiet", "--out", str(out)]) == 0
+    whole = out.read_bytes()
+    (tmp_path / "truncated.npz").write_bytes(whole[: len(whole) // 3])
+    (tmp_path / "empty.npz").write_bytes(b"")
+    np.savez(tmp_path / "nosummary.npz", entries=np.zeros((2, 3)))
+    for name, summary in (
+        ("schema7.npz", {"schema_version": 7}),
+        ("nojob.npz", {"schema_version": 2}),
+    ):
+        text = np.frombuffer(json.dumps(summary).encode(), dtype=np.uint8)
+        np.savez(tmp_path / name, **{"summary.json": text})
     return tmp_path, out
 
 
@@ -169,7 +219,11 @@ def run_cli(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, s
     return code, capsys.readouterr().err
 
 
-@pytest.mark.parametrize(("command", "code", "pattern"), CASES, ids=[c[0] for c in CASES])
+def _id(case):
+    return case.id if hasattr(case, "id") else case[0]
+
+
+@pytest.mark.parametrize(("command", "code", "pattern"), CASES, ids=[_id(c) for c in CASES])
 def test_bad_input_is_a_named_error(command, code, pattern, scratch, capsys):
     tmp, out = scratch
     before = out.read_bytes()
@@ -185,28 +239,27 @@ def test_bad_input_is_a_named_error(command, code, pattern, scratch, capsys):
 
 def test_a_run_where_nothing_converges_still_writes_every_loop(scratch, capsys):
     tmp, _ = scratch
-    argv = ["solve", "--max-nodes", "3", "--samples", "3", "--out", str(tmp / "none.json")]
+    argv = ["solve", "--max-nodes", "3", "--samples", "3", "--out", str(tmp / "none.npz")]
     assert run_cli(argv, capsys)[0] == 1
-    text = (tmp / "none.json").read_text()
-    assert text.count('"status": "node_cap"') == 3
+    result = JobResult.read(tmp / "none.npz")
+    assert [c.status for c in result.candidates] == [StopReason.NODE_CAP] * 3
+    assert result.shortest is None and len(result.order) == 0
 
 
 def test_an_output_that_fails_at_the_end_is_saved_elsewhere(scratch, capsys, monkeypatch):
     # the disk fills up between the check and the write: the loops are kept in the temp folder
     import errno
 
-    from rik_pin.solver import SolveRun
-
     tmp, _ = scratch
-    target = tmp / "full.json"
-    real_write = SolveRun.write
+    target = tmp / "full.npz"
+    real_write = JobResult.write
 
-    def write(self: SolveRun, path: str | Path) -> Path:
+    def write(self: JobResult, path: str | Path) -> Path:
         if Path(path) == target:
             raise OSError(errno.ENOSPC, "No space left on device")
         return real_write(self, path)
 
-    monkeypatch.setattr(SolveRun, "write", write)
+    monkeypatch.setattr(JobResult, "write", write)
     monkeypatch.setattr("tempfile.tempdir", str(tmp / "fallback"))
     (tmp / "fallback").mkdir()
     argv = ["solve", "--robot", "pend3", "--samples", "2", "--no-timing", "--out", str(target)]
@@ -214,7 +267,7 @@ def test_an_output_that_fails_at_the_end_is_saved_elsewhere(scratch, capsys, mon
     assert code == 1 and not target.exists()
     match = re.search(r"No space left on device\); written to (\S+) instead", err)
     assert match, err
-    saved = SolveRun.read(match.group(1))
+    saved = JobResult.read(match.group(1))
     assert len(saved.candidates) == 2 and saved.shortest is not None
 
 

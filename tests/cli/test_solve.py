@@ -9,8 +9,15 @@ import pytest
 
 from rik_pin import load_robot, sample_entry_configurations
 from rik_pin.cli.solve import build_parser, main
-from rik_pin.job import default_loop
-from rik_pin.solver import SolveRun
+from rik_pin.job import (
+    OPTIMUM,
+    GivenEntries,
+    GridEntries,
+    JobResult,
+    SampledEntries,
+    default_loop,
+)
+from rik_pin.loops import loop_to_record
 
 ROW = re.compile(
     r"^\s*(\d+)\s+(\d+)\s+([\d.]+)\s+([\d.]+|nan)\s+([\d.e+-]+)\s+(\d+)\s+converged"
@@ -58,12 +65,12 @@ def test_readme_main_job_prints_a_ranked_table(run, root):
 
 def test_robot_name_and_urdf_path_give_the_same_loops(tmp_path, root, monkeypatch):
     monkeypatch.chdir(root)
-    by_name, by_path = tmp_path / "name.json", tmp_path / "path.json"
+    by_name, by_path = tmp_path / "name.npz", tmp_path / "path.npz"
     common = ["--samples", "8", "--seed", "2", "--quiet"]
     assert main(["--robot", "pend5", *common, "--out", str(by_name)]) == 0
     assert main(["--urdf", "urdf/pend5.urdf", *common, "--out", str(by_path)]) == 0
-    a, b = SolveRun.read(by_name), SolveRun.read(by_path)
-    assert a.loop == b.loop
+    a, b = JobResult.read(by_name), JobResult.read(by_path)
+    assert a.loop == b.loop and loop_to_record(a.loop) == loop_to_record(b.loop)
     np.testing.assert_allclose(
         [c.length_rad for c in a.candidates], [c.length_rad for c in b.candidates], rtol=1e-12
     )
@@ -71,8 +78,9 @@ def test_robot_name_and_urdf_path_give_the_same_loops(tmp_path, root, monkeypatc
 
 
 def test_default_robot_is_pend5(tmp_path, capsys):
-    assert main(["--samples", "3", "--quiet", "--out", str(tmp_path / "r.json")]) == 0
+    assert main(["--samples", "3", "--quiet", "--out", str(tmp_path / "r.npz")]) == 0
     assert "Arm(source='robot:pend5'" in capsys.readouterr().out
+    assert JobResult.read(tmp_path / "r.npz").robot["urdf"] == "robot:pend5"
 
 
 @pytest.mark.parametrize("argv", [["--robot", "pend6"], ["--robot", "ur5", "--frame", "nose"]])
@@ -101,9 +109,35 @@ def polygon_point(vertices, s):
     return np.array([np.interp(s, arc, corners[:, i]) for i in range(corners.shape[1])]).T, arc[-1]
 
 
+def numpy_file(path):
+    """(summary, candidates) of a results file read with numpy and json alone.
+
+    Each candidate is a dict of its status name, nodes s, q, x [per node], L [rad] and
+    largest tracking error [m], cut out of the flat ``cand/...`` arrays by ``nodes_offset``.
+    """
+    with np.load(path) as npz:  # allow_pickle=False: nothing in the file is pickled
+        summary = json.loads(bytes(npz["summary.json"]))
+        arrays = {key: npz[key] for key in npz.files}
+    offsets, names = arrays["cand/nodes_offset"], arrays["cand/status_names"]
+    candidates = []
+    for i in range(len(offsets) - 1):
+        nodes = slice(int(offsets[i]), int(offsets[i + 1]))
+        candidates.append(
+            {
+                "status": str(names[arrays["cand/status"][i]]),
+                "s": arrays["cand/s"][nodes],
+                "q": arrays["cand/q"][nodes],
+                "x": arrays["cand/x"][nodes],
+                "length_rad": float(arrays["cand/length_rad"][i]),
+                "max_error": float(arrays["cand/max_error"][i]),
+            }
+        )
+    return summary, candidates
+
+
 @pytest.fixture(scope="module")
 def results(tmp_path_factory, root):
-    out = tmp_path_factory.mktemp("solve") / "results.json"
+    out = tmp_path_factory.mktemp("solve") / "results.npz"
     import os
 
     previous = os.getcwd()
@@ -117,24 +151,29 @@ def results(tmp_path_factory, root):
 
 
 def test_results_file_loads(results):
-    run = SolveRun.read(results)
-    data = json.loads(results.read_text())
-    assert data["schema_version"] == 1 and data["seed"] == 1
-    assert len(run.candidates) == 6 and run.seed == 1
-    assert data["shortest"] == run.shortest and data["longest"] == run.longest
-    assert run.robot == data["robot"] and run.loop == data["loop"]
+    result = JobResult.read(results)
+    data, candidates = numpy_file(results)
+    assert data["schema_version"] == 2 and data["job"]["entries"]["seed"] == 1
+    assert len(result.candidates) == len(candidates) == 6
+    assert result.job.entries == SampledEntries(count=6, seed=1)
+    assert data["shortest"] == result.shortest and data["longest"] == result.longest
+    assert result.robot == data["robot"] and loop_to_record(result.loop) == data["loop"]
     assert data["robot"]["urdf"] == "urdf/pend5.urdf" and data["robot"]["nq"] == 5
     assert data["robot"]["tip_frame"] == "tip" and data["robot"]["task_map"] == "xy"
-    assert data["options"]["tolerance"] == 1e-3
+    assert data["job"]["band"]["tolerance"] == 1e-3 and result.job.band.tolerance == 1e-3
+    np.testing.assert_array_equal(result.entry_index, np.arange(6))  # candidate i is entry i
+    for mine, theirs in zip(result.candidates, candidates, strict=True):
+        assert mine.status.value == theirs["status"]
+        np.testing.assert_array_equal(mine.q, theirs["q"])
+        assert mine.length_rad == theirs["length_rad"]
 
 
 def test_every_converged_loop_closes_and_tracks_the_loop_in_raw_pinocchio(results, root):
-    data = json.loads(results.read_text())
-    run = SolveRun.read(results)
+    data, candidates = numpy_file(results)  # numpy and Pinocchio only, no rik_pin
     model = pin.buildModelFromUrdf(str(root / data["robot"]["urdf"]))
     model_data = model.createData()
     frame = model.getFrameId(data["robot"]["tip_frame"])
-    tolerance = data["options"]["tolerance"]
+    tolerance = data["job"]["band"]["tolerance"]
     vertices = np.array(data["loop"]["parameters"]["vertices"])
     _, perimeter = polygon_point(vertices, 0.0)
     assert data["loop"]["s_max"] == pytest.approx(perimeter)
@@ -143,14 +182,15 @@ def test_every_converged_loop_closes_and_tracks_the_loop_in_raw_pinocchio(result
         pin.framesForwardKinematics(model, model_data, q)
         return model_data.oMf[frame].translation[:2].copy()
 
-    converged = [c for c in run.candidates if c.converged]
+    converged = [i for i, c in enumerate(candidates) if c["status"] == "converged"]
     assert len(converged) >= 5
     lengths = []
-    for candidate in converged:
-        q, s = candidate.q, candidate.s
+    for index in converged:
+        candidate = candidates[index]
+        q, s = candidate["q"], candidate["s"]
         np.testing.assert_array_equal(q[0], q[-1])  # the Q-loop closes
         assert s[0] == 0.0 and s[-1] == pytest.approx(perimeter)
-        np.testing.assert_allclose(candidate.x, polygon_point(vertices, s)[0], atol=1e-12)
+        np.testing.assert_allclose(candidate["x"], polygon_point(vertices, s)[0], atol=1e-12)
         worst = 0.0
         for k in range(len(s) - 1):
             for t in np.linspace(0.0, 1.0, 33):
@@ -158,23 +198,49 @@ def test_every_converged_loop_closes_and_tracks_the_loop_in_raw_pinocchio(result
                 target = polygon_point(vertices, s[k] + t * (s[k + 1] - s[k]))[0]
                 worst = max(worst, float(np.linalg.norm(tip(qt) - target)))
         assert worst <= tolerance, f"tracking error {worst:.3g} m > {tolerance} m"
-        assert worst == pytest.approx(candidate.max_error, rel=0.05)
+        assert worst == pytest.approx(candidate["max_error"], rel=0.05)
         length = sum(
             np.linalg.norm(pin.difference(model, q[k], q[k + 1])) for k in range(len(q) - 1)
         )
-        assert candidate.length_rad == pytest.approx(length, rel=1e-12)
+        assert candidate["length_rad"] == pytest.approx(length, rel=1e-12)
         lengths.append(length)
-    assert run.shortest == run.candidates.index(converged[int(np.argmin(lengths))])
-    assert run.longest == run.candidates.index(converged[int(np.argmax(lengths))])
+    assert data["shortest"] == converged[int(np.argmin(lengths))]
+    assert data["longest"] == converged[int(np.argmax(lengths))]
+    order = np.load(results)["order"]  # the ranked order: the converged loops, shortest first
+    assert sorted(order.tolist()) == converged
+    assert [candidates[i]["length_rad"] for i in order] == sorted(lengths)
 
 
 def test_same_seed_same_file(tmp_path, root, monkeypatch):
     monkeypatch.chdir(root)
-    paths = [tmp_path / "a.json", tmp_path / "b.json"]
+    paths = [tmp_path / "a.npz", tmp_path / "b.npz"]
     for path in paths:
         argv = ["--urdf", "urdf/pend3.urdf", "--samples", "4", "--seed", "9", "--quiet"]
         assert main([*argv, "--out", str(path)]) == 0
-    assert paths[0].read_text() == paths[1].read_text()
+    assert JobResult.read(paths[0]) == JobResult.read(paths[1])
+    # every array and the summary alike, but for the wall times ("seconds", at any depth)
+    (first, arrays_a), (second, arrays_b) = (numpy_arrays(p) for p in paths)
+    assert without_seconds(first) == without_seconds(second)
+    assert "seconds" in first and "seconds" in first["reach"]
+    assert arrays_a.keys() == arrays_b.keys()
+    for key, value in arrays_a.items():
+        np.testing.assert_array_equal(value, arrays_b[key], err_msg=key)
+
+
+def without_seconds(record):
+    """``record`` without its wall times: every ``seconds`` key, at any depth."""
+    if isinstance(record, dict):
+        return {k: without_seconds(v) for k, v in record.items() if k != "seconds"}
+    if isinstance(record, list):
+        return [without_seconds(v) for v in record]
+    return record
+
+
+def numpy_arrays(path):
+    """(summary, every other array) of a results file, by numpy alone."""
+    with np.load(path) as npz:
+        arrays = {key: npz[key] for key in npz.files}
+    return json.loads(bytes(arrays.pop("summary.json"))), arrays
 
 
 # --- options --------------------------------------------------------------------------------
@@ -215,27 +281,36 @@ def test_unknown_loop_kind_is_refused_by_argparse(capsys):
 
 
 def test_q0_option_solves_one_loop(tmp_path):
-    out = tmp_path / "one.json"
+    out = tmp_path / "one.npz"
     arm = load_robot("pend5")
     loop = default_loop(arm)
     q0 = sample_entry_configurations(arm, loop.start, 1, np.random.default_rng(0)).configurations[0]
     assert main(["--q0", *map(str, q0), "--out", str(out), "--quiet"]) == 0
-    run = SolveRun.read(out)
-    assert len(run.candidates) == 1 and run.candidates[0].converged
-    np.testing.assert_allclose(run.candidates[0].q0, q0, atol=1e-3)
-    assert run.seed is None  # no sampling
+    result = JobResult.read(out)
+    assert len(result.candidates) == 1 and result.candidates[0].converged
+    np.testing.assert_allclose(result.candidates[0].q0, q0, atol=1e-3)
+    assert isinstance(result.job.entries, GivenEntries)  # no sampling, so no seed
+    np.testing.assert_allclose(result.job.entries.configurations, [q0])
 
 
 def test_grid_option_uses_the_pendulum_grid(tmp_path, capsys):
-    out = tmp_path / "grid.json"
+    out = tmp_path / "grid.npz"
     assert main(["--robot", "pend3", "--grid", "20", "--out", str(out), "--quiet"]) == 0
-    run = SolveRun.read(out)
-    assert f"{len(run.candidates)} entry configurations" in capsys.readouterr().out
-    assert 5 <= len(run.candidates) <= 40 and run.seed is None
+    result = JobResult.read(out)
+    assert f"{len(result.candidates)} entry configurations" in capsys.readouterr().out
+    assert 5 <= len(result.candidates) <= 40
+    assert result.job.entries == GridEntries(20.0)  # not random: no seed
+
+
+#: A ranked row with the entry column: rank, candidate, L [deg], entry, T [s], then the rest.
+ENTRY_ROW = re.compile(
+    r"^\s*(\d+)\s+(\d+)\s+([\d.]+)\s+(\d+|opt)\s+([\d.]+)\s+[\d.e+-]+\s+\d+\s+converged"
+)
+CHOSEN = re.compile(r"^  #(\d+): entry (\d+) \(candidate (\d+)\), lhat = ([\d.e+-]+)$")
 
 
 def test_select_solves_only_the_top_entries(tmp_path, capsys):
-    out = tmp_path / "top.json"
+    out = tmp_path / "top.npz"
     argv = ["--samples", "20", "--select", "lhat", "--top", "3", "--out", str(out), "--quiet"]
     assert main(argv) == 0
     printed = capsys.readouterr().out
@@ -245,14 +320,45 @@ def test_select_solves_only_the_top_entries(tmp_path, capsys):
         "#2",
         "#3",
     ]
-    assert len(SolveRun.read(out).candidates) == 3
+    result = JobResult.read(out)
+    assert len(result.candidates) == 3
+    assert result.job.choice.select is not None and result.job.choice.top == 3
+
+
+def test_select_table_names_each_candidates_entry(tmp_path, capsys):
+    out = tmp_path / "top.npz"
+    argv = ["--samples", "20", "--select", "lhat", "--top", "3", "--out", str(out), "--quiet"]
+    assert main(argv) == 0
+    printed = capsys.readouterr().out
+    result = JobResult.read(out)
+    index = result.entry_index.tolist()
+    assert len(index) == 3 and index == sorted(index)  # the chosen entries, in entry order
+    assert re.search(r"^rank\s+cand\s+L \[deg\]\s+entry\s+T \[s\]", printed, re.M)
+    rows = [ENTRY_ROW.match(line) for line in printed.splitlines()]
+    rows = [m.groups() for m in rows if m]
+    assert len(rows) == 3
+    for _, candidate, _, entry, _ in rows:  # the table's entry is the file's
+        assert int(entry) == index[int(candidate)]
+    assert sorted(int(r[1]) for r in rows) == [0, 1, 2]
+    # "#k: entry E (candidate C)": E is the k-th best by the score, and candidate C solved it
+    chosen = [m.groups() for m in map(CHOSEN.match, printed.splitlines()) if m]
+    assert [int(c[0]) for c in chosen] == [1, 2, 3]
+    assert [int(c[1]) for c in chosen] == result.ranking[:3].tolist()
+    for _, entry, candidate, value in chosen:
+        assert index[int(candidate)] == int(entry)
+        scores = result.scores.column(result.job.choice.select, result.job.choice.variant)
+        assert float(value) == pytest.approx(scores[int(entry)], rel=1e-5)
+        np.testing.assert_array_equal(
+            result.candidates[int(candidate)].q0, result.entries[int(entry)]
+        )
 
 
 def test_optimize_solves_the_optimised_entry(tmp_path, capsys):
-    out = tmp_path / "opt.json"
+    out = tmp_path / "opt.npz"
     assert main(["--samples", "10", "--optimize", "e4", "--out", str(out), "--quiet"]) == 0
-    run = SolveRun.read(out)
-    assert len(run.candidates) == 1 and run.candidates[0].converged
+    result = JobResult.read(out)
+    assert len(result.candidates) == 1 and result.candidates[0].converged
+    assert result.entry_index.tolist() == [OPTIMUM] and result.optimum is not None
     printed = capsys.readouterr().out
     assert "optimised over the self-motion manifold" in printed
     assert "candidate 0 is the optimised entry" in printed
@@ -260,23 +366,24 @@ def test_optimize_solves_the_optimised_entry(tmp_path, capsys):
 
 def test_world_frame_rectangle(tmp_path, root, monkeypatch):
     monkeypatch.chdir(root)
-    out = tmp_path / "rect.json"
+    out = tmp_path / "rect.npz"
     argv = ["--urdf", "urdf/pend3.urdf", "--loop", "rectangle", "--x0", "1.5", "0.1"]
     argv += ["--width", "0.5", "--height", "1.0", "--samples", "3", "--seed", "3", "--quiet"]
     assert main([*argv, "--out", str(out)]) == 0
-    run = SolveRun.read(out)
-    assert run.loop["kind"] == "rectangle" and run.loop["s_max"] == pytest.approx(3.0)
-    assert run.loop["parameters"]["vertices"][2] == [2.0, 1.1]
+    loop = JobResult.read(out).loop
+    assert loop.record_kind == "rectangle" and loop.s_max == pytest.approx(3.0)
+    assert loop.parameters()["vertices"][2] == [2.0, 1.1]
 
 
 def test_relative_loop_of_an_example_robot_data_arm(tmp_path, capsys):
-    out = tmp_path / "ur5.json"
+    out = tmp_path / "ur5.npz"
     argv = ["--robot", "ur5", "--loop", "circle", "--radius", "0.05", "--samples", "2"]
     assert main([*argv, "--quiet", "--out", str(out)]) == 0
-    run = SolveRun.read(out)
-    assert run.loop["kind"] == "circle" and run.loop["s_max"] == pytest.approx(2 * np.pi * 0.05)
-    assert run.robot["urdf"] == "robot:ur5" and run.robot["tip_frame"] == "tool0"
-    assert all(c.converged for c in run.candidates)
+    result = JobResult.read(out)
+    loop = result.loop
+    assert loop.record_kind == "circle" and loop.s_max == pytest.approx(2 * np.pi * 0.05)
+    assert result.robot["urdf"] == "robot:ur5" and result.robot["tip_frame"] == "tool0"
+    assert all(c.converged for c in result.candidates)
 
 
 def test_html_option_writes_the_playback(tmp_path, capsys):
