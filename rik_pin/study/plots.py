@@ -14,6 +14,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .._io import write_bytes_atomic  # noqa: E402
+from .._ranking import rank_order  # noqa: E402
 from ..kinematics import Arm  # noqa: E402
 from ..scores import Score, Variant  # noqa: E402
 from .runner import UnitResult  # noqa: E402
@@ -95,7 +96,7 @@ def plot_postures(
 
     Spatial arms are drawn in their (x, y) projection.
     """
-    order = np.argsort(np.where(unit.converged, unit.length_deg, np.inf))
+    order = rank_order(unit.length_deg, unit.converged)
     converged = int(unit.converged.sum())
     groups = (("shortest", order[:count]), ("longest", order[:converged][-count:]))
     fig, axes = plt.subplots(1, 2, figsize=(10, 5), sharex=True, sharey=True)

@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from .._ranking import rank_order
 from ..scores import Score, Variant
 from .runner import UnitResult
 
@@ -97,8 +98,7 @@ def regrets(unit: UnitResult, top_k: Sequence[int] = (1, 5)) -> list[Regret]:
         scoring = unit.timings.total(variant)
         for score in Score:
             column = table[:, score.column]
-            values = np.where(np.isfinite(column) & eligible, column, np.inf)
-            order = np.argsort(values, kind="stable")
+            order = rank_order(np.where(np.isfinite(column), column, np.nan), eligible)
             for k in top_k:
                 chosen = order[:k]
                 length = float(np.min(finite_lengths[chosen]))
@@ -221,11 +221,11 @@ def time_regrets(unit: UnitResult, top_k: Sequence[int] = (1, 5)) -> list[TimeRe
         for score in Score:
             column = table[:, score.column]
             choosers.append(
-                (score.value, variant.value, np.where(np.isfinite(column), column, np.inf))
+                (score.value, variant.value, np.where(np.isfinite(column), column, np.nan))
             )
     rows = []
     for name, variant_name, values in choosers:
-        order = np.argsort(values, kind="stable")
+        order = rank_order(values)
         for k in top_k:
             chosen = float(np.min(T[order[:k]]))
             rows.append(
