@@ -11,14 +11,13 @@ statuses, cycle times) in one ``.npz`` that numpy opens directly, with a JSON su
 from __future__ import annotations
 
 import json
-import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .._io import read_npz, write_npz_atomic
+from .._io import _ZIP_MAGIC, read_npz, write_npz_atomic
 from .._values import ArrayValue
 from ..collision import EntryPrecheck, LoopCollisions
 from ..errors import ResultsFileError
@@ -234,7 +233,7 @@ class JobResult(ArrayValue):
                 key (the message names the file and what is wrong).
         """
         path = Path(path)
-        if path.is_file() and not zipfile.is_zipfile(path):
+        if _is_json(path):  # by its first bytes: a truncated .npz is still an .npz
             return cls._from_json(path)
         summary, arrays = read_npz(path)
         version = summary.get("schema_version")
@@ -356,6 +355,16 @@ class JobResult(ArrayValue):
                 notes=("read from a schema-1 JSON results file",),
             )
         )
+
+
+def _is_json(path: Path) -> bool:
+    """Whether ``path`` is a file that is not (the start of) a zip archive: a JSON file."""
+    try:
+        with path.open("rb") as stream:
+            head = stream.read(len(_ZIP_MAGIC))
+    except OSError:
+        return False  # read_npz names what is wrong
+    return bool(head) and not _ZIP_MAGIC.startswith(head)
 
 
 def _band_record(options: dict[str, Any]) -> dict[str, Any]:

@@ -100,7 +100,8 @@ def test_a_truncated_file_names_the_file(plain, tmp_path):
     for size in (2, 100, len(data) // 2, len(data) - 10):
         cut = tmp_path / f"cut{size}.npz"
         cut.write_bytes(data[:size])
-        with pytest.raises(ResultsFileError, match=f"cut{size}.npz"):
+        # named as a truncated .npz, not as a JSON file that does not parse
+        with pytest.raises(ResultsFileError, match=rf"cut{size}\.npz: truncated"):
             JobResult.read(cut)
 
 
