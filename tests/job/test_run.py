@@ -24,6 +24,7 @@ from rik_pin.job import run as run_module
 from rik_pin.kinematics import TaskMapKind
 from rik_pin.loops import LoopKind, LoopSpec
 from rik_pin.scores import entry_scores
+from rik_pin.scores import variants as variants_module
 from rik_pin.solver import StopReason, SweepInterrupted
 from rik_pin.timing import time_loop
 
@@ -52,6 +53,12 @@ def band_errors(arm, loop, band, qloop, finer: int = 1) -> np.ndarray:
             x = loop.point(np.array([s_a + t * (s_b - s_a)]))[0]
             errors.append(np.linalg.norm(tip_xy(arm, q) - x))
     return np.array(errors)
+
+
+def score_key(values: np.ndarray, i: int) -> tuple:
+    """Lower first, NaN last, ties by index (Python compares no NaN, so it gets its own rank)."""
+    nan = bool(np.isnan(values[i]))
+    return (nan, 0.0 if nan else float(values[i]), i)
 
 
 @pytest.fixture(scope="module")
@@ -127,7 +134,7 @@ def test_select_solves_the_three_best_by_lhat(arm5, plain, selected):
     scores = entry_scores(arm5, selected.loop, selected.entries, "band", PEND5_JOB.band)
     lhat = scores.column("lhat", "band")
     assert np.all(np.isfinite(lhat))
-    best = sorted(range(12), key=lambda i: (lhat[i], i))[:3]
+    best = sorted(range(12), key=lambda i: score_key(lhat, i))[:3]
     assert selected.entry_index.tolist() == sorted(best)  # kept in entry order
     assert selected.ranking is not None and selected.ranking[:3].tolist() == best
     assert sorted(selected.ranking.tolist()) == list(range(12))  # every entry scored
@@ -237,14 +244,29 @@ def test_converged_loops_were_checked_and_are_clear(collision):
     assert collision.collision_model is not None
 
 
-def test_select_with_collisions_takes_the_top_among_the_entries_that_pass(collision, panda_arm):
-    """The choice ranks only entries that passed the pre-check; the rejected stay candidates."""
-    job = replace(PANDA_JOB, choice=Choice.selecting("lhat", 3, "q0"), timing=None)
+def test_select_with_collisions_takes_the_top_among_the_entries_that_pass(
+    collision, panda_arm, monkeypatch
+):
+    """The choice ranks only entries that passed the pre-check; the rejected stay candidates;
+    q_m is computed once, for the pre-check and the band scores together."""
+    calls = []
+    for module in (run_module, variants_module):
+        real = module.first_band_steps
+
+        def counted(*args, real=real, **kwargs):
+            calls.append(len(args[2]))
+            return real(*args, **kwargs)
+
+        monkeypatch.setattr(module, "first_band_steps", counted)
+    job = replace(PANDA_JOB, choice=Choice.selecting("lhat", 3, "band"), timing=None)
     result = run_job(job)
+    assert calls == [20]  # once, for every entry
+    monkeypatch.undo()
     np.testing.assert_array_equal(result.entries, collision.entries)
     free = ~collision.precheck.colliding
-    lhat = entry_scores(panda_arm, result.loop, result.entries, "q0", job.band).column("lhat", "q0")
-    best = sorted(np.flatnonzero(free).tolist(), key=lambda i: (lhat[i], i))[:3]
+    scores = entry_scores(panda_arm, result.loop, result.entries, "band", job.band)
+    lhat = scores.column("lhat", "band")
+    best = sorted(np.flatnonzero(free).tolist(), key=lambda i: score_key(lhat, i))[:3]
     rejected = np.flatnonzero(~free).tolist()
     assert result.entry_index.tolist() == sorted(best + rejected)
     assert result.ranking is not None and sorted(result.ranking.tolist()) == sorted(
@@ -332,3 +354,11 @@ def test_one_thread_records_each_loops_wall_time(untimed):
     assert np.all(result.loop_seconds > 0) and len(result.loop_seconds) == 12
     assert result.seconds.solve == pytest.approx(float(result.loop_seconds.sum()))
     assert np.all(np.isnan(untimed.loop_seconds))  # not measured in parallel
+
+
+def test_score_all_scores_every_entry_without_choosing(untimed):
+    result = run_job(replace(untimed.job, score_all="0m"))
+    assert result.scores is not None and result.scores.at_qm is not None
+    assert result.scores.at_band is None and result.ranking is None
+    assert result.candidates == untimed.candidates
+    np.testing.assert_array_equal(result.scores.q0, untimed.entries)
