@@ -16,8 +16,9 @@ Policies (each once, for the command line, the study and any Python or Dask call
   nothing is printed and nothing is swallowed.
 * **One ranking**, computed once: converged (and collision-free) first, then by L or T,
   stable, NaN last (:func:`~rik_pin.job.rank_result`).
-* **Ctrl-C** returns what is finished, marked ``interrupted``: the candidates solved so
-  far, checked and timed.
+* **Ctrl-C** returns what is finished, marked ``interrupted``: the candidates solved and
+  checked so far, and timed; one pressed while timing keeps every candidate, the ones not
+  yet timed with T = NaN and the reason.
 """
 
 from __future__ import annotations
@@ -122,7 +123,17 @@ def run_job(job: SolveJob | JobSetup, progress: bool = False) -> JobResult:
     checks_of: dict[int, LoopCollisions | None] = {}
     if model is not None and spec is not None:
         order = list(solved)
-        marked, found = check_loops(model, [solved[i] for i in order], spec.options)
+        marked: list[QLoop] = []
+        found: list[LoopCollisions | None] = []
+        for i in order:  # one at a time, so that Ctrl-C keeps the loops already checked
+            try:
+                one, check = check_loops(model, [solved[i]], spec.options)
+            except KeyboardInterrupt:
+                interrupted = True  # a loop not checked is not finished: not a candidate
+                break
+            marked += one
+            found += check
+        order = order[: len(marked)]
         solved = dict(zip(order, marked, strict=True))
         checks_of = dict(zip(order, found, strict=True))
     index = [OPTIMUM] if OPTIMUM in solved else []
@@ -146,8 +157,21 @@ def run_job(job: SolveJob | JobSetup, progress: bool = False) -> JobResult:
     messages: tuple[str, ...] = ("",) * len(candidates)
     cycles: tuple[TimedLoop | None, ...] = ()
     if setup.timing_limits is not None and job.timing is not None:
-        timed = time_candidates(arm, loop, candidates, job.timing, band)
-        times, messages, cycles = timed.durations, timed.messages, timed.loops
+        timed_loops: list[TimedLoop | None] = []
+        timed_messages: list[str] = []
+        for candidate in candidates:  # one at a time, so that Ctrl-C keeps the cycles found
+            try:
+                timed = time_candidates(arm, loop, [candidate], job.timing, band)
+            except KeyboardInterrupt:
+                interrupted = True
+                break
+            timed_loops += timed.loops
+            timed_messages += timed.messages
+        for candidate in candidates[len(timed_loops) :]:  # solved and checked, not timed
+            timed_loops.append(None)
+            timed_messages.append("not timed: interrupted (Ctrl-C)" if candidate.converged else "")
+        cycles, messages = tuple(timed_loops), tuple(timed_messages)
+        times = np.array([np.nan if c is None else c.duration for c in cycles], float)
     done = time.perf_counter()
 
     result = JobResult(

@@ -362,3 +362,46 @@ def test_score_all_scores_every_entry_without_choosing(untimed):
     assert result.scores.at_band is None and result.ranking is None
     assert result.candidates == untimed.candidates
     np.testing.assert_array_equal(result.scores.q0, untimed.entries)
+
+
+def test_ctrl_c_while_timing_keeps_every_loop_and_the_cycles_found(monkeypatch, plain):
+    """Timing is the longest stage (2 s here against 0.01 s of solving), so that is where a
+    Ctrl-C usually lands; the loops are finished and stay, the cycles found so far too."""
+    real = run_module.time_candidates
+    calls = []
+
+    def interrupted_after_three(*args, **kwargs):
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        calls.append(1)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(run_module, "time_candidates", interrupted_after_three)
+    result = run_job(PEND5_JOB)
+    assert result.interrupted
+    assert result.candidates == plain.candidates and result.entry_index.tolist() == list(range(12))
+    np.testing.assert_allclose(result.cycle_times[:3], plain.cycle_times[:3], rtol=1e-12)
+    assert np.all(np.isnan(result.cycle_times[3:]))
+    assert all("interrupted" in m for m in result.timing_messages[3:])
+    assert result.fastest in (0, 1, 2) and result.order.tolist() == plain.order.tolist()
+
+
+def test_ctrl_c_while_checking_keeps_the_loops_checked(monkeypatch, collision):
+    real = run_module.check_loops
+    calls = []
+
+    def interrupted_after_five(*args, **kwargs):
+        if len(calls) == 5:
+            raise KeyboardInterrupt
+        calls.append(1)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(run_module, "check_loops", interrupted_after_five)
+    result = run_job(replace(PANDA_JOB, timing=None))
+    assert result.interrupted
+    rejected = np.flatnonzero(collision.precheck.colliding).tolist()
+    solved = [i for i in range(20) if i not in rejected][:5]  # the five checked
+    assert result.entry_index.tolist() == sorted(solved + rejected)
+    for i, entry in enumerate(result.entry_index):
+        assert result.candidates[i] == collision.candidates[entry]
+        assert result.checks[i] == collision.checks[entry]
