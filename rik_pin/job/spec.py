@@ -88,6 +88,11 @@ class GivenEntries(ArrayValue):
         q.setflags(write=False)
         object.__setattr__(self, "configurations", q)
 
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Unpickled or deep-copied: the array comes back writeable, so freeze it again."""
+        self.__dict__.update(state)
+        self.configurations.setflags(write=False)
+
 
 @dataclass(frozen=True)
 class GridEntries:

@@ -394,6 +394,14 @@ def test_pickle_and_deepcopy_give_an_equal_job(job):
         assert type(back.entries) is type(job.entries)
 
 
+def test_given_entries_stay_read_only_through_pickle_and_deepcopy():
+    job = SolveJob(PEND5, entries=GivenEntries(np.zeros((2, 5))))
+    for back in (pickle.loads(pickle.dumps(job)), copy.deepcopy(job)):
+        assert back == job
+        with pytest.raises(ValueError, match="read-only"):
+            back.entries.configurations[0, 0] = 1.0
+
+
 def test_different_jobs_differ():
     a = SolveJob(PEND5, entries=SampledEntries(12, seed=1))
     assert a != SolveJob(PEND5, entries=SampledEntries(12, seed=2))
