@@ -2,6 +2,7 @@
 collision, ranked by T); the .npz opens in plain numpy without pickle; bad files are a
 ResultsFileError naming the file; schema-1 JSON files still load, with their cycle times."""
 
+import copy
 import json
 import pickle
 import zipfile
@@ -61,9 +62,10 @@ def test_write_twice_reads_equal_and_overwrites(plain, untimed, tmp_path):
     assert JobResult.read(path) == untimed
 
 
-def test_a_result_pickles(result):
-    back = pickle.loads(pickle.dumps(result))
-    assert back == result
+def test_a_result_pickles_and_deep_copies(result):
+    for back in (pickle.loads(pickle.dumps(result)), copy.deepcopy(result)):
+        assert back == result and hash(back) == hash(result)
+        assert len(back.cycles) == len(result.cycles)
 
 
 def test_numpy_opens_the_file_without_pickle(collision, tmp_path):
