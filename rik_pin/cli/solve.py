@@ -32,8 +32,6 @@ from ..job import (
     EntrySource,
     GivenEntries,
     GridEntries,
-    JobResult,
-    JobSetup,
     RankBy,
     SampledEntries,
     SolveJob,
@@ -52,6 +50,7 @@ from .collisions import (
     print_collision_summary,
     print_precheck,
 )
+from .report import print_choice, print_notes, print_setup
 from .solve_options import SAMPLES, SEED, TOP, VARIANT, band_options, check_arguments, loop_spec
 from .solve_options import build_parser as _build_parser
 from .table import print_table
@@ -124,42 +123,6 @@ def job_of(args: argparse.Namespace) -> SolveJob:
     return job
 
 
-def print_setup(setup: JobSetup) -> None:
-    """The arm, the loop, the reach check and the entries, before the long work."""
-    arm, loop, reach, options = setup.arm, setup.loop, setup.reach, setup.job.band
-    for note in setup.notes:
-        print(f"note: {note}")
-    print(f"{arm}\nloop: {loop.record_kind} {loop.parameters()} (s_max = {loop.s_max:.4g} m)")
-    print(
-        f"reach check: {'within reach' if reach.reachable else 'out of reach'} at "
-        f"{len(reach.s)} samples (largest IK residual {reach.worst:.2g} m) in "
-        f"{reach.seconds:.3f} s"
-    )
-    print(f"{len(setup.entries)} entry configurations; tolerance {options.tolerance:g} m")
-
-
-def print_choice(result: JobResult) -> None:
-    """What --select / --optimize chose."""
-    choice, scores, ranking = result.job.choice, result.scores, result.ranking
-    if ranking is None or scores is None or choice.score is None:
-        return
-    values = scores.column(choice.score, choice.variant)
-    print(
-        f"scored {len(ranking)} entries by {choice.score.value} ({choice.variant.value}) in "
-        f"{result.seconds.choice:.3f} s"
-    )
-    if choice.select is not None:
-        for rank, index in enumerate(ranking[: choice.top]):
-            where = list(result.entry_index).index(index)
-            print(
-                f"  #{rank + 1}: entry {index} (candidate {where}), {choice.score.value} = "
-                f"{values[index]:.6g}"
-            )
-    if result.optimum is not None:
-        print(f"optimised over the self-motion manifold: {result.optimum.message}")
-        print("candidate 0 is the optimised entry")
-
-
 def run(args: argparse.Namespace) -> int:
     """The solve job: exit code 0, or 1 when no loop converged or an output was not written.
 
@@ -182,8 +145,7 @@ def run(args: argparse.Namespace) -> int:
     print_collision_model(result)
     print_precheck(result)
     print_choice(result)
-    if result.interrupted:
-        print(f"\ninterrupted: {len(result.candidates)} loops were solved", file=sys.stderr)
+    print_notes(result, setup)
     report_timing(result)
     checked = job.collisions is not None
     columns = [clearance_column(result)] if checked else []

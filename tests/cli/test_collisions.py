@@ -4,11 +4,13 @@ the example work cell, and the results file's collision record."""
 import math
 import re
 
+import numpy as np
 import pytest
 
 from rik_pin.cli.collisions import collision_playback
 from rik_pin.cli.solve import main
-from rik_pin.solver import SolveRun, StopReason
+from rik_pin.job import JobResult
+from rik_pin.solver import StopReason
 from rik_pin.viz import PlaybackOptions, playback_entries
 
 
@@ -44,7 +46,7 @@ def test_panda_in_the_work_cell_ranks_only_collision_free_loops(
     tmp_path, capsys, monkeypatch, root
 ):
     monkeypatch.chdir(root)
-    out = tmp_path / "run.json"
+    out = tmp_path / "run.npz"
     argv = ["--robot", "panda", "--check-collisions", "--obstacles", "examples/table.yaml"]
     assert main([*argv, "--samples", "40", "--quiet", "--out", str(out)]) == 0
     text = capsys.readouterr().out
@@ -60,38 +62,61 @@ def test_panda_in_the_work_cell_ranks_only_collision_free_loops(
     assert summary is not None
     free, along, checked, rejected = map(int, summary.groups())
     assert rejected == int(pre.group(1))
-    run = SolveRun.read(out)
-    statuses = [c.status for c in run.candidates]
+    result = JobResult.read(out)
+    statuses = [c.status for c in result.candidates]
     assert statuses.count(StopReason.COLLISION) == along + rejected
-    assert statuses.count(StopReason.CONVERGED) == free == len(run.ranking())
+    assert statuses.count(StopReason.CONVERGED) == free == len(result.order)
     assert along + rejected > 0  # the post and self-collisions stop some loops here
-    record = run.collisions
+    record = result.collision_model
     assert record is not None and record["scene_file"] == "examples/table.yaml"
     assert record["self_pairs"] == 44 and record["obstacle_pairs"] > 0
-    assert record["precheck_rejected"] == rejected
-    assert len(record["checks"]) == len(run.candidates)
-    for candidate, check in zip(run.candidates, record["checks"], strict=True):
+    assert result.precheck is not None and result.precheck.rejected == rejected
+    assert len(result.checks) == len(result.candidates)
+    for candidate, check in zip(result.candidates, result.checks, strict=True):
         if candidate.status is StopReason.CONVERGED:
-            assert check["collides"] is False and check["min_distance"] > 0
-        elif check is not None and check["collides"]:
-            a, b = check["contact_pair"]
+            assert check is not None and check.collides is False and check.min_distance > 0
+        elif check is not None and check.collides:
+            a, b = check.contact_pair
             assert f"between {a} and {b} at s = " in candidate.message
-    shortest = run.candidates[run.shortest]
+    shortest = result.candidates[result.shortest]
     assert shortest.converged
-    assert record["checks"][run.shortest]["min_distance"] > 0
+    assert result.checks[result.shortest].min_distance > 0
     assert not math.isnan(shortest.length_rad)
     # rik-pin view: the obstacles, and the first contact of a colliding candidate
-    colliding = [i for i, c in enumerate(record["checks"]) if c is not None and c["collides"]]
+    colliding = [i for i, c in enumerate(result.checks) if c is not None and c.collides]
     assert colliding  # some loop passes the pre-check and touches the post
-    played = playback_entries(run.candidates, [colliding[0], run.shortest])
-    options = collision_playback(run, played, PlaybackOptions())
+    played = playback_entries(result.candidates, [colliding[0], result.shortest])
+    options = collision_playback(result, played, PlaybackOptions())
     assert [o.name for o in options.obstacles] == ["table", "post"]
     contact, free = options.contacts
-    assert (
-        contact.collides
-        and list(contact.contact_pair) == record["checks"][colliding[0]]["contact_pair"]
-    )
+    assert contact.collides and contact.contact_pair == result.checks[colliding[0]].contact_pair
     assert not free.collides
+
+
+def test_rejected_entries_keep_their_index(tmp_path, capsys, monkeypatch, root):
+    # candidate i is entry i: an entry the pre-check rejects is listed at its own place
+    monkeypatch.chdir(root)
+    out = tmp_path / "run.npz"
+    argv = ["--robot", "panda", "--check-collisions", "--obstacles", "examples/table.yaml"]
+    assert main([*argv, "--samples", "40", "--quiet", "--no-timing", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    result = JobResult.read(out)
+    index = result.entry_index
+    assert index.tolist() == sorted(index.tolist()) == list(range(40))
+    precheck = result.precheck
+    assert precheck is not None and 0 < precheck.rejected < 40
+    rejected = [i for i, c in enumerate(result.candidates) if c.message.startswith("pre-check")]
+    assert len(rejected) == precheck.rejected
+    for i in rejected:  # flagged by the pre-check, never solved, never checked along a loop
+        assert precheck.colliding[index[i]]
+        assert result.candidates[i].status is StopReason.COLLISION
+        assert result.checks[i] is None
+        np.testing.assert_array_equal(result.candidates[i].q0, result.entries[index[i]])
+    assert sorted(index[rejected].tolist()) == np.flatnonzero(precheck.colliding).tolist()
+    # the table lists each rejected candidate under its entry's number
+    for i in rejected:
+        assert re.search(rf"^\s+-\s+{i}\s.*collision: pre-check: ", text, re.M), text
+    assert not re.search(r"^rank\s+cand\s+L \[deg\]\s+entry", text, re.M)  # cand is entry
 
 
 def test_study_checks_collisions_only_on_arms_with_geometry(capsys):

@@ -2,21 +2,25 @@
 
 from __future__ import annotations
 
-import json
+import re
 import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
 
+from rik_pin.job import JobResult
+
 ROOT = Path(__file__).resolve().parents[2]
 SOLVE = [sys.executable, str(ROOT / "scripts" / "solve.py")]
 
 
 def test_ctrl_c_while_solving_saves_the_finished_loops(tmp_path):
-    out = tmp_path / "partial.json"
-    # the Python backend solves pend5 loops one by one (several ms each): time to interrupt
-    command = [*SOLVE, "--robot", "pend5", "--samples", "2000", "--backend", "python"]
+    out = tmp_path / "partial.npz"
+    # at a 1e-5 m tolerance 5000 pend5 loops take several seconds (chunks of 64 entries
+    # between progress updates, where Ctrl-C lands): time to interrupt
+    command = [*SOLVE, "--robot", "pend5", "--samples", "5000", "--tolerance", "1e-5"]
+    command += ["--no-timing"]
     process = subprocess.Popen(
         [*command, "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
@@ -30,10 +34,13 @@ def test_ctrl_c_while_solving_saves_the_finished_loops(tmp_path):
     stderr = seen + stderr
     assert process.returncode == 130, stderr
     assert "Traceback" not in stderr
-    assert "interrupted:" in stderr and "of 2000 loops were solved" in stderr
-    record = json.loads(out.read_text())
-    finished = len(record["candidates"])
-    assert 0 < finished < 2000
+    match = re.search(r"interrupted: (\d+) of 5000 loops were solved", stderr)
+    assert match, stderr
+    result = JobResult.read(out)
+    finished = len(result.candidates)
+    assert 0 < finished < 5000 and finished == int(match.group(1))
+    assert result.interrupted
+    assert result.entry_index.tolist() == list(range(finished))  # the first entries, in order
     assert f"wrote {out}" in stdout
 
 

@@ -398,3 +398,11 @@ def test_help_names_every_option_with_its_unit():
     for option in ("--urdf", "--robot", "--loop", "--x0", "--samples", "--select", "--out"):
         assert option in text
     assert "[m]" in text and "[rad" in text and "[deg]" in text
+
+
+def test_the_jobs_own_notes_are_printed(capsys):
+    # a note the job adds while running (not the setup's) is a "note:" line on stdout too
+    assert main(["--samples", "4", "--select", "lhat", "--top", "6", "--quiet", "--no-timing"]) == 0
+    out, err = capsys.readouterr()
+    assert "note: top 6 asked for, 4 entries drawn: all solved" in out
+    assert "note:" not in err and "4 of 4 loops converged" in out

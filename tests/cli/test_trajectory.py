@@ -27,7 +27,7 @@ def table(text):
 
 def test_ranked_by_time_with_trajectory_plot_and_results(tmp_path, capsys, monkeypatch, root):
     monkeypatch.chdir(root)
-    out, traj, plot = tmp_path / "run.json", tmp_path / "traj.csv", tmp_path / "traj.png"
+    out, traj, plot = tmp_path / "run.npz", tmp_path / "traj.csv", tmp_path / "traj.png"
     argv = ["--urdf", "urdf/pend5.urdf", "--samples", "8", "--quiet", "--rank-by", "time"]
     code = main([*argv, "--out", str(out), "--trajectory", str(traj), "--plot", str(plot)])
     text = capsys.readouterr().out
@@ -36,19 +36,21 @@ def test_ranked_by_time_with_trajectory_plot_and_results(tmp_path, capsys, monke
     durations = [r[2] for r in rows]
     assert len(rows) >= 6 and durations == sorted(durations)
     assert "fastest" in rows[0][3] and "slowest" in rows[-1][3]
-    data = json.loads(out.read_text())
-    times = [c["cycle_time"] for c in data["candidates"]]
-    fastest = data["timing"]["fastest"]
-    assert fastest == int(np.nanargmin(np.array(times, dtype=float)))
+    result = rk.JobResult.read(out)
+    times = result.cycle_times
+    fastest = result.fastest
+    assert fastest == int(np.nanargmin(times)) and result.slowest == int(np.nanargmax(times))
     assert rows[0][0] == fastest and rows[0][2] == pytest.approx(times[fastest], abs=5e-4)
-    assert data["timing"]["limits"]["acceleration"] == [20.0] * 5  # pend5's default
+    assert [r[0] for r in rows] == result.order.tolist()  # the table's order is the file's
+    assert result.job.rank_by is rk.job.RankBy.TIME
+    np.testing.assert_array_equal(result.timing_limits.acceleration, [20.0] * 5)  # pend5's
     trajectory = rk.read_trajectory(traj)
     assert trajectory.duration == pytest.approx(times[fastest], rel=1e-6)
     assert trajectory.rate == pytest.approx(100.0)
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert re.search(r"fastest T = [\d.]+ s \(candidate \d+\), slowest T = ", text)
     # the loops are the same as without timing: the results read back as before
-    assert rk.SolveRun.read(out).candidates[fastest].converged
+    assert result.candidates[fastest].converged
 
 
 def test_continuous_json_export_of_a_chosen_candidate(tmp_path, capsys):
@@ -106,8 +108,8 @@ def test_a_missing_velocity_limit_names_the_joint_and_the_option(tmp_path, capsy
     # without an output that needs it, the run goes on untimed and says why
     code = main(["--urdf", str(path), "--samples", "3", "--quiet"])
     captured = capsys.readouterr()
-    assert code == 0 and "loops not timed" in captured.err
-    assert "T [s]" not in captured.out
+    assert code == 0 and "note: loops not timed: joint 'joint1'" in captured.out
+    assert "T [s]" not in captured.out and "Traceback" not in captured.err
     # the option supplies it
     code = main(["--urdf", str(path), "--samples", "3", "--quiet", "--velocity-limit", "5"])
     assert code == 0 and "T [s]" in capsys.readouterr().out

@@ -1,0 +1,74 @@
+"""What ``rik-pin solve`` prints around its table: the setup, the choice, the job's notes.
+
+The arm, the loop and the reach check come from the :class:`~rik_pin.job.JobSetup` before
+the long work; the choice, the notes the job added and an interruption from the
+:class:`~rik_pin.job.JobResult` after it.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from ..job import JobResult, JobSetup
+
+#: The job's note on the pre-check, which :func:`~.collisions.print_precheck` prints in full.
+_PRECHECK_NOTE = "pre-check at q0 and q_m:"
+
+
+def print_setup(setup: JobSetup) -> None:
+    """The arm, the loop, the reach check and the entries, before the long work."""
+    arm, loop, reach, options = setup.arm, setup.loop, setup.reach, setup.job.band
+    for note in setup.notes:
+        print(f"note: {note}")
+    print(f"{arm}\nloop: {loop.record_kind} {loop.parameters()} (s_max = {loop.s_max:.4g} m)")
+    print(
+        f"reach check: {'within reach' if reach.reachable else 'out of reach'} at "
+        f"{len(reach.s)} samples (largest IK residual {reach.worst:.2g} m) in "
+        f"{reach.seconds:.3f} s"
+    )
+    print(f"{len(setup.entries)} entry configurations; tolerance {options.tolerance:g} m")
+
+
+def print_choice(result: JobResult) -> None:
+    """What --select / --optimize chose."""
+    choice, scores, ranking = result.job.choice, result.scores, result.ranking
+    if ranking is None or scores is None or choice.score is None:
+        return
+    values = scores.column(choice.score, choice.variant)
+    print(
+        f"scored {len(ranking)} entries by {choice.score.value} ({choice.variant.value}) in "
+        f"{result.seconds.choice:.3f} s"
+    )
+    if choice.select is not None:
+        for rank, index in enumerate(ranking[: choice.top]):
+            where = list(result.entry_index).index(index)
+            print(
+                f"  #{rank + 1}: entry {index} (candidate {where}), {choice.score.value} = "
+                f"{values[index]:.6g}"
+            )
+    if result.optimum is not None:
+        print(f"optimised over the self-motion manifold: {result.optimum.message}")
+        print("candidate 0 is the optimised entry")
+
+
+def print_notes(result: JobResult, setup: JobSetup) -> None:
+    """The notes the job added while running (``note:`` lines), and an interruption.
+
+    The setup's own notes were printed before the solve; the pre-check's is printed whole by
+    :func:`~.collisions.print_precheck`. On Ctrl-C, how many loops were solved of those the
+    job was to solve (the entries that passed the pre-check, or the chosen ones) goes to
+    stderr.
+    """
+    for note in result.notes[len(setup.notes) :]:
+        if not (result.precheck is not None and note.startswith(_PRECHECK_NOTE)):
+            print(f"note: {note}")
+    if not result.interrupted:
+        return
+    choice = result.job.choice
+    rejected = 0 if result.precheck is None else result.precheck.rejected
+    planned = len(result.entries) - rejected
+    if choice.scores:
+        top = planned if choice.top is None else min(choice.top, planned)
+        planned = top + (result.optimum is not None)
+    solved = len(result.candidates) - rejected
+    print(f"\ninterrupted: {solved} of {planned} loops were solved", file=sys.stderr)
