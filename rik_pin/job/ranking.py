@@ -22,7 +22,9 @@ def rank_result(result: JobResult) -> JobResult:
     """``result`` with :attr:`~JobResult.order` and the four marks set from its candidates.
 
     By L (``rank_by`` length): the converged loops, shortest first. By T: the timed loops,
-    fastest first, then the converged loops with no cycle, shortest first.
+    fastest first, then the converged loops with no cycle, shortest first. ``shortest`` and
+    ``fastest`` are the first of their stable order, ``longest`` and ``slowest`` the last, so
+    among tied values the first is the lowest candidate index and the last the highest.
     """
     loops = result.candidates
     converged = np.array([c.converged for c in loops], bool)

@@ -179,7 +179,12 @@ class JobResult(ArrayValue):
         ``cycle_times``, ``order``, and the candidates' ``cand/...`` arrays (see
         :func:`~rik_pin.solver.pack_loops`); everything else is the JSON ``summary.json``.
         """
+        job_record = self.job.to_dict()
+        given = self.job.entries
+        if isinstance(given, GivenEntries):  # the given entries as an array, not as text
+            job_record["entries"]["configurations"] = {"array": "job/given"}
         arrays: dict[str, np.ndarray] = {
+            **({"job/given": given.configurations} if isinstance(given, GivenEntries) else {}),
             "entries": self.entries,
             "entry_index": np.asarray(self.entry_index, np.int64),
             "cycle_times": np.asarray(self.cycle_times, float),
@@ -205,7 +210,7 @@ class JobResult(ArrayValue):
             arrays["ranking"] = np.asarray(self.ranking, np.int64)
         summary = {
             "schema_version": SCHEMA_VERSION,
-            "job": self.job.to_dict(),
+            "job": job_record,
             "robot": self.robot,
             "loop": loop_to_record(self.loop),
             **parts,
@@ -269,7 +274,7 @@ class JobResult(ArrayValue):
         )
         seconds = StageSeconds(**summary.get("seconds", {}))
         return cls(
-            job=SolveJob.from_dict(summary["job"]),
+            job=SolveJob.from_dict(_given_from(summary["job"], arrays)),
             robot=dict(summary["robot"]),
             loop=loop_from_record(summary["loop"]),
             entries=np.asarray(arrays["entries"], float),
@@ -365,6 +370,17 @@ def _is_json(path: Path) -> bool:
     except OSError:
         return False  # read_npz names what is wrong
     return bool(head) and not _ZIP_MAGIC.startswith(head)
+
+
+def _given_from(record: dict[str, Any], arrays: dict[str, np.ndarray]) -> dict[str, Any]:
+    """The job record with its given entries read from the file's array."""
+    entries = record.get("entries")
+    if isinstance(entries, dict) and isinstance(entries.get("configurations"), dict):
+        key = entries["configurations"].get("array")
+        if key not in arrays:
+            raise ResultsFileError(f"the array {key!r} of the given entries is missing")
+        return {**record, "entries": {**entries, "configurations": arrays[key]}}
+    return record
 
 
 def _band_record(options: dict[str, Any]) -> dict[str, Any]:

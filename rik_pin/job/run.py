@@ -10,7 +10,8 @@ Policies (each once, for the command line, the study and any Python or Dask call
   pre-check rejects stays a candidate with status ``collision`` and the reason, in entry
   order among the others; the optimised entry comes first, with index ``OPTIMUM``.
 * **Only entries that pass the pre-check are chosen**: the ``top`` of a selection, and the
-  optimiser's starts, are the best-scored entries that passed.
+  optimiser's starts, are the best-scored entries that passed; the optimum itself is
+  pre-checked too (colliding, it stays candidate 0 with status ``collision``, not solved).
 * **Every entry is scored** when anything is scored, so the scores' rows are the entries.
 * **A loop that cannot be timed** keeps T = NaN and the reason in ``timing_messages``;
   nothing is printed and nothing is swallowed.
@@ -110,10 +111,20 @@ def run_job(job: SolveJob | JobSetup, progress: bool = False) -> JobResult:
                 notes.append("no entry passed the pre-check: nothing to optimise from")
     chosen = time.perf_counter()
 
+    optimum_rejected = None  # the optimum is pre-checked as the entries are
+    if optimum is not None and model is not None and spec is not None:
+        at = optimum.q0[None]
+        at_qm = first_band_steps(arm, loop, at, band)
+        optimum_check = precheck_entries(model, at, at_qm, spec.options)
+        if optimum_check.rejected:
+            optimum_rejected = optimum_check.rejected_loop(loop, optimum.q0, 0)
+            notes.append(f"the optimised entry collides ({optimum_check.reason(0)})")
+
     # --- candidates: the optimum, then the kept and the rejected entries in entry order -----
     rejected = np.flatnonzero(~free)
-    solved_index = [OPTIMUM] * (optimum is not None) + kept.tolist()
-    starts = [optimum.q0] if optimum is not None else []
+    solve_optimum = optimum is not None and optimum_rejected is None
+    solved_index = [OPTIMUM] * solve_optimum + kept.tolist()
+    starts = [optimum.q0] if optimum is not None and solve_optimum else []
     starts += [entries[i] for i in kept]
     loops, interrupted, solve_seconds = _solve(job, setup, starts, progress)
     solved = dict(zip(solved_index, loops, strict=False))
@@ -136,7 +147,7 @@ def run_job(job: SolveJob | JobSetup, progress: bool = False) -> JobResult:
         order = order[: len(marked)]
         solved = dict(zip(order, marked, strict=True))
         checks_of = dict(zip(order, found, strict=True))
-    index = [OPTIMUM] if OPTIMUM in solved else []
+    index = [OPTIMUM] if OPTIMUM in solved or optimum_rejected is not None else []
     index += sorted([i for i in solved if i != OPTIMUM] + rejected.tolist())
     if interrupted:  # the entries never reached are not candidates
         index = [i for i in index if i in solved or i in set(rejected.tolist())]
@@ -144,6 +155,9 @@ def run_job(job: SolveJob | JobSetup, progress: bool = False) -> JobResult:
     for i in index:
         if i in solved:
             candidates.append(solved[i])
+        elif i == OPTIMUM:
+            assert optimum_rejected is not None
+            candidates.append(optimum_rejected)
         else:
             assert precheck is not None
             candidates.append(precheck.rejected_loop(loop, entries[i], int(i)))

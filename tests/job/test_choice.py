@@ -79,3 +79,28 @@ def test_selection_with_collision_checks_skips_colliding_entries():
     best = checked.best()
     assert best.converged
     assert plain.best().length_rad <= best.length_rad
+
+
+def test_an_optimum_that_collides_is_kept_as_candidate_0_and_not_solved(monkeypatch):
+    import rik_pin.job.run as run_module
+    from rik_pin.scores import OptimizedEntry
+    from rik_pin.solver import StopReason
+
+    spec = CollisionSpec(obstacles=str(ROOT / "examples" / "table.yaml"))
+    entries = SampledEntries(24, seed=0)
+    common = {"arm": ArmSpec(robot="panda"), "timing": None, "collisions": spec}
+    plain = run_job(SolveJob(**common, entries=entries))
+    assert plain.precheck is not None
+    bad = int(np.flatnonzero(plain.precheck.colliding)[0])
+    q_bad = plain.entries[bad]
+
+    def colliding_optimum(arm, loop, starts, *args, **kwargs):
+        return OptimizedEntry(q_bad, 0.0, np.zeros(len(starts)), starts, True, "forced", 0.0)
+
+    monkeypatch.setattr(run_module, "optimize_entry", colliding_optimum)
+    result = run_job(SolveJob(**common, entries=entries, choice=Choice.optimizing("lhat")))
+    assert result.entry_index[0] == -1
+    first = result.candidates[0]
+    assert first.status is StopReason.COLLISION and "pre-check" in first.message
+    assert first.node_count == 2  # never solved
+    assert any("optimised entry collides" in note for note in result.notes)
