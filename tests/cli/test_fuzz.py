@@ -30,7 +30,9 @@ CHOICES = {
     "--select": ["e1", "lhat", "e9"],
     "--variant": ["q0", "band", "zz"],
     "--task-space": ["xy", "xyz", "pose"],
-    "--backend": ["native", "python"],
+    "--cycle": ["stop", "continuous", "zz"],
+    "--rank-by": ["length", "time", "zz"],
+    "--backend": ["native", "python"],  # gone from solve (issue 17): refused, exit 2
 }
 
 option = st.one_of(

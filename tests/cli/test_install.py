@@ -17,6 +17,7 @@ import time
 import venv
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 pytestmark = pytest.mark.slow
@@ -108,7 +109,7 @@ def solved(installed, tmp_path_factory):
         "--samples",
         "10",
         "--out",
-        "r.json",
+        "r.npz",
         "--quiet",
     )
     return folder, done
@@ -118,17 +119,24 @@ def test_solve_from_another_folder(solved):
     folder, done = solved
     assert done.returncode == 0, done.stderr
     assert "10 entry configurations" in done.stdout and "<- shortest" in done.stdout
-    data = json.loads((folder / "r.json").read_text())
-    assert data["schema_version"] == 1
+    with np.load(folder / "r.npz") as npz:  # numpy alone opens the results file
+        arrays = {key: npz[key] for key in npz.files}
+    data = json.loads(bytes(arrays["summary.json"]))
+    assert data["schema_version"] == 2
     assert data["robot"]["urdf"] == "robot:pend5" and data["robot"]["nq"] == 5
     assert data["loop"]["kind"] == "line" and data["loop"]["s_max"] == 2.0
-    assert data["options"]["tolerance"] == 1e-3
-    assert len(data["candidates"]) == 10
-    for candidate in data["candidates"]:
-        assert set(candidate["nodes"]) == {"s", "q", "x"}
-        assert len(candidate["nodes"]["q"]) == candidate["node_count"] >= 2
-    converged = [i for i, c in enumerate(data["candidates"]) if c["status"] == "converged"]
-    lengths = {i: data["candidates"][i]["length_rad"] for i in converged}
+    assert data["job"]["band"]["tolerance"] == 1e-3
+    assert arrays["entry_index"].tolist() == list(range(10))
+    offsets = arrays["cand/nodes_offset"]
+    assert len(offsets) == 11 and offsets[0] == 0
+    counts = np.diff(offsets)
+    assert np.all(counts >= 2)
+    for key in ("cand/s", "cand/q", "cand/x"):
+        assert len(arrays[key]) == offsets[-1]
+    assert arrays["cand/q"].shape[1] == 5
+    names = arrays["cand/status_names"][arrays["cand/status"]]
+    converged = [i for i, name in enumerate(names) if name == "converged"]
+    lengths = {i: float(arrays["cand/length_rad"][i]) for i in converged}
     assert data["shortest"] == min(lengths, key=lengths.get)
     assert data["longest"] == max(lengths, key=lengths.get)
 
@@ -137,7 +145,7 @@ def test_view_from_another_folder(installed, solved):
     bin_dir, _ = installed
     folder, done = solved
     assert done.returncode == 0, done.stderr
-    view = run_in(folder, bin_dir / "rik-pin", "view", "r.json", "--html", "p.html")
+    view = run_in(folder, bin_dir / "rik-pin", "view", "r.npz", "--html", "p.html")
     assert view.returncode == 0, view.stderr
     text = (folder / "p.html").read_text()
     assert text.startswith("<!DOCTYPE html>") and "new MeshCat.Viewer" in text

@@ -162,7 +162,10 @@ def test_cli_solves_it_with_allow_unreachable(q_middle_args, capsys):
     # solved anyway; it does not converge, and a run where no loop converges exits with 1
     assert main([*argv, "--samples", "1", "--max-nodes", "20", "--allow-unreachable"]) == 1
     out, err = capsys.readouterr()
-    assert "warning: the loop is out of reach" in err
+    assert (
+        "note: the loop is out of reach" in out and "solving it anyway (--allow-unreachable)" in out
+    )
+    assert "warning:" not in err
     assert "none of the 1 loops converged" in err
     assert "reach check: out of reach at" in out and " s\n" in out
 
