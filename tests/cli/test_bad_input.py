@@ -39,14 +39,6 @@ FILES = {
     "file.txt": "a file, not a folder\n",
 }
 
-#: rik_pin/job/result.py JobResult.read sends any file that is not a whole zip archive to the
-#: schema-1 JSON reader, so a cut-off or empty .npz is reported as bad JSON ("not a results
-#: file ('utf-8' codec can't decode ...)") instead of read_npz's "truncated .npz file".
-TRUNCATED = (
-    "job layer: JobResult.read gives a truncated or empty .npz to the JSON reader; it should "
-    "go to read_npz by its zip magic or .npz suffix"
-)
-
 #: (argument vector, exit code, pattern of the message on stderr)
 CASES = [
     # 2. a loop whose dimension does not match the task map
@@ -89,20 +81,8 @@ CASES = [
     ("view {tmp}/schema7.npz --html {tmp}/p.html", 2, r"schema version 7; this rik_pin reads 2"),
     ("view {tmp}/nojob.npz --html {tmp}/p.html", 2, r"nojob.npz: the results file lacks"),
     ("view {tmp}/missing.npz --html {tmp}/p.html", 2, r"results file not found"),
-    pytest.param(
-        "view {tmp}/truncated.npz --html {tmp}/p.html",
-        2,
-        r"truncated\.npz: truncated",
-        marks=pytest.mark.xfail(strict=True, reason=TRUNCATED),
-        id="view {tmp}/truncated.npz --html {tmp}/p.html",
-    ),
-    pytest.param(
-        "view {tmp}/empty.npz --html {tmp}/p.html",
-        2,
-        r"empty\.npz: .*the file is empty",
-        marks=pytest.mark.xfail(strict=True, reason=TRUNCATED),
-        id="view {tmp}/empty.npz --html {tmp}/p.html",
-    ),
+    ("view {tmp}/truncated.npz --html {tmp}/p.html", 2, r"truncated\.npz: truncated"),
+    ("view {tmp}/empty.npz --html {tmp}/p.html", 2, r"empty\.npz: .*the file is empty"),
     ("view {out} --html {out}", 2, r"--html .*: it is also results"),
     ("view {out} --candidates 7 --html {tmp}/p.html", 2, r"candidate 7 does not exist"),
     # 8. loop options without a loop, or without effect for the loop given
@@ -219,11 +199,7 @@ def run_cli(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, s
     return code, capsys.readouterr().err
 
 
-def _id(case):
-    return case.id if hasattr(case, "id") else case[0]
-
-
-@pytest.mark.parametrize(("command", "code", "pattern"), CASES, ids=[_id(c) for c in CASES])
+@pytest.mark.parametrize(("command", "code", "pattern"), CASES, ids=[c[0] for c in CASES])
 def test_bad_input_is_a_named_error(command, code, pattern, scratch, capsys):
     tmp, out = scratch
     before = out.read_bytes()

@@ -200,3 +200,32 @@ def test_real_time_uses_the_options_the_loops_were_solved_with(tmp_path, spy_ret
     stop = spy_retime[-1]
     assert stop.job.timing == dataclasses.replace(timing, mode=CycleMode.STOP)
     assert not np.allclose(stop.cycle_times[finite], solved.cycle_times[finite], rtol=1e-3)
+
+
+def test_an_earlier_json_results_file_plays_in_real_time_with_its_options(tmp_path, spy_retime):
+    # a schema-1 file as rik-pin solve wrote it before the .npz: the run's record, each
+    # candidate's cycle_time and the timing record (options, limits, fastest, slowest)
+    out = tmp_path / "scaled.npz"
+    argv = ["--robot", "pend3", "--samples", "4", "--seed", "4", "--quiet"]
+    assert (
+        solve([*argv, "--cycle", "continuous", "--velocity-scale", "0.5", "--out", str(out)]) == 0
+    )
+    solved = JobResult.read(out)
+    record = solved.solve_run().to_dict()
+    for candidate, duration in zip(record["candidates"], solved.cycle_times, strict=True):
+        candidate["cycle_time"] = None if np.isnan(duration) else float(duration)
+    record["timing"] = {
+        "options": solved.job.timing.to_dict(),
+        "limits": solved.timing_limits.to_dict(),
+        "fastest": solved.fastest,
+        "slowest": solved.slowest,
+    }
+    old = tmp_path / "old.json"
+    old.write_text(json.dumps(record))
+    read = JobResult.read(old)
+    np.testing.assert_array_equal(read.cycle_times, solved.cycle_times)
+    assert view([str(old), "--html", str(tmp_path / "even.html")]) == 0
+    assert view([str(old), "--real-time", "--html", str(tmp_path / "timed.html")]) == 0
+    (played,) = spy_retime
+    assert played.job.timing == solved.job.timing
+    np.testing.assert_allclose(played.cycle_times, solved.cycle_times, rtol=1e-9)
