@@ -152,10 +152,18 @@ def timing_options(args: argparse.Namespace) -> TimingOptions | None:
 
 
 def report_timing(result: JobResult) -> None:
-    """Warnings: candidates that could not be timed, splines outside the position limits."""
+    """Warnings: candidates that could not be timed, splines outside the position limits.
+
+    A reason shared by several candidates (``interrupted (Ctrl-C)`` after a Ctrl-C while
+    timing) is one line with their count, not one line per candidate.
+    """
+    untimed: dict[str, list[int]] = {}
     for index, message in enumerate(result.timing_messages):
         if message:
-            print(f"warning: candidate {index} not timed: {message}", file=sys.stderr)
+            untimed.setdefault(message.removeprefix("not timed: "), []).append(index)
+    for message, indices in untimed.items():
+        which = f"candidate {indices[0]}" if len(indices) == 1 else f"{len(indices)} candidates"
+        print(f"warning: {which} not timed: {message}", file=sys.stderr)
     excess = [c.smooth.limit_excess for c in result.cycles if c is not None]
     outside = [e for e in excess if e > 0]
     if result.job.band.newton.joint_limits and outside:

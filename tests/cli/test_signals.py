@@ -9,6 +9,8 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 from rik_pin.job import JobResult
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -64,3 +66,34 @@ def test_a_closed_pipe_is_quiet():
     result = subprocess.run(["bash", "-c", command], capture_output=True, text=True, timeout=120)
     assert len(result.stdout.splitlines()) == 1
     assert "Traceback" not in result.stderr and "BrokenPipe" not in result.stderr
+
+
+def test_ctrl_c_while_timing_keeps_every_loop_and_the_cycles_found(tmp_path, monkeypatch, capsys):
+    # the job times one loop at a time; Ctrl-C at the third keeps the two cycles found
+    import rik_pin.job.run as job_run
+    from rik_pin.cli.solve import main
+
+    real, calls = job_run.time_candidates, []
+
+    def interrupted(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(job_run, "time_candidates", interrupted)
+    out = tmp_path / "partial.npz"
+    argv = ["--robot", "pend3", "--samples", "6", "--seed", "1", "--quiet", "--out", str(out)]
+    assert main(argv) == 130
+    captured = capsys.readouterr()
+    assert "Traceback" not in captured.err
+    assert "interrupted: 6 of 6 loops were solved" in captured.err
+    result = JobResult.read(out)
+    assert result.interrupted and len(result.candidates) == 6
+    assert np.isfinite(result.cycle_times[:2]).all() and np.isnan(result.cycle_times[2:]).all()
+    # one line for the loops left untimed, not one per loop
+    converged_left = sum(c.converged for c in result.candidates[2:])
+    assert converged_left >= 2
+    assert captured.err.count("not timed") == 1
+    assert f"warning: {converged_left} candidates not timed: interrupted (Ctrl-C)" in captured.err
+    assert f"wrote {out}" in captured.out
