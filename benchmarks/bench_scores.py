@@ -55,10 +55,9 @@ def time_batch(arm: rk.Arm, loop: rk.XLoop, size: int, repeats: int) -> dict:
         for name, value in zip(names, (jacobians, e4_svd, e4_gram, total), strict=True):
             best[name] = min(best[name], value)
     native = np.inf
-    band: dict[str, float] = {}
     for _ in range(repeats):
         start = time.perf_counter()
-        rk.scores.scores_at(arm, loop, configurations, backend="native")
+        rk.scores.scores_at(arm, loop, configurations)
         native = min(native, time.perf_counter() - start)
     best["native_all_scores_s"] = native
     best["ratio_python_over_native"] = best["all_scores_s"] / native
@@ -67,12 +66,9 @@ def time_batch(arm: rk.Arm, loop: rk.XLoop, size: int, repeats: int) -> dict:
         entries = rk.sample_entry_configurations(
             arm, loop.start, size, np.random.default_rng(1)
         ).configurations
-        for backend in ("python", "native"):
-            start = time.perf_counter()
-            rk.entry_scores(arm, loop, entries, rk.Variant.BAND, backend=backend)
-            band[backend] = time.perf_counter() - start
-        best["band_variant_python_s"] = band["python"]
-        best["band_variant_native_s"] = band["native"]
+        start = time.perf_counter()
+        rk.entry_scores(arm, loop, entries, rk.Variant.BAND)
+        best["band_variant_native_s"] = time.perf_counter() - start
     return best
 
 
@@ -100,21 +96,17 @@ def main(argv: list[str] | None = None) -> None:
     }
     results: dict = {"batches": {}}
     header = f"{'arm':<6} {'batch':>7} {'Jacobians s':>12} {'e4 svd s':>9} {'e4 gram s':>10}"
-    print(header + f" {'all 5 s':>8} {'native s':>9} {'ratio':>6} {'band py/native s':>17}")
+    print(header + f" {'all 5 s':>8} {'native s':>9} {'ratio':>6} {'band native s':>14}")
     for name, (arm, loop) in arms.items():
         for size in (10**3, 10**4, 10**5):
             row = time_batch(arm, loop, size, args.repeats)
             results["batches"][f"{name} {size}"] = row
-            band = (
-                f"{row['band_variant_python_s']:.3f}/{row['band_variant_native_s']:.3f}"
-                if "band_variant_native_s" in row
-                else ""
-            )
+            band = f"{row['band_variant_native_s']:.3f}" if "band_variant_native_s" in row else ""
             print(
                 f"{name:<6} {size:>7} {row['jacobians_s']:>12.4f} {row['e4_svd_s']:>9.4f} "
                 f"{row['e4_gram_s']:>10.4f} {row['all_scores_s']:>8.4f} "
                 f"{row['native_all_scores_s']:>9.4f} {row['ratio_python_over_native']:>6.1f} "
-                f"{band:>17}"
+                f"{band:>14}"
             )
     if args.study:
         with tempfile.TemporaryDirectory() as scratch:

@@ -29,6 +29,7 @@ import numpy as np  # noqa: E402
 from machine import machine  # noqa: E402
 
 import rik_pin as rk  # noqa: E402
+from rik_pin import reference  # noqa: E402
 from rik_pin._io import write_json_atomic  # noqa: E402
 from rik_pin.kinematics import robot_name  # noqa: E402
 
@@ -81,7 +82,7 @@ def cases() -> list[tuple[str, rk.ArmSpec, object]]:
 
 
 def run_case(arm: rk.Arm, loop: rk.XLoop, entries: int, repeats: int) -> dict:
-    """Solve every entry on both backends, interleaved; per-loop time is the best of repeats.
+    """Solve every entry natively and with the Python reference; per loop, best of repeats.
 
     Also the native sweep (``solve_all`` on every core) per loop. The paper's pendula
     ignore joint limits (as the paper does); the real arms keep them.
@@ -95,19 +96,19 @@ def run_case(arm: rk.Arm, loop: rk.XLoop, entries: int, repeats: int) -> dict:
     times: dict[str, list[float]] = {"python": [], "native": []}
     nodes, iterations, lengths, converged = [], [], [], 0
     for q0 in configurations:
-        for backend in ("python", "native"):
+        for name, solve in (("python", reference.solve), ("native", rk.solve)):
             best = np.inf
             for _ in range(repeats):
                 start = time.perf_counter()
-                result = rk.solve(arm, loop, q0, options, backend=backend)
+                result = solve(arm, loop, q0, options)
                 best = min(best, time.perf_counter() - start)
-            times[backend].append(best)
+            times[name].append(best)
         nodes.append(result.node_count)
         iterations.append(result.newton_iterations)
         lengths.append(result.length_deg)
         converged += result.converged
     start = time.perf_counter()
-    rk.solve_all(arm, loop, configurations, options, backend="native")
+    rk.solve_all(arm, loop, configurations, options)
     sweep_ms = (time.perf_counter() - start) / len(configurations) * 1e3
     python_ms, native_ms = (np.array(times[b]) * 1e3 for b in ("python", "native"))
     return {

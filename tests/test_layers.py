@@ -2,10 +2,15 @@
 
 Layers, lowest first: the private base modules (``errors``, then ``_enums``, ``_io``,
 ``_values``, ``_version``, which may import ``errors`` only), then ``kinematics``,
-``loops``, ``solver``, ``collision``, ``timing``, ``scores``, ``job``, ``study``, ``viz``,
-``cli``. A
-module may import its own layer and the layers below it, except that ``viz`` may not use
-``scores`` or ``study``. ``rik_pin/__init__.py`` (which re-exports every layer) and
+``loops``, ``solver``, ``collision``, ``timing``, ``scores``, ``reference``, ``job``,
+``study``, ``viz``, ``cli``. A module may import its own layer and the layers below it,
+except that ``viz`` may not use ``scores`` or ``study``, and no layer uses ``reference``.
+
+``reference`` is the Python form of what the native core computes (the band, batched Newton,
+the scores at stacked configurations), for the tests that compare the two; it sits above
+the capabilities it shares (``solver``'s ``Problem``, options, single Newton run and
+tracking error; ``scores``' Jacobian formulas) and the library never calls it.
+``rik_pin/__init__.py`` (which re-exports every layer but ``reference``) and
 ``__main__.py`` are exempt.
 """
 
@@ -35,6 +40,7 @@ LAYERS = (
     "collision",
     "timing",
     "scores",
+    "reference",
     "job",
     "study",
     "viz",
@@ -52,6 +58,8 @@ def allowed(unit: str) -> set[str]:
     below = set(LAYERS[: LAYERS.index(unit) + 1]) | set(BASE)
     if unit == "viz":
         below -= {"scores", "study"}
+    if unit != "reference":
+        below -= {"reference"}
     return below
 
 
@@ -200,6 +208,10 @@ def test_violations_are_reported_by_module():
         "line 1: imports rik_pin.Arm, which is in no layer"
     ]
     assert problems_of("rik_pin.extras", []) == ["rik_pin.extras belongs to no layer"]
+    uses_reference = imports_of("from ..reference import solve", "rik_pin.job.run")
+    assert problems_of("rik_pin.job.run", uses_reference) == [
+        "line 1: job imports rik_pin.reference (reference)"
+    ]
     fine = imports_of(
         "from ..errors import X\nfrom .._values import V\nfrom . import base", "rik_pin.loops.spec"
     )
@@ -214,7 +226,10 @@ def test_allowed_layers():
     assert {"kinematics", "loops", "solver"} <= allowed("viz")
     assert not {"scores", "study"} & allowed("viz")
     assert not {"viz", "cli"} & allowed("study")
-    assert allowed("cli") == set(BASE + LAYERS)
+    assert allowed("cli") == set(BASE + LAYERS) - {"reference"}
+    # the reference uses the capabilities it shares; nothing in the library uses it
+    assert {"solver", "scores"} <= allowed("reference")
+    assert not any("reference" in allowed(unit) for unit in BASE + LAYERS if unit != "reference")
 
 
 def test_every_layer_imports_only_from_below():

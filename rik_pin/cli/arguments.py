@@ -9,7 +9,6 @@ from collections.abc import Callable, Sequence
 
 from ..errors import InvalidOptionError, RikError
 from ..kinematics import ORIENTATION_WEIGHT, ArmSpec, TaskMapKind
-from ..solver import Backend
 from .checks import POSITIVE
 
 #: Exit code of a run where no loop converged (or an output could not be written).
@@ -66,16 +65,6 @@ def add_arm_arguments(parser: argparse.ArgumentParser, lock_values: bool = True)
         default=None,
         help="pose task map: metres one radian of orientation error counts for, > 0 "
         f"(default: {ORIENTATION_WEIGHT} m/rad)",
-    )
-
-
-def add_backend_argument(parser: argparse._ActionsContainer) -> None:
-    """--backend {native,python}."""
-    parser.add_argument(
-        "--backend",
-        choices=[b.value for b in Backend],
-        default=Backend.NATIVE.value,
-        help="native: the C++ core (default); python: the reference implementation",
     )
 
 

@@ -26,7 +26,6 @@ from pathlib import Path
 from ..errors import InvalidOptionError, OutputPathError
 from ..kinematics import ArmSpec, TaskMapKind
 from ..loops import TOOL_KINDS, LoopKind
-from ..solver import Backend
 from ..study import (
     CustomTask,
     StudyOptions,
@@ -39,7 +38,7 @@ from ..study import (
     write_outputs,
 )
 from ..timing import TimingOptions
-from .arguments import NOT_CONVERGED, add_backend_argument, parse_lock, run_guarded
+from .arguments import NOT_CONVERGED, parse_lock, run_guarded
 from .checks import MAX_SAMPLES, Range, integer, number, output_path, refuse_unused
 from .collisions import (
     add_collision_arguments,
@@ -170,7 +169,6 @@ def build_parser() -> argparse.ArgumentParser:
         "acceleration limits; about 12 ms per loop): cycle_time in candidates.csv and T in "
         "the report",
     )
-    add_backend_argument(parser)
     add_collision_arguments(parser)
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
@@ -254,7 +252,6 @@ def run(args: argparse.Namespace, argv: list[str]) -> int:
     options = StudyOptions(
         **{name: value for name, value in paper.items() if value is not None},
         seed=args.seed,
-        backend=Backend(args.backend),
         collisions=collisions,
         timing=TimingOptions() if args.timing else None,
     )

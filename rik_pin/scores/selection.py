@@ -23,7 +23,7 @@ from .._values import ArrayValue
 from ..errors import InvalidOptionError
 from ..kinematics import Arm
 from ..loops import XLoop
-from ..solver import Backend, BandOptions, NewtonOptions, newton_solve
+from ..solver import BandOptions, NewtonOptions, newton_solve
 from .jacobian import Score
 from .variants import EntryScores, Variant, entry_scores
 
@@ -50,7 +50,6 @@ def rank_candidates(
     score: Score | str = Score.LHAT,
     variant: Variant | str = Variant.Q0,
     options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
-    backend: Backend | str = Backend.NATIVE,
 ) -> Ranking:
     """Candidates ordered by ``score`` of ``variant`` (best first).
 
@@ -58,7 +57,7 @@ def rank_candidates(
     of a coarse band. Candidates with a NaN score (a band step failed) go last.
     """
     score, variant = Score.parse(score), Variant.parse(variant)
-    scores = entry_scores(arm, loop, configurations, variant, options, backend=backend)
+    scores = entry_scores(arm, loop, configurations, variant, options)
     values = scores.column(score, variant)
     return Ranking(rank_order(values), values, scores, score, variant)
 
@@ -87,10 +86,10 @@ class OptimizedEntry(ArrayValue):
 
 
 def _objective(
-    arm: Arm, loop: XLoop, score: Score, variant: Variant, options: BandOptions, backend: Backend
+    arm: Arm, loop: XLoop, score: Score, variant: Variant, options: BandOptions
 ) -> Callable[[np.ndarray], float]:
     def value(q: np.ndarray) -> float:
-        scores = entry_scores(arm, loop, q[None], variant, options, backend=backend)
+        scores = entry_scores(arm, loop, q[None], variant, options)
         result = float(scores.column(score, variant)[0])
         return result if np.isfinite(result) else float("inf")
 
@@ -105,7 +104,6 @@ def optimize_entry(
     variant: Variant | str = Variant.Q0,
     options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
     max_iterations: int = 100,
-    backend: Backend | str = Backend.NATIVE,
 ) -> OptimizedEntry:
     """Minimise ``score`` over {q : k(q) = x(0)} from each start; keep the best.
 
@@ -119,7 +117,7 @@ def optimize_entry(
     if len(starts) == 0:
         raise InvalidOptionError("optimize_entry needs at least one start configuration")
     x0 = loop.start
-    objective = _objective(arm, loop, score, variant, options, Backend.parse(backend))
+    objective = _objective(arm, loop, score, variant, options)
     polish = NewtonOptions(tolerance=options.newton.tolerance, max_step=0.05)
     best_q, best_value = starts[0], float("inf")
     start_scores = np.array([objective(q) for q in starts])

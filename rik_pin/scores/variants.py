@@ -24,8 +24,8 @@ from .._values import ArrayValue
 from ..errors import RikError
 from ..kinematics import Arm
 from ..loops import XLoop
-from ..solver import Backend, BandOptions, newton_batch, scores_native
-from .jacobian import Score, jacobian_svd, score_matrix
+from ..solver import BandOptions, newton_batch, scores_native
+from .jacobian import Score
 
 
 class Variant(str, Enum):
@@ -72,7 +72,6 @@ def first_band_steps(
     loop: XLoop,
     configurations: np.ndarray,
     options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
-    backend: Backend | str = Backend.NATIVE,
 ) -> np.ndarray:
     """q_m of each entry (N, nq), batched: Newton from q0 to x(s_m) with anchors (q0, q0).
 
@@ -81,7 +80,7 @@ def first_band_steps(
     configurations = np.atleast_2d(np.asarray(configurations, dtype=float))
     target = loop.point(np.array([loop.farthest_s]))[0]
     Q, converged, _ = newton_batch(
-        arm, configurations, target, options.newton, (configurations, configurations), backend
+        arm, configurations, target, options.newton, (configurations, configurations)
     )
     Q[~converged] = np.nan
     return Q
@@ -93,12 +92,11 @@ def coarse_band_steps(
     configurations: np.ndarray,
     options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
     q_m: np.ndarray | None = None,
-    backend: Backend | str = Backend.NATIVE,
 ) -> CoarseBand:
     """q_m (unless given) and the two half-way nodes of a three-step band, batched."""
     configurations = np.atleast_2d(np.asarray(configurations, dtype=float))
     if q_m is None:
-        q_m = first_band_steps(arm, loop, configurations, options, backend)
+        q_m = first_band_steps(arm, loop, configurations, options)
     s_m = loop.farthest_s
     s_first, s_second = 0.5 * s_m, 0.5 * (s_m + loop.s_max)
     ok = np.all(np.isfinite(q_m), axis=1)
@@ -110,34 +108,26 @@ def coarse_band_steps(
                 [arm.interpolate(x, y, 0.5) for x, y in zip(a[ok], b[ok], strict=True)]
             )
             target = loop.point(np.array([s_value]))[0]
-            Q, converged, _ = newton_batch(
-                arm, starts, target, options.newton, (a[ok], b[ok]), backend
-            )
+            Q, converged, _ = newton_batch(arm, starts, target, options.newton, (a[ok], b[ok]))
             Q[~converged] = np.nan
             out[ok] = Q
         halves.append(out)
     return CoarseBand(q_m, halves[0], halves[1], (s_first, s_m, s_second))
 
 
-def scores_at(
-    arm: Arm, loop: XLoop, configurations: np.ndarray, backend: Backend | str = Backend.NATIVE
-) -> np.ndarray:
+def scores_at(arm: Arm, loop: XLoop, configurations: np.ndarray) -> np.ndarray:
     """Every :class:`~.jacobian.Score` at stacked configurations (N, nq), shape (N, 5).
 
-    Rows of non-finite configurations are NaN. ``native`` computes Jacobians and scores in
-    C++; ``python`` is the reference (Pinocchio's Python bindings, then :mod:`.jacobian`).
+    Rows of non-finite configurations are NaN. The Jacobians and the scores are computed in
+    C++; :func:`rik_pin.reference.scores_at` is the Python form (Pinocchio's Python
+    bindings, then the formulas of :mod:`.jacobian`).
     """
-    native = Backend.parse(backend) is Backend.NATIVE
     configurations = np.atleast_2d(np.asarray(configurations, dtype=float))
     out = np.full((len(configurations), len(Score)), np.nan)
     finite = np.all(np.isfinite(configurations), axis=1)
     if not np.any(finite):
         return out
-    Q = configurations[finite]
-    if native:
-        out[finite] = scores_native(arm, loop, Q)
-    else:
-        out[finite] = score_matrix(jacobian_svd(arm.jacobian_batch(Q)), loop)
+    out[finite] = scores_native(arm, loop, configurations[finite])
     return out
 
 
@@ -223,7 +213,6 @@ def entry_scores(
     variant: Variant | str = Variant.BAND,
     options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
     q_m: np.ndarray | None = None,
-    backend: Backend | str = Backend.NATIVE,
 ) -> EntryScores:
     """Scores of entry configurations for ``variant`` and every variant below it.
 
@@ -234,30 +223,29 @@ def entry_scores(
         variant: ``q0`` scores at q0 only; ``0m`` adds q_m; ``band`` the coarse band too.
         options: :class:`~rik_pin.solver.BandOptions` of the band steps.
         q_m: first band steps (N, nq) already known (e.g. from solved loops), else computed.
-        backend: ``native`` (C++, the default) or ``python`` (the reference).
     """
     variant = Variant.parse(variant)
     configurations = np.atleast_2d(np.asarray(configurations, dtype=float))
     begin = time.perf_counter()
-    at_q0 = scores_at(arm, loop, configurations, backend)
+    at_q0 = scores_at(arm, loop, configurations)
     score_seconds = time.perf_counter() - begin
     if variant is Variant.Q0:
         return EntryScores(configurations, at_q0, timings=ScoreTimings(score_seconds))
     begin = time.perf_counter()
     if q_m is None:
-        q_m = first_band_steps(arm, loop, configurations, options, backend)
+        q_m = first_band_steps(arm, loop, configurations, options)
     first_seconds = time.perf_counter() - begin
-    at_qm = scores_at(arm, loop, q_m, backend)
+    at_qm = scores_at(arm, loop, q_m)
     at_band = None
     band_seconds = 0.0
     if variant is Variant.BAND:
         begin = time.perf_counter()
-        coarse = coarse_band_steps(arm, loop, configurations, options, q_m, backend)
+        coarse = coarse_band_steps(arm, loop, configurations, options, q_m)
         band_seconds = time.perf_counter() - begin
         at_band = np.array(
             [
-                scores_at(arm, loop, coarse.q_first, backend),
-                scores_at(arm, loop, coarse.q_second, backend),
+                scores_at(arm, loop, coarse.q_first),
+                scores_at(arm, loop, coarse.q_second),
             ]
         )
     timings = ScoreTimings(score_seconds, first_seconds, band_seconds)

@@ -1,8 +1,7 @@
 """Solver layer: Newton with null-space optimisation, the elastic band, sweeps and results."""
 
-from .band import solve, solve_problem
+from .band import solve
 from .native import (
-    Backend,
     NativeUnavailableError,
     native_available,
     newton_batch,
@@ -15,10 +14,8 @@ from .newton import (
     NewtonResult,
     anchor_gradient,
     newton_solve,
-    newton_solve_batch,
     null_space_step,
     pseudo_inverse,
-    pseudo_inverse_batch,
 )
 from .options import BandOptions, Criterion
 from .problem import Problem, check_entry, check_reach
@@ -37,7 +34,6 @@ from .sweep import SweepInterrupted, solve_all, solve_each
 from .tracking import TrackingError, segment_error, tracking_error
 
 __all__ = [
-    "Backend",
     "BandOptions",
     "Criterion",
     "EntrySet",
@@ -62,12 +58,10 @@ __all__ = [
     "native_available",
     "newton_batch",
     "newton_solve",
-    "newton_solve_batch",
     "null_space_step",
     "pack_loops",
     "pendulum_grid",
     "pseudo_inverse",
-    "pseudo_inverse_batch",
     "sample_entry_configurations",
     "scores_native",
     "segment_error",
@@ -76,7 +70,6 @@ __all__ = [
     "solve_all",
     "solve_each",
     "solve_native",
-    "solve_problem",
     "tracking_error",
     "unpack_loops",
     "use_threads",

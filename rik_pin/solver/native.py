@@ -1,10 +1,11 @@
-"""The native backend: the band, Newton and FK of the solver layer in C++ (``rik_pin._native``).
+"""The bridge to the native core: the band, Newton, FK and scores in C++ (``rik_pin._native``).
 
 The extension (``native/``, C++ on Pinocchio's C++ library, built by ``pip install``) runs
-the same algorithm as the Python modules of this layer, step for step; the tests hold the two
-together (same stop reasons, node counts and node parameters, configurations within 1e-8
-rad). The arm crosses the boundary as Pinocchio's own text archive of its model
-(``model.saveToString()``), so both sides use the identical, possibly reduced, model.
+every band, batched Newton run and score of the library. :mod:`rik_pin.reference` holds the
+same algorithms in Python, step for step, and the tests compare the two within rounding
+(same stop reasons; where the node sets agree, configurations within 1e-8 rad and lengths
+within 1e-9 relative). The arm crosses the boundary as Pinocchio's own text archive of its
+model (``model.saveToString()``), so both sides use the identical, possibly reduced, model.
 
 The native twins of an arm and of a loop are caches kept in their ``__dict__`` under a
 ``_native`` key (:data:`rik_pin._values.CACHE_PREFIXES`): the values leave them out of their
@@ -17,31 +18,17 @@ import contextlib
 import functools
 import os
 from collections.abc import Iterator, Sequence
-from enum import Enum
 from types import ModuleType
 from typing import Any
 
 import numpy as np
 
-from .._enums import parse_choice
 from ..errors import RikError
 from ..kinematics import Arm, TaskMapKind
 from ..loops import CircleLoop, PolygonLoop, PoseLoop, XLoop
-from .newton import NewtonOptions, newton_solve_batch
+from .newton import NewtonOptions
 from .options import BandOptions, Criterion
 from .qloop import QLoop, StopReason
-
-
-class Backend(str, Enum):
-    """Which implementation runs the hot loops."""
-
-    NATIVE = "native"
-    PYTHON = "python"
-
-    @classmethod
-    def parse(cls, value: Backend | str) -> Backend:
-        """The member named by ``value``, or an error listing them."""
-        return parse_choice(cls, value, "backend")
 
 
 class NativeUnavailableError(RikError, ImportError):
@@ -55,15 +42,15 @@ def native_module() -> ModuleType:
     """The compiled extension ``rik_pin._native``.
 
     Raises:
-        NativeUnavailableError: it cannot be imported; the message says why and names the
-            Python backend as the alternative.
+        NativeUnavailableError: it cannot be imported; the message says why and how to
+            build it.
     """
     try:
         import rik_pin._native as _native
     except ImportError as exc:
         raise NativeUnavailableError(
-            f"the native backend is not available ({exc}); reinstall rik_pin with "
-            "'pip install .' to build it, or use backend='python' (--backend python)"
+            f"the native core of rik_pin is not available ({exc}); reinstall rik_pin with "
+            "'pip install .' to build it (a C++17 compiler and CMake are needed)"
         ) from exc
     return _native
 
@@ -133,7 +120,10 @@ def _build_native_loop(loop: XLoop) -> Any:
     if isinstance(loop, CircleLoop):
         center, u, v = np.array(loop.center), np.array(loop.u), np.array(loop.v)
         return native.Loop.circle(center, loop.radius, u, v)
-    raise NativeUnavailableError(f"no native form of a {type(loop).__name__}; use backend='python'")
+    raise NativeUnavailableError(
+        f"no native form of a {type(loop).__name__}: the native band solves polygon, circle "
+        "and pose loops (rik_pin.reference.solve is the Python form, for any XLoop)"
+    )
 
 
 @functools.lru_cache(maxsize=64)
@@ -189,7 +179,7 @@ def solve_native(
     return [_qloop(r) for r in records]
 
 
-def newton_batch_native(
+def newton_batch(
     arm: Arm,
     starts: np.ndarray,
     targets: np.ndarray,
@@ -197,7 +187,11 @@ def newton_batch_native(
     anchors: Sequence[np.ndarray] = (),
     threads: int | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """N Newton runs in C++: final configurations (N, nq), convergence (N,), errors (N,) [m]."""
+    """N Newton runs in C++: final configurations (N, nq), convergence (N,), errors (N,) [m].
+
+    ``targets`` is one target for all or one per start; ``anchors`` the configurations of
+    f(q) = sum ||q - a||, each (N, nq). Each run is :func:`~rik_pin.solver.newton_solve`'s.
+    """
     Q = np.atleast_2d(np.asarray(starts, dtype=float))
     count = default_threads(len(Q)) if threads is None else threads
     out = native_module().newton_batch(
@@ -233,17 +227,3 @@ def scores_native(arm: Arm, loop: XLoop, configurations: np.ndarray) -> np.ndarr
         float(loop.s_max),
         default_threads(len(Q)),
     )
-
-
-def newton_batch(
-    arm: Arm,
-    starts: np.ndarray,
-    targets: np.ndarray,
-    options: NewtonOptions,
-    anchors: Sequence[np.ndarray] = (),
-    backend: Backend | str = Backend.NATIVE,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """N Newton runs on ``backend``: :func:`newton_batch_native` or ``newton_solve_batch``."""
-    if Backend.parse(backend) is Backend.NATIVE:
-        return newton_batch_native(arm, starts, targets, options, anchors)
-    return newton_solve_batch(arm, starts, targets, options, anchors)

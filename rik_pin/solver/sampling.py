@@ -20,7 +20,7 @@ import numpy as np
 from .._values import ArrayValue
 from ..errors import InvalidOptionError, RikError, UnreachableTargetError
 from ..kinematics import Arm, TaskMapKind
-from .native import Backend, newton_batch
+from .native import newton_batch
 from .newton import NewtonOptions, newton_solve
 
 if TYPE_CHECKING:
@@ -107,14 +107,13 @@ def sample_entry_configurations(
     count: int,
     rng: np.random.Generator,
     options: SamplingOptions = SamplingOptions(),  # noqa: B008 - frozen, immutable
-    backend: Backend | str = Backend.NATIVE,
     progress: bool = False,
 ) -> EntrySet:
     """Draw ``count`` entry configurations with k(q) = x0.
 
-    Random starts are drawn in batches and projected by Newton together (in C++ on the
-    native backend); they are then taken in the order drawn, exactly as one at a time, so
-    both backends keep the same configurations for the same seed.
+    Random starts are drawn in batches and projected by Newton together (in C++); they are
+    then taken in the order drawn, exactly as one at a time, so the batch size does not
+    change which configurations a seed gives.
 
     Args:
         arm: the arm.
@@ -122,7 +121,6 @@ def sample_entry_configurations(
         count: how many distinct configurations to return.
         rng: random generator (the seed makes the run reproducible).
         options: sampling options.
-        backend: ``native`` (C++, the default) or ``python`` (the reference).
         progress: show a progress bar.
 
     Returns:
@@ -150,7 +148,7 @@ def sample_entry_configurations(
     while len(kept) < count and attempts < max_attempts:
         size = min(max(count - len(kept), 8), max_attempts - attempts, BATCH)
         starts = np.array([arm.random_configuration(rng) for _ in range(size)])
-        projected, converged, _ = newton_batch(arm, starts, x0, options.newton, (), backend)
+        projected, converged, _ = newton_batch(arm, starts, x0, options.newton)
         for q, ok in zip(projected, converged, strict=True):
             if len(kept) == count:
                 break

@@ -10,34 +10,28 @@ import numpy as np
 from ..errors import RikError
 from ..kinematics import Arm
 from ..loops import XLoop
-from .band import solve_problem
-from .native import Backend, solve_native
+from .native import solve_native
 from .options import BandOptions
 from .problem import Problem
 from .qloop import QLoop
 
 
-def solve_each(
-    problem: Problem, entries: Iterable[np.ndarray], backend: Backend | str = Backend.NATIVE
-) -> Iterator[tuple[QLoop, float]]:
-    """Each entry's loop and the wall time of solving it [s], in order.
+def solve_each(problem: Problem, entries: Iterable[np.ndarray]) -> Iterator[tuple[QLoop, float]]:
+    """Each entry's loop and the wall time of solving it [s], in order, one at a time.
 
-    A candidate that fails (its entry is rejected with a :class:`~rik_pin.errors.RikError`, or
-    the kinematics raise) comes back as a ``rejected`` loop with the reason.
+    A candidate that fails (its entry is rejected: wrong size, not finite, off the loop's
+    start; or the kinematics raise) comes back as a ``rejected`` loop with the reason.
     """
-    native = Backend.parse(backend) is Backend.NATIVE
+    arm, loop, options = problem.arm, problem.loop, problem.options
     for q0 in entries:
         begin = time.perf_counter()
-        if native:
-            loop = solve_native(problem.arm, problem.loop, q0, problem.options, threads=1)[0]
-            yield loop, time.perf_counter() - begin
-            continue
+        q = np.asarray(q0, dtype=float)
         try:
-            result = solve_problem(problem, q0)
+            result = solve_native(arm, loop, arm.check_configuration(q), options, threads=1)[0]
         except RikError as exc:
-            result = QLoop.rejected(problem.loop, q0, str(exc))
-        except (ValueError, RuntimeError, np.linalg.LinAlgError) as exc:  # e.g. from Pinocchio
-            result = QLoop.rejected(problem.loop, q0, f"{type(exc).__name__}: {exc}")
+            result = QLoop.rejected(loop, q, str(exc))
+        except (ValueError, RuntimeError) as exc:  # e.g. from Pinocchio
+            result = QLoop.rejected(loop, q, f"{type(exc).__name__}: {exc}")
         yield result, time.perf_counter() - begin
 
 
@@ -47,7 +41,6 @@ def solve_all(
     entry_configurations: np.ndarray,
     options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
     progress: bool = False,
-    backend: Backend | str = Backend.NATIVE,
     threads: int | None = None,
 ) -> list[QLoop]:
     """Solve the loop from every entry configuration, in order.
@@ -55,25 +48,14 @@ def solve_all(
     The problem (dimension, reach) is checked once, before any loop is solved. A candidate
     that fails (its entry is rejected with a :class:`~rik_pin.errors.RikError`, or the
     kinematics raise) is recorded as a ``rejected`` loop with the reason, and the sweep goes
-    on. The native backend solves ``threads`` entries at once (default: one per core).
+    on. The native core solves ``threads`` entries at once (default: one per core).
     """
     from tqdm.auto import tqdm  # tqdm only when solving
 
-    problem = Problem(arm, loop, options)
-    if Backend.parse(backend) is Backend.PYTHON:
-        entries = tqdm(
-            entry_configurations, desc="solving loops", unit="loop", disable=not progress
-        )
-        done: list[QLoop] = []
-        try:
-            for result, _ in solve_each(problem, entries, Backend.PYTHON):
-                done.append(result)
-        except KeyboardInterrupt:
-            raise SweepInterrupted(done) from None
-        return done
+    Problem(arm, loop, options)  # dimension and reach, once
     results: list[QLoop | None] = []
     valid: list[np.ndarray] = []
-    for q0 in entry_configurations:  # wrong sizes are rejected here, as the Python band does
+    for q0 in entry_configurations:  # wrong sizes are rejected here
         q = np.asarray(q0, dtype=float)
         try:
             valid.append(arm.check_configuration(q))

@@ -33,7 +33,6 @@ from ..kinematics import Arm
 from ..scores import Score, ScoreTimings, Variant, combine, entry_scores
 from ..solver import (
     MAX_GRID_HEADS,
-    Backend,
     BandOptions,
     StopReason,
     pendulum_grid,
@@ -62,7 +61,6 @@ class StudyOptions:
         top_k: the k of "solve the best k by score" in the regret table.
         optimize_score, optimize_variant: the score the optimiser minimises over the
             self-motion manifold, from the ``optimize_starts`` best-scored entries.
-        backend: ``native`` (C++) or ``python`` (the reference) for solving and scoring.
         collisions: check every converged loop (and pre-check every entry at q0 and q_m)
             for collisions; colliding ones get the status ``collision: why`` and no length,
             so correlations, Table 1 and the regret count collision-free loops only.
@@ -79,7 +77,6 @@ class StudyOptions:
     optimize_score: Score = Score.LHAT
     optimize_variant: Variant = Variant.BAND
     optimize_starts: int = 3
-    backend: Backend = Backend.NATIVE
     collisions: CollisionSpec | None = None
     timing: TimingOptions | None = None
 
@@ -407,6 +404,8 @@ def _stored_unit(
         return None, ["(no parameters recorded)"]
     if data.get("fingerprint") != fingerprint(expected):
         differs = _differences(stored, expected)
+        if differs == ["options.backend"] and stored["options"]["backend"] == "native":
+            return unit, None  # recorded when the study could also run Python: the same run
         if all(name.startswith("options.timing") for name in differs):
             return None, None  # timing adds T to the same loops: run it again, no conflict
         return None, differs

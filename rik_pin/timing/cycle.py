@@ -13,7 +13,7 @@ from .._values import ArrayValue
 from ..errors import RikError
 from ..kinematics import Arm
 from ..loops import XLoop
-from ..solver import Backend, BandOptions, QLoop
+from ..solver import BandOptions, QLoop
 from .limits import TimingLimits, TimingOptions
 from .parametrize import TimedPath, time_path
 from .spline import SmoothLoop, smooth_loop
@@ -52,7 +52,6 @@ def time_loop(
     qloop: QLoop,
     options: TimingOptions = TimingOptions(),  # noqa: B008 - frozen, immutable
     band: BandOptions = BandOptions(),  # noqa: B008
-    backend: Backend | str = Backend.NATIVE,
     limits: TimingLimits | None = None,
 ) -> TimedLoop:
     """The time-optimal cycle of a converged Q-loop.
@@ -68,7 +67,7 @@ def time_loop(
     """
     limits = TimingLimits.for_arm(arm, options) if limits is None else limits
     start = time.perf_counter()
-    smooth = smooth_loop(arm, loop, qloop, band, backend=backend)
+    smooth = smooth_loop(arm, loop, qloop, band)
     middle = time.perf_counter()
     timed = time_path(smooth.spline, limits, options)
     return TimedLoop(smooth, timed, middle - start, time.perf_counter() - middle)
@@ -119,7 +118,6 @@ def time_candidates(
     candidates: Sequence[QLoop],
     options: TimingOptions = TimingOptions(),  # noqa: B008 - frozen, immutable
     band: BandOptions = BandOptions(),  # noqa: B008
-    backend: Backend | str = Backend.NATIVE,
 ) -> CandidateTimes:
     """The cycle of every converged candidate; a candidate that cannot be timed gets None.
 
@@ -136,7 +134,7 @@ def time_candidates(
             messages.append("")
             continue
         try:
-            loops.append(time_loop(arm, loop, candidate, options, band, backend, limits))
+            loops.append(time_loop(arm, loop, candidate, options, band, limits))
             messages.append("")
         except RikError as exc:
             loops.append(None)

@@ -26,7 +26,7 @@ from .._values import ArrayValue
 from ..errors import SplineTrackingError
 from ..kinematics import Arm
 from ..loops import XLoop
-from ..solver import Backend, BandOptions, QLoop, newton_solve_batch
+from ..solver import BandOptions, QLoop
 from ..solver.native import native_arm, native_module, native_newton_options
 
 if TYPE_CHECKING:
@@ -125,10 +125,9 @@ class PeriodicSpline(ArrayValue):
         arm: Arm,
         loop: XLoop,
         points: int = CHECK_POINTS,
-        backend: Backend | str = Backend.NATIVE,
     ) -> tuple[float, float]:
         """Largest tracking error ||k(q(s)) - x(s)|| [m] on ``points`` per segment, and its s."""
-        errors, s_at = self.segment_errors(arm, loop, points, backend)
+        errors, s_at = self.segment_errors(arm, loop, points)
         k = int(np.argmax(errors))
         return float(errors[k]), float(s_at[k])
 
@@ -137,24 +136,19 @@ class PeriodicSpline(ArrayValue):
         arm: Arm,
         loop: XLoop,
         points: int = CHECK_POINTS,
-        backend: Backend | str = Backend.NATIVE,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Per segment: the largest tracking error [m] on ``points`` inner points, and its s."""
         ts = np.linspace(0.0, 1.0, points + 1)[1:-1]
         grid = (self.s[:-1, None] + ts[None, :] * np.diff(self.s)[:, None]).ravel()
-        errors = tracking_errors(arm, self.configurations(arm, grid), loop.point(grid), backend)
+        errors = tracking_errors(arm, self.configurations(arm, grid), loop.point(grid))
         errors = errors.reshape(len(self.s) - 1, len(ts))
         k = np.argmax(errors, axis=1)
         rows = np.arange(len(k))
         return errors[rows, k], grid.reshape(errors.shape)[rows, k]
 
 
-def tracking_errors(
-    arm: Arm, configurations: np.ndarray, targets: np.ndarray, backend: Backend | str
-) -> np.ndarray:
-    """||residual|| [m] of each configuration against its target, on ``backend``."""
-    if Backend.parse(backend) is Backend.PYTHON:
-        return arm.tracking_errors(configurations, targets)
+def tracking_errors(arm: Arm, configurations: np.ndarray, targets: np.ndarray) -> np.ndarray:
+    """||residual|| [m] of each configuration against its target, FK in C++."""
     translations, rotations = native_module().fk_batch(native_arm(arm), configurations, 1)
     residuals = arm.task_map.residuals(np.asarray(translations), np.asarray(rotations), targets)
     return np.sqrt(np.einsum("ni,ni->n", residuals, residuals))
@@ -166,10 +160,7 @@ def _newton(
     targets: np.ndarray,
     options: BandOptions,
     anchors: tuple[np.ndarray, np.ndarray],
-    backend: Backend | str,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    if Backend.parse(backend) is Backend.PYTHON:
-        return newton_solve_batch(arm, starts, targets, options.newton, anchors)
     out = native_module().newton_batch(
         native_arm(arm), starts, np.ascontiguousarray(targets), [*anchors],
         native_newton_options(options.newton), 1,
@@ -207,7 +198,6 @@ def smooth_loop(
     options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
     points: int = CHECK_POINTS,
     max_inserted: int = 200,
-    backend: Backend | str = Backend.NATIVE,
 ) -> SmoothLoop:
     """The C²-periodic spline of a converged Q-loop, tracking the X-loop within tolerance.
 
@@ -216,7 +206,7 @@ def smooth_loop(
     Newton (eq. 5, the band's step, anchored at the segment's nodes) from the spline's
     configuration there (only segments whose error is no smaller than their neighbours'
     are split in one pass: the spline is global, and a node near a corner of the X-loop
-    mends the segments around it too). ``backend`` runs those Newton steps.
+    mends the segments around it too). The native core runs those Newton steps.
 
     Raises:
         SplineTrackingError: Newton fails at an inserted node, or ``max_inserted`` nodes do not
@@ -228,7 +218,7 @@ def smooth_loop(
     inserted = 0
     while True:
         spline = PeriodicSpline.through(np.array(s), joint_coordinates(arm, np.array(q)), names)
-        errors, s_at = spline.segment_errors(arm, loop, points, backend)
+        errors, s_at = spline.segment_errors(arm, loop, points)
         worst = int(np.argmax(errors))
         if errors[worst] <= options.tolerance:
             return SmoothLoop(
@@ -245,9 +235,7 @@ def smooth_loop(
         starts = spline.configurations(arm, s_at[bad])
         q_nodes = np.array(q)
         anchors = (q_nodes[bad], q_nodes[bad + 1])
-        found, converged, residual = _newton(
-            arm, starts, loop.point(s_at[bad]), options, anchors, backend
-        )
+        found, converged, residual = _newton(arm, starts, loop.point(s_at[bad]), options, anchors)
         if not np.all(converged):
             k = int(np.argmin(converged))
             raise SplineTrackingError(

@@ -161,6 +161,8 @@ CASES = [
     # options that are gone (issue 17: the reference backend left the command line)
     ("solve --backend native", 2, r"unrecognized arguments: --backend native"),
     ("solve --backend python --samples 2", 2, r"unrecognized arguments: --backend python"),
+    ("study --table1 --backend python --out {tmp}/st", 2, r"unrecognized arguments: --backend"),
+    ("view {out} --backend native --html {tmp}/p.html", 2, r"unrecognized arguments: --backend"),
     # unknown names list the valid ones
     ("solve --robot nosuch", 2, r"unknown robot 'nosuch'; valid choices: .*panda"),
     ("solve --frame nosuch", 2, r"unknown frame 'nosuch'; frames of this model: .*tip"),

@@ -1,6 +1,10 @@
 """The elastic band: closed loops that track the X-loop, checked with Pinocchio directly
 (``pin.interpolate`` for L_cont(s), frame placements for k, ``pin.difference`` for L), and
-every reason the band can stop."""
+every reason the band can stop.
+
+Every test of the band runs twice, on the native core (``rik_pin.solver``) and on its
+Python form (``rik_pin.reference``), so each is checked against the oracles on its own and
+not only through its agreement with the other (tests/solver/test_native.py)."""
 
 import json
 from dataclasses import FrozenInstanceError, replace
@@ -9,6 +13,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from rik_pin import reference, solver
 from rik_pin.errors import (
     InvalidOptionError,
     OffLoopConfigurationError,
@@ -24,9 +29,17 @@ from rik_pin.solver import (
     StopReason,
     newton_solve,
     sample_entry_configurations,
-    solve,
-    solve_all,
 )
+
+#: The two implementations of the band, each with solve and solve_all.
+IMPLEMENTATIONS = {"native": solver, "reference": reference}
+
+
+@pytest.fixture(scope="module", params=sorted(IMPLEMENTATIONS))
+def band(request):
+    """``rik_pin.solver`` or ``rik_pin.reference``: the band under test."""
+    return IMPLEMENTATIONS[request.param]
+
 
 PAPER = BandOptions().without_limits()  # the paper's arms: joint limits ignored
 #: The band samples each segment at 16+ points; a finer independent sampling may find a
@@ -88,14 +101,14 @@ def pin_length(arm, q):
 
 
 @pytest.fixture(scope="module")
-def solved(request):
+def solved(request, band):
     """Loops solved from 6 sampled entries of every case, shared by this module's tests."""
     out = {}
     for case, (arm_name, make) in CASES.items():
         arm = request.getfixturevalue(arm_name)
         loop = make(arm)
         entries = sample_entry_configurations(arm, loop.start, 6, np.random.default_rng(11))
-        out[case] = (arm, loop, solve_all(arm, loop, entries.configurations, PAPER))
+        out[case] = (arm, loop, band.solve_all(arm, loop, entries.configurations, PAPER))
     return out
 
 
@@ -140,27 +153,27 @@ def test_q_m_is_the_first_band_step(solved):
         assert any(np.array_equal(result.q_m, q) for q in result.q)
 
 
-def test_shorter_loop_for_the_stretched_first_joint(pend3):
+def test_shorter_loop_for_the_stretched_first_joint(pend3, band):
     # the paper's Fig. 3: an entry where mainly q1 moves gives a short loop; q3 near 0
     # (last links stretched) forces all joints to move a lot
     loop = line([2.0, 0.1], [0.0, 0.2])
     entries = sample_entry_configurations(
         pend3, loop.start, 60, np.random.default_rng(2)
     ).configurations
-    lengths = np.array([solve(pend3, loop, q).length_rad for q in entries])
+    lengths = np.array([band.solve(pend3, loop, q).length_rad for q in entries])
     longest, shortest = entries[np.argmax(lengths)], entries[np.argmin(lengths)]
     assert abs(np.cos(longest[2])) > 0.9  # near-singular: last joint almost straight or folded
     assert abs(np.sin(longest[2])) < abs(np.sin(shortest[2]))
     assert lengths.max() > 1.3 * lengths.min()
 
 
-def test_pose_loops_on_panda_converge_and_track(panda):
+def test_pose_loops_on_panda_converge_and_track(panda, band):
     q0 = start_posture(panda)
     for loop in (
         tool_loop(panda, "rectangle", width=0.1, height=0.08),
         tool_loop(panda, "circle", radius=0.05),
     ):
-        result = solve(panda, loop, q0)
+        result = band.solve(panda, loop, q0)
         assert result.converged, result.message
         assert loop.dim == 12 and result.x.shape == (result.node_count, 12)
         np.testing.assert_array_equal(result.q[0], result.q[-1])
@@ -185,27 +198,27 @@ def pend5_task(pend5):
     return pend5, loop, q0
 
 
-def test_node_cap_is_a_result_not_an_exception(pend5_task):
+def test_node_cap_is_a_result_not_an_exception(pend5_task, band):
     arm, loop, q0 = pend5_task
-    result = solve(arm, loop, q0, replace(PAPER, max_nodes=6))
+    result = band.solve(arm, loop, q0, replace(PAPER, max_nodes=6))
     assert result.status is StopReason.NODE_CAP and not result.converged
     assert result.node_count == 6 and result.max_error > 1e-3
     assert "6 nodes" in result.message
     np.testing.assert_array_equal(result.q[0], result.q[-1])  # closed even when abandoned
 
 
-def test_newton_failure_is_a_result(pend5_task):
+def test_newton_failure_is_a_result(pend5_task, band):
     arm, loop, q0 = pend5_task
     options = replace(PAPER, newton=replace(PAPER.newton, max_iterations=1))
-    result = solve(arm, loop, q0, options)
+    result = band.solve(arm, loop, q0, options)
     assert result.status is StopReason.NEWTON_FAILED
     assert "1 iterations" in result.message
     assert np.all(np.isnan(result.q_m))
 
 
-def test_a_segment_too_short_to_split_stalls(pend5_task):
+def test_a_segment_too_short_to_split_stalls(pend5_task, band):
     arm, loop, q0 = pend5_task  # s_max = 4: the first split is at s = 2, the next near 1
-    result = solve(arm, loop, q0, replace(PAPER, min_segment=1.5))
+    result = band.solve(arm, loop, q0, replace(PAPER, min_segment=1.5))
     assert result.status is StopReason.STALLED
     assert result.node_count == 3 and "cannot be split" in result.message
 
@@ -217,44 +230,44 @@ def tight_pendulum(pend5, limit):
     return Arm(model, frame="tip", task_map="xy")
 
 
-def test_tight_joint_limits_stop_the_band_and_say_which(pend5):
+def test_tight_joint_limits_stop_the_band_and_say_which(pend5, band):
     arm = tight_pendulum(pend5, 0.6)
     q0 = np.array([0.1, 0.2, 0.3, 0.2, 0.1])
     loop = line(arm.fk(q0), [-2.0, 0.0])  # folding back needs more than 0.6 rad per joint
-    result = solve(arm, loop, q0)
+    result = band.solve(arm, loop, q0)
     assert result.status is StopReason.JOINT_LIMITS
     assert "inside the joint limits" in result.message and "joint" in result.message
     assert np.all(np.abs(result.q) <= 0.6)
-    free = solve(arm, loop, q0, BandOptions().without_limits())
+    free = band.solve(arm, loop, q0, BandOptions().without_limits())
     assert free.converged and np.abs(free.q).max() > 0.6
 
 
-def test_default_joint_limits_are_kept_or_the_loop_says_why(pend5):
+def test_default_joint_limits_are_kept_or_the_loop_says_why(pend5, band):
     loop = line([2.5, 0.1], [0.0, 2.0])
     entries = sample_entry_configurations(pend5, loop.start, 12, np.random.default_rng(0))
-    loops = solve_all(pend5, loop, entries.configurations)  # limits [-pi, pi] kept
+    loops = band.solve_all(pend5, loop, entries.configurations)  # limits [-pi, pi] kept
     statuses = {r.status for r in loops}
     assert statuses <= {StopReason.CONVERGED, StopReason.JOINT_LIMITS}
     assert StopReason.CONVERGED in statuses
     for result in loops:
         assert np.all(np.abs(result.q) <= np.pi)
-    ignored = solve_all(pend5, loop, entries.configurations, PAPER)
+    ignored = band.solve_all(pend5, loop, entries.configurations, PAPER)
     assert all(r.converged for r in ignored)
 
 
-def test_an_entry_off_the_loop_is_an_error_or_a_rejected_candidate(pend5_task):
+def test_an_entry_off_the_loop_is_an_error_or_a_rejected_candidate(pend5_task, band):
     arm, loop, q0 = pend5_task
     with pytest.raises(OffLoopConfigurationError, match=r"x\(0\) = \[2.5, 0.1\]"):
-        solve(arm, loop, np.zeros(5))
-    loops = solve_all(arm, loop, np.array([np.zeros(5), q0]), PAPER)
+        band.solve(arm, loop, np.zeros(5))
+    loops = band.solve_all(arm, loop, np.array([np.zeros(5), q0]), PAPER)
     assert loops[0].status is StopReason.REJECTED and "x(0)" in loops[0].message
     assert np.isnan(loops[0].length_rad) and loops[0].band_steps == 0
     assert loops[1].converged
 
 
-def test_entry_slightly_off_is_polished(pend5_task):
+def test_entry_slightly_off_is_polished(pend5_task, band):
     arm, loop, q0 = pend5_task
-    result = solve(arm, loop, q0 + 1e-5)
+    result = band.solve(arm, loop, q0 + 1e-5)
     assert result.converged
     assert np.linalg.norm(residual(arm, arm.model.createData(), result.q0, loop.start)) < 1e-10
 
@@ -262,32 +275,32 @@ def test_entry_slightly_off_is_polished(pend5_task):
 # --- criteria and variants ----------------------------------------------------------------------
 
 
-def test_integral_criterion_bounds_the_integral(pend3):
+def test_integral_criterion_bounds_the_integral(pend3, band):
     loop = line([2.0, 0.1], [0.0, 0.5])
     q0 = sample_entry_configurations(pend3, loop.start, 1, np.random.default_rng(4)).configurations[
         0
     ]
     options = BandOptions(criterion="integral", tolerance=1e-4)
     assert options.criterion is Criterion.INTEGRAL
-    result = solve(pend3, loop, q0, options)
+    result = band.solve(pend3, loop, q0, options)
     assert result.converged and result.integral_error <= 1e-4
     _, integral = independent_tracking(pend3, loop, result, points=128)
     assert integral <= SLACK * 1e-4
     # the max criterion at a tolerance of 1e-4 m needs more nodes than the integral at 1e-4 m^2
-    by_max = solve(pend3, loop, q0, BandOptions(tolerance=1e-4))
+    by_max = band.solve(pend3, loop, q0, BandOptions(tolerance=1e-4))
     assert by_max.converged and by_max.node_count > result.node_count
     with pytest.raises(UnknownChoiceError, match="integral, max"):
         BandOptions(criterion="mean")
 
 
-def test_faithful_variant_converges(pend3):
+def test_faithful_variant_converges(pend3, band):
     loop = line([2.0, 0.1], [0.0, 0.5])
     q0 = sample_entry_configurations(pend3, loop.start, 1, np.random.default_rng(4)).configurations[
         0
     ]
     options = BandOptions.faithful()
     assert options.newton.max_step is None and not options.newton.joint_limits
-    result = solve(pend3, loop, q0, options)
+    result = band.solve(pend3, loop, q0, options)
     assert result.converged
     worst, _ = independent_tracking(pend3, loop, result)
     assert worst <= SLACK * 1e-3

@@ -1,8 +1,16 @@
-"""The native backend against the Python reference of rik_pin.
+"""The native core against its Python form, :mod:`rik_pin.reference`.
 
-Same status, node count, node parameters s_k (1e-12), node configurations (1e-8 rad),
-lengths (1e-9 relative), messages, Newton iterations and band steps; FK to 1e-12;
-newton_batch against newton_solve; scores against scores_at to 1e-10 relative.
+The two sum and round differently (Eigen's sums in C++; numpy's pairwise and SIMD sums in
+Python, which depend on the CPU and the numpy build), so they agree within tolerances, not
+bit for bit: the same status always; where the node sets agree (same count, s_k within
+1e-12), node configurations within 1e-8 rad, lengths within 1e-9 relative, the tracking
+errors, the messages (numbers to their printed digits) and the Newton iterations; FK and
+loop points to 1e-12; newton_batch against newton_solve; the scores to 1e-10 relative.
+
+Where the node sets differ, one of the band's float comparisons must have been a tie within
+rounding, which may go either way: the reference measures how close each decision came
+(:func:`rik_pin.reference.decision_margin`), and the test accepts differing node sets only
+where that margin is below :data:`TIE_MARGIN`, so that a real disagreement still fails.
 
 The extension is built by ``pip install`` (native/); these tests need it.
 """
@@ -10,20 +18,35 @@ The extension is built by ``pip install`` (native/); these tests need it.
 from __future__ import annotations
 
 import functools
+import importlib
+import inspect
+import re
 from dataclasses import replace
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
-from rik_pin import _native, loops, solver
+from rik_pin import _native, loops, reference, solver
 from rik_pin.kinematics import load_robot
 from rik_pin.scores import scores_at
 from rik_pin.solver import BandOptions, NewtonOptions, StopReason, newton_solve
 from rik_pin.solver import native as backend
-from rik_pin.solver.sweep import solve_each
 
 S_TOL, Q_TOL, LENGTH_RTOL, FK_TOL, SCORE_RTOL = 1e-12, 1e-8, 1e-9, 1e-12, 1e-10
+#: Absolute slack of the max and integral tracking errors [m, m^2]: the node configurations
+#: of the two sides differ by up to about 1e-10 rad on bands of thousands of nodes (each
+#: Newton run stops somewhere inside its 1e-10 m tolerance), which moves errors of 1e-5 m
+#: by up to about 1e-8 relative (measured: 9.5e-9, pend5 with the integral criterion).
+ERROR_ATOL = 1e-12
+#: A band decision whose compared values lie within this relative gap of each other (the
+#: reference's decision_margin) may go either way between the two sides, since their
+#: errors differ by up to about 1e-8 relative. Measured on this machine: the node sets agree
+#: on every case of this file but test_an_exact_tie_is_detected's; the closest decisions
+#: are the integral criterion's stop on pend5 (margin 2e-8), kinova and pend5-circle (3e-8
+#: to 4e-8) and the faithful options on pend5-circle (5e-8): those may go the other way on
+#: another CPU or numpy build.
+TIE_MARGIN = 1e-7
 
 
 @functools.cache
@@ -62,32 +85,56 @@ def problem(name: str, loop_name: str | None = None):
     return arm, loop, entries
 
 
-def reference(arm, loop, entries, options):
-    """solve_each, which records a rejected entry instead of raising (as the CLI does)."""
-    problem = solver.Problem(arm, loop, options)
-    return [result for result, _ in solve_each(problem, entries, "python")]
+def reference_loops(arm, loop, entries, options):
+    """The reference's loops (a rejected entry recorded, as the CLI does) and their margins."""
+    margins: list[float] = []
+    return reference.solve_all(arm, loop, entries, options, margins), margins
 
 
 def native_all(arm, loop, entries, options):
-    return solver.solve_all(arm, loop, entries, options, backend="native")
+    return solver.solve_all(arm, loop, entries, options)
 
 
-def assert_same_loops(ref, nat):
+NUMBER = re.compile(r"-?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
+
+
+def assert_same_message(a: str, b: str, where: str) -> None:
+    """The same words, and the same numbers to the digits printed (``.3g``: within 1e-2)."""
+    assert NUMBER.sub("#", a) == NUMBER.sub("#", b), (where, a, b)
+    for x, y in zip(NUMBER.findall(a), NUMBER.findall(b), strict=True):
+        assert float(x) == pytest.approx(float(y), rel=1e-2, abs=1e-12), (where, a, b)
+
+
+def same_nodes(r, n) -> bool:
+    """The same node count and node parameters s_k within :data:`S_TOL`."""
+    return r.node_count == n.node_count and bool(np.all(np.abs(r.s - n.s) <= S_TOL))
+
+
+def assert_same_loops(ref_and_margins, nat):
+    ref, margins = ref_and_margins
     assert len(ref) == len(nat)
-    for i, (r, n) in enumerate(zip(ref, nat, strict=True)):
+    for i, (r, n, margin) in enumerate(zip(ref, nat, margins, strict=True)):
         where = f"entry {i}"
         assert n.status == r.status, where
-        assert n.message == r.message, where
-        assert n.node_count == r.node_count, where
-        np.testing.assert_allclose(n.s, r.s, rtol=0, atol=S_TOL, err_msg=where)
+        if not same_nodes(r, n):
+            # the one accepted difference: a decision of the band was a tie within rounding
+            assert margin < TIE_MARGIN, (
+                f"{where}: the node sets differ ({n.node_count} native, {r.node_count} "
+                f"reference), but no decision came within {TIE_MARGIN:g} (closest {margin:.2g})"
+            )
+            continue
+        assert_same_message(n.message, r.message, where)
         np.testing.assert_allclose(n.q, r.q, rtol=0, atol=Q_TOL, err_msg=where)
-        np.testing.assert_allclose(n.x, r.x, rtol=0, atol=1e-12, err_msg=where)
+        np.testing.assert_allclose(n.x, r.x, rtol=0, atol=1e-11, err_msg=where)
         np.testing.assert_allclose(n.q_m, r.q_m, rtol=0, atol=Q_TOL, err_msg=where)
-        assert n.newton_iterations == r.newton_iterations, where
         assert n.band_steps == r.band_steps, where
-        for field in ("length_rad", "max_error", "integral_error"):
+        # a Newton error within rounding of its tolerance stops one iteration later or sooner
+        slack = max(1, r.newton_iterations // 100)
+        assert abs(n.newton_iterations - r.newton_iterations) <= slack, where
+        for field, atol in (("length_rad", 0.0), ("max_error", ERROR_ATOL),
+                            ("integral_error", ERROR_ATOL)):  # fmt: skip
             a, b = getattr(r, field), getattr(n, field)
-            assert (np.isnan(a) and np.isnan(b)) or abs(a - b) <= LENGTH_RTOL * abs(a) + 1e-14, (
+            assert (np.isnan(a) and np.isnan(b)) or abs(a - b) <= LENGTH_RTOL * abs(a) + atol, (
                 where,
                 field,
             )
@@ -96,11 +143,11 @@ def assert_same_loops(ref, nat):
 # --- the band --------------------------------------------------------------------------
 @pytest.mark.parametrize("options_name", OPTIONS)
 @pytest.mark.parametrize("name", LOOPS)
-def test_solve_agrees_with_python(name, options_name):
+def test_solve_agrees_with_the_reference(name, options_name):
     arm, loop, entries = problem(name)
     options = OPTIONS[options_name]
     assert_same_loops(
-        reference(arm, loop, entries, options), native_all(arm, loop, entries, options)
+        reference_loops(arm, loop, entries, options), native_all(arm, loop, entries, options)
     )
 
 
@@ -115,8 +162,8 @@ def test_entry_polish_and_rejection(name):
     bad[0, 0] = np.nan
     trial = np.vstack([off, bad])
     options = BandOptions()
-    ref = reference(arm, loop, trial, options)
-    assert {r.status for r in ref} >= {solver.StopReason.REJECTED}
+    ref = reference_loops(arm, loop, trial, options)
+    assert {r.status for r in ref[0]} >= {solver.StopReason.REJECTED}
     assert_same_loops(ref, native_all(arm, loop, trial, options))
 
 
@@ -136,14 +183,38 @@ def test_order_dependent_stops(loop_name, stop):
     """Stops that depend on the order of the band steps, on every loop.
 
     On an out-and-back line the two halves of the band are mirror images whose errors differ
-    only by rounding; both backends take the first segment within a relative 1e-9 of the
-    largest error, so the node cap, a stall, a failure and the integral criterion agree too.
+    only by rounding; both sides take the first segment within a relative 1e-9 of the
+    largest error, so the node cap, a stall, a failure and the integral criterion agree too
+    (up to the ties that assert_same_loops accepts).
     """
     arm, loop, entries = problem(loop_name, loop_name if loop_name in ASYMMETRIC else None)
     options = STOPS[stop]
     assert_same_loops(
-        reference(arm, loop, entries, options), native_all(arm, loop, entries, options)
+        reference_loops(arm, loop, entries, options), native_all(arm, loop, entries, options)
     )
+
+
+def test_an_exact_tie_is_detected():
+    """An odd grid puts the first segment's peak between two mirror points of the line.
+
+    The first band step on an out-and-back line holds q0 still, so the error is
+    |x(s) - x(0)|, symmetric about s_max / 2; with 17 points per segment the two middle grid
+    points are mirror images whose errors differ only by rounding, and the argmax may take
+    either. The reference measures that margin as (about) 0, which is what lets
+    assert_same_loops accept node sets that differ there; a symmetric grid (the default,
+    even) has its peak on a grid point and no such tie.
+    """
+    arm, loop, entries = problem("pend5")
+    options = BandOptions(points_per_segment=17, resolution=17)
+    ref = reference_loops(arm, loop, entries[:3], options)
+    assert max(ref[1]) < 1e-12
+    nat = native_all(arm, loop, entries[:3], options)
+    assert_same_loops(ref, nat)
+    middle = {round(8 / 17 * loop.s_max, 9), round(9 / 17 * loop.s_max, 9)}
+    for result in (*ref[0], *nat):  # s* of the first step: one of the two, on both sides
+        assert middle & {round(float(s), 9) for s in result.s}
+    even = reference_loops(arm, loop, entries[:3], BandOptions())
+    assert min(even[1]) > TIE_MARGIN
 
 
 def test_threads_give_identical_results():
@@ -173,9 +244,10 @@ def test_fk_and_loop_points(name):
     s = np.concatenate([np.linspace(0.0, loop.s_max, 1001), [loop.s_max, 2 * loop.s_max, -0.1]])
     s = s if not isinstance(loop, loops.CircleLoop) else s[s >= 0]  # circles do not clip s < 0
     native = backend.native_loop(loop)
-    assert native.s_max == loop.s_max and native.dim == loop.dim
+    assert native.s_max == pytest.approx(loop.s_max, rel=1e-15) and native.dim == loop.dim
     np.testing.assert_allclose(native.point(s), loop.point(s), rtol=0, atol=1e-12)
-    assert np.array_equal(native.point(np.array([loop.s_max])), loop.point(np.array([loop.s_max])))
+    start, end = native.point(np.array([0.0, native.s_max]))  # closed: x(s_max) = x(0)
+    np.testing.assert_allclose(end, start, rtol=0, atol=1e-15)
 
 
 # --- Newton ----------------------------------------------------------------------------
@@ -198,7 +270,8 @@ def test_newton_batch_agrees_with_newton_solve(name, limits):
         )
         for i in range(len(starts)):
             ref = newton_solve(arm, starts[i], targets[i], options, [a[i] for a in anchors])
-            assert converged[i] == ref.converged and iterations[i] == ref.iterations, i
+            # an error within rounding of the tolerance may take one iteration more or less
+            assert converged[i] == ref.converged and abs(iterations[i] - ref.iterations) <= 1, i
             np.testing.assert_allclose(Q[i], ref.q, rtol=0, atol=Q_TOL)
             if ref.converged:
                 assert errors[i] < options.tolerance
@@ -206,16 +279,28 @@ def test_newton_batch_agrees_with_newton_solve(name, limits):
                 assert errors[i] == pytest.approx(ref.error, rel=1e-6, abs=1e-12)
 
 
+@pytest.mark.parametrize("name", ["pend5", "arm22", "kinova"])
+def test_newton_batch_agrees_with_the_reference_batch(name):
+    arm, loop, entries = problem(name)
+    rng = np.random.default_rng(5)
+    starts = np.array([arm.random_configuration(rng) for _ in range(len(entries))])
+    options = NewtonOptions(joint_limits=False)
+    nat = solver.newton_batch(arm, starts, loop.start, options, (entries, entries))
+    ref = reference.newton_solve_batch(arm, starts, loop.start, options, (entries, entries))
+    np.testing.assert_array_equal(nat[1], ref[1])
+    np.testing.assert_allclose(nat[0][ref[1]], ref[0][ref[1]], rtol=0, atol=Q_TOL)
+
+
 # --- scores ----------------------------------------------------------------------------
 @pytest.mark.parametrize("name", [*LOOPS, "pend5-circle"])
-def test_scores_agree_with_scores_at(name):
+def test_scores_agree_with_the_reference(name):
     arm, loop, entries = problem(name) if name in LOOPS else problem(name, name)
     rng = np.random.default_rng(4)
     Q = np.vstack([entries, [arm.random_configuration(rng) for _ in range(500)]])
     Q[3] = np.nan  # non-finite rows are NaN rows
     if arm.is_vector_space and arm.kind.value == "xy":
         Q[4] = 0.0  # a stretched pendulum: d_min = 0, inf scores, never NaN
-    ref, nat = scores_at(arm, loop, Q, "python"), scores_at(arm, loop, Q, "native")
+    ref, nat = reference.scores_at(arm, loop, Q), scores_at(arm, loop, Q)
     assert np.array_equal(np.isnan(ref), np.isnan(nat))
     assert np.array_equal(np.isinf(ref), np.isinf(nat))
     finite = np.isfinite(ref)
@@ -264,9 +349,16 @@ def test_use_threads_caps_the_native_threads():
     assert backend.default_threads(0) == 1  # never zero threads
 
 
-def test_backend_names_are_validated():
-    from rik_pin.errors import UnknownChoiceError
+PUBLIC = ["rik_pin", *(f"rik_pin.{n}" for n in ("solver", "scores", "timing", "study", "job"))]
 
-    arm, loop, entries = problem("pend3")
-    with pytest.raises(UnknownChoiceError, match="unknown backend 'gpu'.*native, python"):
-        solver.solve(arm, loop, entries[0], backend="gpu")
+
+def test_no_public_function_takes_a_backend():
+    """The library always runs the native core; its Python form is rik_pin.reference."""
+    for module in map(importlib.import_module, PUBLIC):
+        for name in module.__all__:
+            value = getattr(module, name)
+            if callable(value) and not isinstance(value, type):
+                assert "backend" not in inspect.signature(value).parameters, (module, name)
+    assert not hasattr(solver, "Backend")
+    study = importlib.import_module("rik_pin.study")
+    assert "backend" not in study.StudyOptions.__dataclass_fields__

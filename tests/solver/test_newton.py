@@ -8,15 +8,14 @@ import pinocchio as pin
 import pytest
 
 from rik_pin.errors import InvalidOptionError, RikError
+from rik_pin.reference import newton_solve_batch, pseudo_inverse_batch
 from rik_pin.solver import (
     NewtonOptions,
     NewtonResult,
     anchor_gradient,
     newton_solve,
-    newton_solve_batch,
     null_space_step,
     pseudo_inverse,
-    pseudo_inverse_batch,
 )
 
 

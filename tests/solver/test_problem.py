@@ -6,6 +6,7 @@ import pytest
 
 import rik_pin.solver.band as band_module
 import rik_pin.solver.problem as problem_module
+import rik_pin.solver.sweep as sweep_module
 from rik_pin.errors import (
     DimensionError,
     OffLoopConfigurationError,
@@ -18,12 +19,13 @@ from rik_pin.solver import BandOptions, Problem, check_entry, check_reach, solve
 
 @pytest.fixture()
 def no_solving(monkeypatch):
-    """Fail the test if Newton runs at all."""
+    """Fail the test if Newton or the band runs at all."""
 
     def forbidden(*args, **kwargs):
-        raise AssertionError("Newton ran before the problem was checked")
+        raise AssertionError("Newton or the band ran before the problem was checked")
 
-    monkeypatch.setattr(band_module, "newton_solve", forbidden)
+    monkeypatch.setattr(band_module, "solve_native", forbidden)
+    monkeypatch.setattr(sweep_module, "solve_native", forbidden)
     monkeypatch.setattr(problem_module, "newton_solve", forbidden)
 
 

@@ -64,6 +64,19 @@ def test_same_seed_same_samples(pend5):
     assert first == sample_entry_configurations(pend5, [3.5, 0.1], 25, np.random.default_rng(7))
 
 
+def test_the_batch_size_does_not_change_the_samples(pend5, monkeypatch):
+    """Starts are projected in batches but taken in the order drawn, as one at a time."""
+    import rik_pin.solver.sampling as sampling
+
+    def draw():
+        return sample_entry_configurations(pend5, [3.5, 0.1], 30, np.random.default_rng(5))
+
+    whole = draw()  # one batch of 30 starts, then smaller ones for what failed
+    monkeypatch.setattr(sampling, "BATCH", 1)
+    one_by_one = draw()
+    assert whole == one_by_one and whole.failed + whole.duplicates > 0
+
+
 def test_sampling_without_limits_may_leave_them(pend5):
     # a tight min_distance and no limit check still give points on the manifold
     options = SamplingOptions(within_limits=False, min_distance=1e-6)

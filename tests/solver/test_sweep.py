@@ -39,7 +39,7 @@ def test_bad_candidates_do_not_stop_the_sweep(task):
     loops = solve_all(arm, loop, candidates)
     assert loops[0].converged and loops[4].converged and loops[0] == loops[4]
     wrong_size, off_loop, not_finite = loops[1], loops[2], loops[3]
-    assert wrong_size.status is StopReason.REJECTED and "(3,)" in wrong_size.message
+    assert wrong_size.status is StopReason.REJECTED and "(5,)" in wrong_size.message
     assert off_loop.status is StopReason.REJECTED and "x(0)" in off_loop.message
     assert not_finite.status is StopReason.REJECTED and "non-finite" in not_finite.message
     for rejected in (wrong_size, off_loop, not_finite):
@@ -49,21 +49,25 @@ def test_bad_candidates_do_not_stop_the_sweep(task):
 def test_an_exception_from_the_kinematics_is_recorded(task, monkeypatch):
     arm, loop, entries = task
     calls = []
+    real = sweep_module.solve_native
 
-    def exploding(problem, q0):
-        calls.append(q0)
+    def exploding(*args, **kwargs):
+        calls.append(1)
         if len(calls) == 2:
             raise RuntimeError("pinocchio: something went wrong")
-        return solve(problem.arm, problem.loop, q0, problem.options)
+        return real(*args, **kwargs)
 
-    monkeypatch.setattr(sweep_module, "solve_problem", exploding)
-    loops = solve_all(arm, loop, entries, backend="python")
+    monkeypatch.setattr(sweep_module, "solve_native", exploding)
+    problem = Problem(arm, loop, BandOptions())
+    loops = [result for result, _ in solve_each(problem, entries)]
     assert [r.status for r in loops] == [
         StopReason.CONVERGED,
         StopReason.REJECTED,
         StopReason.CONVERGED,
     ]
     assert loops[1].message == "RuntimeError: pinocchio: something went wrong"
+    wrong_size = next(solve_each(problem, [np.zeros(5)]))[0]  # checked before the core
+    assert wrong_size.status is StopReason.REJECTED and "(5,)" in wrong_size.message
 
 
 def test_solve_each_yields_loops_and_wall_times(task):

@@ -1,0 +1,228 @@
+"""Elastic-band repeatable inverse kinematics (Algorithms 1 and 2 of the paper) in Python.
+
+The readable form of ``native/src/band.cpp``, which :func:`rik_pin.solver.solve` runs; the
+tests compare the two. The band is a list of nodes (s_k, q_k), starting as the one-point
+loop ((0, q0), (s_max, q0)). Its continuous form L_cont(s) interpolates the nodes linearly
+(``pin.interpolate``). Each band step finds the loop point x(s*) worst tracked by
+k(L_cont(s)), starts Newton (eq. 5) from L_cont(s*) = interpolate(q_j, q_j+1, lambda)
+with lambda = (s* - s_j) / (s_j+1 - s_j) (the band's own interpolation; the paper's eq. 6
+writes the weights the other way round), minimises f(q) = ||q - q_j|| + ||q - q_j+1|| in
+the null space, and inserts (s*, q) between its neighbours. It stops once the tracking
+error is within tolerance. The result is closed by construction: the first and last nodes
+are both q0.
+
+Each band step takes three decisions by comparing floats: which segment is worst
+(:func:`_worst`), which grid point of it is worst (an argmax), and whether the error is
+within tolerance. Two implementations that round differently can decide them differently
+when the compared values lie within rounding of each other; :func:`solve_problem` can
+report how close every decision came (``margins``), so that a test can tell such a tie
+from a disagreement.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import RikError
+from ..kinematics import Arm
+from ..loops import XLoop
+from ..solver import BandOptions, Criterion, Problem, QLoop, StopReason, newton_solve
+from ..solver.tracking import TrackingError, segment_error
+
+#: Relative and absolute [m] gaps under which two segment errors count as equal.
+TIE, TIE_ABS = 1e-9, 1e-14
+
+
+def _floor(segments: list[TrackingError]) -> float:
+    """The error [m] at or above which a segment counts as the worst (see :func:`_worst`)."""
+    return (1.0 - TIE) * max(e.max_error for e in segments) - TIE_ABS
+
+
+def _worst(segments: list[TrackingError]) -> int:
+    """The first segment whose error is within :data:`TIE` (or :data:`TIE_ABS`) of the largest.
+
+    The two halves of an out-and-back line are mirror images whose errors differ only by
+    rounding; the tie rule makes the choice independent of it.
+    """
+    floor = _floor(segments)
+    return next(k for k, e in enumerate(segments) if e.max_error >= floor)
+
+
+def _points_for(options: BandOptions, length: float, s_max: float) -> int:
+    return max(options.points_per_segment, int(np.ceil(options.resolution * length / s_max)))
+
+
+def solve_problem(problem: Problem, q0: np.ndarray, margins: list[float] | None = None) -> QLoop:
+    """Solve the band of a validated :class:`~rik_pin.solver.Problem` from ``q0``.
+
+    Args:
+        problem: the arm, the loop and the options, checked.
+        q0: the entry configuration.
+        margins: if given, receives one value per band step and one for the stop: how close
+            the step's float comparisons came to going the other way, relative to the
+            compared values (:func:`decision_margin`); 0 is an exact tie.
+
+    Returns:
+        QLoop; a loop that does not converge carries its reason in ``status``.
+
+    Raises:
+        OffLoopConfigurationError: q0 is not on the loop's start.
+        DimensionError: q0 does not match the arm.
+    """
+    arm, loop, options = problem.arm, problem.loop, problem.options
+    q0 = problem.entry(q0)
+    s_max = loop.s_max
+    s_nodes = [0.0, s_max]
+    q_nodes = [q0, q0.copy()]
+    segments: list[TrackingError] = [
+        segment_error(arm, loop, 0.0, q0, s_max, q0, _points_for(options, s_max, s_max))
+    ]
+    iterations = steps = 0
+    q_m = np.full(arm.nq, np.nan)
+    status, message = StopReason.CONVERGED, ""
+    use_max = options.criterion is Criterion.MAX
+    while True:
+        worst = _worst(segments)
+        measure = segments[worst].max_error if use_max else sum(e.integral_error for e in segments)
+        if margins is not None:
+            margins.append(decision_margin(problem, s_nodes, q_nodes, segments, measure))
+        if measure <= options.tolerance:
+            message = f"tracking error {measure:.3g} within tolerance {options.tolerance:g}"
+            break
+        if len(s_nodes) >= options.max_nodes:
+            status = StopReason.NODE_CAP
+            message = f"reached {options.max_nodes} nodes with tracking error {measure:.3g}"
+            break
+        s_a, s_b = s_nodes[worst], s_nodes[worst + 1]
+        s_star = segments[worst].s_at_max
+        if min(s_star - s_a, s_b - s_star) < options.min_segment:
+            status = StopReason.STALLED
+            message = f"segment [{s_a:.6g}, {s_b:.6g}] cannot be split further"
+            break
+        q_a, q_b = q_nodes[worst], q_nodes[worst + 1]
+        start = arm.interpolate(q_a, q_b, (s_star - s_a) / (s_b - s_a))
+        target = loop.point(np.array([s_star]))[0]
+        result = newton_solve(arm, start, target, options.newton, anchors=(q_a, q_b))
+        iterations += result.iterations
+        steps += 1
+        if not result.converged:
+            status, message = _failure(arm, options, result.q, result.error, s_star)
+            break
+        if steps == 1:
+            q_m = result.q.copy()
+        s_nodes.insert(worst + 1, s_star)
+        q_nodes.insert(worst + 1, result.q)
+        segments[worst : worst + 1] = [
+            segment_error(
+                arm, loop, s_a, q_a, s_star, result.q, _points_for(options, s_star - s_a, s_max)
+            ),
+            segment_error(
+                arm, loop, s_star, result.q, s_b, q_b, _points_for(options, s_b - s_star, s_max)
+            ),
+        ]
+    s_arr, q_arr = np.array(s_nodes), np.array(q_nodes)
+    return QLoop(
+        s=s_arr,
+        q=q_arr,
+        x=loop.point(s_arr),
+        length_rad=arm.path_length(q_arr),
+        max_error=float(max(e.max_error for e in segments)),
+        integral_error=float(sum(e.integral_error for e in segments)),
+        newton_iterations=iterations,
+        band_steps=steps,
+        status=status,
+        message=message,
+        q_m=q_m,
+    )
+
+
+def decision_margin(
+    problem: Problem,
+    s_nodes: list[float],
+    q_nodes: list[np.ndarray],
+    segments: list[TrackingError],
+    measure: float,
+) -> float:
+    """How close one band step came to deciding otherwise, relative (0: an exact tie).
+
+    The smallest of three gaps, each over the values compared:
+
+    * the argmax of the worst segment: its largest inner grid error minus the next largest;
+    * the tie rule of :func:`_worst`: how far below the floor each earlier segment lies (the
+      chosen segment is within :data:`TIE` of the largest by the rule, which is what makes
+      mirror-image halves robust; a segment just under the floor is not);
+    * the stop: the stopping measure minus the tolerance.
+    """
+    arm, loop, options = problem.arm, problem.loop, problem.options
+    worst = _worst(segments)
+    largest, floor = max(e.max_error for e in segments), _floor(segments)
+    gaps = [(floor - e.max_error) / largest for e in segments[:worst]]
+    gaps.append(abs(measure - options.tolerance) / options.tolerance)
+    s_a, s_b = s_nodes[worst], s_nodes[worst + 1]
+    ts = np.linspace(0.0, 1.0, _points_for(options, s_b - s_a, loop.s_max) + 1)
+    grid = arm.interpolate_batch(q_nodes[worst], q_nodes[worst + 1], ts)
+    inner = arm.tracking_errors(grid, loop.point(s_a + ts * (s_b - s_a)))[1:-1]
+    top, second = np.sort(inner)[::-1][:2]
+    gaps.append((top - second) / top if top > 0 else 0.0)
+    return float(min(gaps))
+
+
+def _failure(
+    arm: Arm, options: BandOptions, q: np.ndarray, error: float, s_star: float
+) -> tuple[StopReason, str]:
+    at_limit = arm.limits.at_limit(q) if options.newton.joint_limits else []
+    if at_limit:
+        return StopReason.JOINT_LIMITS, (
+            f"x(s*={s_star:.6g}) cannot be reached inside the joint limits "
+            f"(at a limit: {', '.join(at_limit)}; error {error:.3g} m)"
+        )
+    return StopReason.NEWTON_FAILED, (
+        f"Newton did not reach x(s*={s_star:.6g}) within "
+        f"{options.newton.max_iterations} iterations (error {error:.3g} m)"
+    )
+
+
+def solve(
+    arm: Arm,
+    loop: XLoop,
+    q0: np.ndarray,
+    options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
+) -> QLoop:
+    """:func:`rik_pin.solver.solve` in Python: the band from ``q0``, for any :class:`XLoop`.
+
+    Raises:
+        DimensionError: q0 or the loop does not match the arm.
+        UnreachableTargetError: the loop leaves the workspace.
+        OffLoopConfigurationError: q0 is not on the loop's start.
+    """
+    return solve_problem(Problem(arm, loop, options), q0)
+
+
+def solve_all(
+    arm: Arm,
+    loop: XLoop,
+    entry_configurations: np.ndarray,
+    options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
+    margins: list[float] | None = None,
+) -> list[QLoop]:
+    """:func:`rik_pin.solver.solve_all` in Python, one entry after the other.
+
+    An entry that is rejected (a :class:`~rik_pin.errors.RikError`) or on which the
+    kinematics raise comes back as a ``rejected`` loop with the reason. ``margins``, if
+    given, receives for each entry the smallest :func:`decision_margin` of its band (inf for
+    a rejected entry, which takes no decision).
+    """
+    problem = Problem(arm, loop, options)
+    out = []
+    for q0 in entry_configurations:
+        q = np.asarray(q0, dtype=float)
+        steps: list[float] = []
+        try:
+            out.append(solve_problem(problem, q, steps))
+        except RikError as exc:
+            out.append(QLoop.rejected(loop, q, str(exc)))
+        except (ValueError, RuntimeError, np.linalg.LinAlgError) as exc:  # e.g. from Pinocchio
+            out.append(QLoop.rejected(loop, q, f"{type(exc).__name__}: {exc}"))
+        if margins is not None:
+            margins.append(min(steps, default=float("inf")))
+    return out
