@@ -40,10 +40,12 @@ def print_choice(result: JobResult) -> None:
         f"{result.seconds.choice:.3f} s"
     )
     if choice.select is not None:
+        candidate_of = {int(e): i for i, e in enumerate(result.entry_index)}
         for rank, index in enumerate(ranking[: choice.top]):
-            where = list(result.entry_index).index(index)
+            where = candidate_of.get(int(index))  # None: Ctrl-C came before its loop
+            solved = "not solved: interrupted" if where is None else f"candidate {where}"
             print(
-                f"  #{rank + 1}: entry {index} (candidate {where}), {choice.score.value} = "
+                f"  #{rank + 1}: entry {index} ({solved}), {choice.score.value} = "
                 f"{values[index]:.6g}"
             )
     if result.optimum is not None:

@@ -97,3 +97,35 @@ def test_ctrl_c_while_timing_keeps_every_loop_and_the_cycles_found(tmp_path, mon
     assert captured.err.count("not timed") == 1
     assert f"warning: {converged_left} candidates not timed: interrupted (Ctrl-C)" in captured.err
     assert f"wrote {out}" in captured.out
+
+
+def test_ctrl_c_while_solving_the_selected_entries(tmp_path, monkeypatch, capsys):
+    # --select: Ctrl-C after two of the five chosen loops; the choice still lists all five
+    import rik_pin.job.run as job_run
+    from rik_pin.cli.solve import main
+    from rik_pin.solver import SweepInterrupted
+
+    real = job_run.solve_all
+
+    def interrupted(arm, loop, configurations, *args, **kwargs):
+        raise SweepInterrupted(real(arm, loop, configurations[:2], *args, **kwargs))
+
+    monkeypatch.setattr(job_run, "solve_all", interrupted)
+    out = tmp_path / "partial.npz"
+    argv = ["--samples", "20", "--select", "lhat", "--top", "5", "--quiet", "--no-timing"]
+    assert main([*argv, "--out", str(out)]) == 130
+    captured = capsys.readouterr()
+    assert "Traceback" not in captured.err
+    assert "interrupted: 2 of 5 loops were solved" in captured.err
+    result = JobResult.read(out)
+    assert result.interrupted and len(result.candidates) == 2
+    chosen = sorted(result.ranking[:5].tolist())
+    assert result.entry_index.tolist() == chosen[:2]  # the first two chosen, in entry order
+    lines = [line for line in captured.out.splitlines() if line.startswith("  #")]
+    assert len(lines) == 5
+    for line in lines:
+        entry = int(line.split("entry ")[1].split(" ")[0])
+        if entry in chosen[:2]:
+            assert f"(candidate {chosen.index(entry)})" in line
+        else:
+            assert "(not solved: interrupted)" in line
