@@ -52,8 +52,10 @@ def print_table(
     """
     loops = result.candidates
     first = [time_column(result.cycle_times)] if result.timed else []  # T next to L
-    if not np.array_equal(result.entry_index, np.arange(len(loops))):
-        first.insert(0, entry_column(result))
+    named = (
+        [] if np.array_equal(result.entry_index, np.arange(len(loops))) else [entry_column(result)]
+    )
+    who = "".join(f" {c.header:>{c.width}}" for c in named)  # the entry next to its candidate
     extra = list(columns)
     marks_of: dict[int, list[str]] = {}
     for name in ("shortest", "longest", "fastest", "slowest"):
@@ -62,10 +64,8 @@ def print_table(
             marks_of.setdefault(index, []).append(name)
     after_l = "".join(f" {c.header:>{c.width}}" for c in first)
     heads = "".join(f" {c.header:>{c.width}}" for c in extra)
-    print(
-        f"\n{'rank':>4} {'cand':>5} {'L [deg]':>9}{after_l} {'max err [m]':>12} {'nodes':>6}{heads}"
-        "  status"
-    )
+    head = f"{'rank':>4} {'cand':>5}{who} {'L [deg]':>9}{after_l} {'max err [m]':>12}"
+    print(f"\n{head} {'nodes':>6}{heads}  status")
     rows: list[tuple[int, int] | None] = list(enumerate(int(i) for i in result.order))
     if len(rows) > 2 * show:
         rows = rows[:show] + [None] + rows[-show:]
@@ -77,21 +77,20 @@ def print_table(
         c = loops[index]
         marks = marks_of.get(index, [])
         mark = f"  <- {', '.join(marks)}" if marks else ""
+        entry = "".join(f" {col.cell(index):>{col.width}}" for col in named)
         near = "".join(f" {col.cell(index):>{col.width}}" for col in first)
         cells = "".join(f" {col.cell(index):>{col.width}}" for col in extra)
         print(
-            f"{rank + 1:>4} {index:>5} {c.length_deg:>9.2f}{near} {c.max_error:>12.2e} "
+            f"{rank + 1:>4} {index:>5}{entry} {c.length_deg:>9.2f}{near} {c.max_error:>12.2e} "
             f"{c.node_count:>6}{cells}  {c.status.value}{mark}"
         )
     dashes = "".join(f" {'-':>{col.width}}" for col in extra)
     for index, c in enumerate(loops):
         if not c.converged:
-            near = "".join(
-                f" {col.cell(index) if col.header == 'entry' else '-':>{col.width}}"
-                for col in first
-            )
+            entry = "".join(f" {col.cell(index):>{col.width}}" for col in named)
+            near = "".join(f" {'-':>{col.width}}" for col in first)
             print(
-                f"{'-':>4} {index:>5} {'-':>9}{near} {'-':>12} {c.node_count:>6}{dashes}  "
+                f"{'-':>4} {index:>5}{entry} {'-':>9}{near} {'-':>12} {c.node_count:>6}{dashes}  "
                 f"{c.status.value}: {c.message}"
             )
     print(f"\n{len(result.order)} of {len(loops)} loops {converged}")

@@ -16,12 +16,10 @@ Examples:
 from __future__ import annotations
 
 import argparse
-import dataclasses
 from pathlib import Path
 
 from ..errors import ResultsFileError
 from ..job import JobResult, retime
-from ..kinematics import ArmSpec
 from ..timing import CycleMode, TimedLoop
 from ..viz import (
     PlaybackOptions,
@@ -92,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
     if not args.real_time:
         refuse_unused(args, ["cycle"], "without --real-time")
     result = JobResult.read(args.results)
-    arm = arm_of(result).build()
+    arm = result.arm_spec().build()
     _check_sizes(result, arm.nq, args.results)
     options = PlaybackOptions(frames_per_meter=args.frames_per_meter)
     timed: list[TimedLoop] | None = None
@@ -111,20 +109,6 @@ def run(args: argparse.Namespace) -> int:
     else:
         play_live(arm, result.loop, entries, options, timed=timed)
     return 0
-
-
-def arm_of(result: JobResult) -> ArmSpec:
-    """The arm a result was solved with, as found from here.
-
-    The job keeps a URDF path as it was given (relative to the folder the solve ran in); if
-    that does not resolve from here, the file the arm record names by its absolute
-    ``urdf_file`` is read instead.
-    """
-    spec = result.job.arm
-    recorded = result.robot.get("urdf_file")
-    if spec.urdf is not None and not Path(spec.urdf).is_file() and recorded:
-        return dataclasses.replace(spec, urdf=str(recorded))
-    return spec
 
 
 def _check_sizes(result: JobResult, nq: int, path: Path) -> None:

@@ -11,7 +11,7 @@ statuses, cycle times) in one ``.npz`` that numpy opens directly, with a JSON su
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -136,6 +136,19 @@ class JobResult(ArrayValue):
         """How a candidate is named to a person: ``entry 43`` or ``the optimum``."""
         entry = int(self.entry_index[index])
         return "the optimum" if entry == OPTIMUM else f"entry {entry}"
+
+    def arm_spec(self) -> ArmSpec:
+        """The arm this result was solved with, as found from the current folder.
+
+        The job keeps a URDF path as it was given (relative to the folder the job ran in);
+        if that does not resolve from here, the file the arm record names by its absolute
+        ``urdf_file`` is taken instead.
+        """
+        spec = self.job.arm
+        recorded = self.robot.get("urdf_file")
+        if spec.urdf is not None and not Path(spec.urdf).is_file() and recorded:
+            return replace(spec, urdf=str(recorded))
+        return spec
 
     def candidate_times(self) -> CandidateTimes | None:
         """The cycles as the timing layer's :class:`~rik_pin.timing.CandidateTimes`.

@@ -302,9 +302,9 @@ def test_grid_option_uses_the_pendulum_grid(tmp_path, capsys):
     assert result.job.entries == GridEntries(20.0)  # not random: no seed
 
 
-#: A ranked row with the entry column: rank, candidate, L [deg], entry, T [s], then the rest.
+#: A ranked row with the entry column: rank, candidate, entry, L [deg], T [s], then the rest.
 ENTRY_ROW = re.compile(
-    r"^\s*(\d+)\s+(\d+)\s+([\d.]+)\s+(\d+|opt)\s+([\d.]+)\s+[\d.e+-]+\s+\d+\s+converged"
+    r"^\s*(\d+)\s+(\d+)\s+(\d+|opt)\s+([\d.]+)\s+([\d.]+)\s+[\d.e+-]+\s+\d+\s+converged"
 )
 CHOSEN = re.compile(r"^  #(\d+): entry (\d+) \(candidate (\d+)\), lhat = ([\d.e+-]+)$")
 
@@ -333,11 +333,11 @@ def test_select_table_names_each_candidates_entry(tmp_path, capsys):
     result = JobResult.read(out)
     index = result.entry_index.tolist()
     assert len(index) == 3 and index == sorted(index)  # the chosen entries, in entry order
-    assert re.search(r"^rank\s+cand\s+L \[deg\]\s+entry\s+T \[s\]", printed, re.M)
+    assert re.search(r"^rank\s+cand\s+entry\s+L \[deg\]\s+T \[s\]", printed, re.M)
     rows = [ENTRY_ROW.match(line) for line in printed.splitlines()]
     rows = [m.groups() for m in rows if m]
     assert len(rows) == 3
-    for _, candidate, _, entry, _ in rows:  # the table's entry is the file's
+    for _, candidate, entry, _, _ in rows:  # the table's entry is the file's
         assert int(entry) == index[int(candidate)]
     assert sorted(int(r[1]) for r in rows) == [0, 1, 2]
     # "#k: entry E (candidate C)": E is the k-th best by the score, and candidate C solved it

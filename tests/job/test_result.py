@@ -228,3 +228,19 @@ def test_a_schema_1_file_of_another_version_is_refused(untimed, tmp_path):
     path.write_text(json.dumps(record))
     with pytest.raises(ResultsFileError, match=r"v7\.json: schema version 7"):
         JobResult.read(path)
+
+
+def test_a_relative_urdf_is_found_from_another_folder(tmp_path, monkeypatch):
+    from conftest import ROOT
+    from rik_pin.job import JobResult, SampledEntries, SolveJob, run_job
+    from rik_pin.kinematics import ArmSpec
+
+    monkeypatch.chdir(ROOT)
+    job = SolveJob(ArmSpec(urdf="urdf/pend3.urdf"), entries=SampledEntries(2), timing=None)
+    path = run_job(job).write(tmp_path / "rel.npz")
+    monkeypatch.chdir(tmp_path)  # urdf/pend3.urdf does not resolve here
+    result = JobResult.read(path)
+    assert result.job.arm.urdf == "urdf/pend3.urdf"  # the job as it was given
+    spec = result.arm_spec()
+    assert spec.urdf is not None and spec.urdf != "urdf/pend3.urdf"
+    assert spec.build().nq == 3
