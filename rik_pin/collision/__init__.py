@@ -9,7 +9,15 @@ from .along_loop import (
     loop_samples,
     mark_collision,
 )
-from .model import OBSTACLE_PREFIX, CollisionModel, collision_model, default_srdf, validate_srdf
+from .matrix import MatrixOptions, SampledMatrix, sample_matrix
+from .model import (
+    OBSTACLE_PREFIX,
+    CollisionModel,
+    Verdict,
+    collision_model,
+    default_srdf,
+    validate_srdf,
+)
 from .precheck import EntryPrecheck, precheck_entries
 from .scene import SHAPE_KEYS, Obstacle, Scene, ShapeKind, load_scene
 from .spec import CollisionSpec
@@ -20,11 +28,14 @@ __all__ = [
     "CollisionSpec",
     "EntryPrecheck",
     "LoopCollisions",
+    "MatrixOptions",
     "OBSTACLE_PREFIX",
     "Obstacle",
     "SHAPE_KEYS",
+    "SampledMatrix",
     "Scene",
     "ShapeKind",
+    "Verdict",
     "check_loop",
     "check_loops",
     "check_path",
@@ -34,5 +45,6 @@ __all__ = [
     "loop_samples",
     "mark_collision",
     "precheck_entries",
+    "sample_matrix",
     "validate_srdf",
 ]

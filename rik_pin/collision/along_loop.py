@@ -193,7 +193,7 @@ def check_path(
     contact = contact_pair = -1
     checks = 0
     for i, config in enumerate(samples_q):
-        distance, pair = model.distance(config)
+        distance, pair = model.distance(config, options.margin)
         checks += 1
         if distance < best:
             best, best_at, best_pair = distance, float(samples_s[i]), pair

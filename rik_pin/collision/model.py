@@ -12,13 +12,36 @@ geometry, and removes the pairs that cannot or must not be tested:
   at their shared joint by design.
 
 Obstacles of a :class:`~.scene.Scene` are added on the universe (joint 0) and paired with
-every object that moves. Meshes are replaced by their convex hulls by default (coal's
-GJK distance on hulls is about 200 times faster than on triangle meshes and never smaller
-than the mesh distance's contact, so the check stays conservative).
+every object that moves.
+
+**Hulls as the broad phase, meshes as the verdict** (:class:`Verdict`). coal's GJK distance
+on convex hulls is 60 to 500 times faster than its distance on triangle meshes, and a hull
+contains its mesh, so a pair whose hulls are apart by more than the margin is apart on the
+meshes too. But hulls of non-convex links (an elbow's hollow, a wrist that folds into its
+neighbour's recess) touch where the meshes do not. With ``Verdict.MESH`` (the default) a
+pair the hulls find within the margin is measured again on its exact meshes (a second
+``pin.GeometryModel`` sharing the same BVH shapes, with the same pairs in the same order),
+and that mesh distance is the pair's verdict and the distance reported. ``Verdict.HULL``
+keeps the hull-only verdict (faster, with false alarms), ``convex_hulls=False`` tests the
+meshes alone.
+
+The distance :meth:`CollisionModel.distance` returns is, per pair, the mesh distance where
+the hulls are within the margin and the hull distance elsewhere: never more than the mesh
+distance (a lower bound of the clearance), and at most the margin exactly when the meshes'
+is. So contacts are the meshes' contacts, and a clearance computed from it stays
+conservative. (coal measures no penetration depth between two triangle meshes: a mesh
+contact reports a distance of about 0.)
+
+**Without an SRDF** (none found or given, or ``use_srdf=False``) a sampled collision matrix
+(:mod:`.matrix`, on by default) sets aside the self pairs never in contact and those always
+in contact over a few thousand random configurations, as MoveIt's setup assistant does; the
+model's :attr:`~CollisionModel.matrix` and :meth:`~CollisionModel.describe` record it and
+:attr:`~CollisionModel.notes` say so.
 """
 
 from __future__ import annotations
 
+from enum import Enum
 from pathlib import Path
 from typing import Any
 
@@ -27,10 +50,23 @@ import pinocchio as pin
 
 from ..errors import CollisionModelError
 from ..kinematics import Arm
+from .matrix import MatrixOptions, SampledMatrix, sample_matrix
 from .scene import Scene
 
 #: Prefix of the obstacles' geometry-object names.
 OBSTACLE_PREFIX = "obstacle:"
+
+
+class Verdict(Enum):
+    """What decides that a pair is in contact, when meshes are tested by their hulls.
+
+    ``mesh``: a contact on the hulls is confirmed on the exact meshes (the default; no
+    false alarms from non-convex links). ``hull``: the hulls decide (faster, conservative,
+    with false alarms; for speed comparisons).
+    """
+
+    MESH = "mesh"
+    HULL = "hull"
 
 
 class CollisionModel:
@@ -47,7 +83,15 @@ class CollisionModel:
         self_pairs: number of pairs between the arm's own bodies.
         obstacle_pairs: number of (obstacle, arm body) pairs.
         removed: pairs removed from all pairs of the arm: ``srdf``, ``same_body``,
-            ``adjacent``.
+            ``adjacent``, and ``sampled_never`` and ``sampled_always`` with a sampled matrix.
+        mesh_geometry: the same objects and pairs on the exact meshes, the verdict of a hull
+            contact (None: ``geometry`` decides alone, hull verdict or meshes alone).
+        convex_hulls: whether ``geometry`` holds the convex hulls (else the meshes).
+        verdict: ``mesh`` when the meshes decide (confirming hull contacts on
+            ``mesh_geometry``, or tested alone), ``hull`` when the hulls do.
+        matrix: the sampled collision matrix that set pairs aside (None: an SRDF was used,
+            or the matrix is off).
+        notes: sentences for the run (the sampled matrix, if any).
         joint_reach: per tangent coordinate v_i, an upper bound w_i on how far [m per rad,
             or m per m] any collision point moves per unit of v_i (see :meth:`motion_bound`).
     """
@@ -60,6 +104,9 @@ class CollisionModel:
         scene: Scene,
         self_pairs: int,
         removed: dict[str, int],
+        mesh_geometry: pin.GeometryModel | None = None,
+        matrix: SampledMatrix | None = None,
+        convex_hulls: bool = True,
     ):
         self.arm = arm
         self.model = arm.model
@@ -69,9 +116,20 @@ class CollisionModel:
         self.self_pairs = self_pairs
         self.obstacle_pairs = len(geometry.collisionPairs) - self_pairs
         self.removed = dict(removed)
+        self.mesh_geometry = mesh_geometry
+        self.convex_hulls = convex_hulls
+        self.verdict = (
+            Verdict.MESH if mesh_geometry is not None or not convex_hulls else Verdict.HULL
+        )
+        self.matrix = matrix
+        self.notes: tuple[str, ...] = (matrix.note(),) if matrix is not None else ()
+        # hulls contain their meshes: the hulls' reach bounds the meshes' motion too
         self.joint_reach = _joint_reach(self.model, geometry, arm)
         self._data = self.model.createData()
         self._geometry_data = pin.GeometryData(geometry)
+        self._mesh_data = pin.GeometryData(mesh_geometry) if mesh_geometry is not None else None
+        #: mesh distance queries made by :meth:`distance` (hull contacts confirmed)
+        self.mesh_queries = 0
         names = [o.name for o in geometry.geometryObjects]
         self._pair_names = tuple(
             (_body(names[p.first]), _body(names[p.second])) for p in geometry.collisionPairs
@@ -83,6 +141,9 @@ class CollisionModel:
         other.__dict__.update(self.__dict__)
         other._data = self.model.createData()
         other._geometry_data = pin.GeometryData(self.geometry)
+        if self.mesh_geometry is not None:
+            other._mesh_data = pin.GeometryData(self.mesh_geometry)
+        other.mesh_queries = 0
         return other
 
     @property
@@ -95,21 +156,48 @@ class CollisionModel:
         """(first, second) body names of every tested pair (obstacles by their scene name)."""
         return self._pair_names
 
+    @property
+    def tested(self) -> str:
+        """``hulls then meshes``, ``hulls`` or ``meshes``: what the pairs are tested on."""
+        if not self.convex_hulls:
+            return "meshes"
+        return "hulls then meshes" if self.mesh_geometry is not None else "hulls"
+
     def body_of(self, index: int) -> str:
         """The link (or obstacle) geometry object ``index`` belongs to."""
         return _body(self.geometry.geometryObjects[index].name)
 
-    def distance(self, q: np.ndarray) -> tuple[float, int]:
+    def distance(self, q: np.ndarray, margin: float = 0.0) -> tuple[float, int]:
         """Smallest signed distance [m] over the pairs at q (negative: penetration), its pair.
+
+        With the mesh verdict, every pair whose hulls are within ``margin`` [m] is measured
+        on its meshes and counts by that distance; the others count by their hull distance.
+        The result is at most the smallest mesh distance, and at most ``margin`` exactly
+        when the smallest mesh distance is (then it is that mesh distance). Give the
+        check's margin: a larger one only confirms more pairs on the meshes.
 
         ``(inf, -1)`` when there are no pairs.
         """
         if not self._pair_names:
             return float("inf"), -1
+        results = self._geometry_data.distanceResults
         index = int(
             pin.computeDistances(self.model, self._data, self.geometry, self._geometry_data, q)
         )
-        return float(self._geometry_data.distanceResults[index].min_distance), index
+        best = float(results[index].min_distance)
+        if best > margin or self.mesh_geometry is None or self._mesh_data is None:
+            return best, index
+        # broad phase found contacts: the meshes decide those pairs
+        pin.updateGeometryPlacements(self.model, self._data, self.mesh_geometry, self._mesh_data)
+        best, index = float("inf"), -1
+        for k in range(len(self._pair_names)):
+            d = float(results[k].min_distance)
+            if d <= margin:
+                self.mesh_queries += 1
+                d = float(pin.computeDistance(self.mesh_geometry, self._mesh_data, k).min_distance)
+            if d < best:
+                best, index = d, k
+        return best, index
 
     def placements(self, q: np.ndarray) -> list[pin.SE3]:
         """World placements of every geometry object at q, copies."""
@@ -128,20 +216,25 @@ class CollisionModel:
         return float(np.dot(self.joint_reach, np.abs(v)))
 
     def describe(self) -> dict[str, Any]:
-        """JSON-ready summary: SRDF, pair counts, removed pairs, obstacles."""
+        """JSON-ready summary: SRDF, pairs, removed pairs, verdict, matrix, obstacles, notes."""
         return {
             "srdf": self.srdf,
             "self_pairs": self.self_pairs,
             "obstacle_pairs": self.obstacle_pairs,
             "removed_pairs": self.removed,
+            "geometry": self.tested,
+            "verdict": self.verdict.value,
+            "sampled_matrix": None if self.matrix is None else self.matrix.to_dict(),
             "scene_file": self.scene.source,
             "obstacles": self.scene.to_dict()["obstacles"],
+            "notes": list(self.notes),
         }
 
     def __repr__(self) -> str:
         return (
             f"CollisionModel({len(self.geometry.geometryObjects)} objects, "
-            f"{self.self_pairs} self pairs, {self.obstacle_pairs} obstacle pairs)"
+            f"{self.self_pairs} self pairs, {self.obstacle_pairs} obstacle pairs, "
+            f"on {self.tested})"
         )
 
 
@@ -164,6 +257,9 @@ def collision_model(
     srdf: str | Path | None = None,
     use_srdf: bool = True,
     convex_hulls: bool = True,
+    verdict: Verdict = Verdict.MESH,
+    matrix: MatrixOptions | None = None,
+    margin: float = 0.0,
 ) -> CollisionModel:
     """Build the collision model of ``arm`` (see the module docstring).
 
@@ -171,8 +267,14 @@ def collision_model(
         arm: the arm, loaded from a URDF (``arm.urdf_file``) by the loaders.
         scene: obstacles in the base frame (default: none).
         srdf: SRDF whose ``disable_collisions`` pairs are removed (default: the robot's).
-        use_srdf: False keeps every pair the SRDF would disable.
-        convex_hulls: test meshes by their convex hulls (faster, conservative).
+        use_srdf: False ignores the SRDF (the sampled matrix, if on, stands in for it).
+        convex_hulls: test meshes by their convex hulls (the broad phase), else the meshes
+            alone.
+        verdict: with hulls, ``mesh`` confirms their contacts on the meshes, ``hull`` lets
+            the hulls decide.
+        matrix: the sampled collision matrix used when no SRDF is (default
+            ``MatrixOptions()``: 2000 samples, seed 0; ``samples=0`` tests every pair).
+        margin: what counts as a contact for the matrix [m] (the checks' margin).
 
     Raises:
         CollisionModelError: the arm has no URDF file, its collision geometry cannot be
@@ -210,12 +312,68 @@ def collision_model(
             f"match the arm's (joints {arm.joint_names})"
         )
     same, adjacent = _remove_inseparable_pairs(model, geometry)
-    self_pairs = len(geometry.collisionPairs)
-    if convex_hulls:
-        _use_convex_hulls(geometry)
-    _add_obstacles(geometry, scene)
     removed = {"srdf": total - after_srdf, "same_body": same, "adjacent": adjacent}
-    return CollisionModel(arm, geometry, srdf_file, scene, self_pairs, removed)
+    verdict = Verdict(verdict)
+    matrix = MatrixOptions() if matrix is None else matrix
+    meshes = geometry.copy()  # the same BVH shapes, objects and pairs
+    hulls = None
+    if convex_hulls or (srdf_file is None and matrix.samples > 0):
+        hulls = geometry.copy()
+        _use_convex_hulls(hulls)
+    sampled = None
+    if srdf_file is None and matrix.samples > 0 and len(geometry.collisionPairs) > 0:
+        assert hulls is not None
+        never, always, sampled = sample_matrix(
+            model,
+            arm.random_configuration,
+            hulls,
+            None if convex_hulls and verdict is Verdict.HULL else meshes,
+            _object_pair_names(geometry),
+            matrix,
+            margin,
+            _matrix_key(arm, geometry),
+        )
+        drop = set(never) | set(always)
+        for g in (geometry, meshes, hulls):
+            _keep_pairs(g, drop)
+        removed["sampled_never"] = len(never)
+        removed["sampled_always"] = len(always)
+    self_pairs = len(geometry.collisionPairs)
+    tested = hulls if convex_hulls and hulls is not None else meshes
+    confirm = meshes if convex_hulls and verdict is Verdict.MESH else None
+    for g in (tested, confirm):
+        if g is not None:
+            _add_obstacles(g, scene)
+    return CollisionModel(
+        arm, tested, srdf_file, scene, self_pairs, removed, confirm, sampled, convex_hulls
+    )
+
+
+def _object_pair_names(geometry: pin.GeometryModel) -> tuple[tuple[str, str], ...]:
+    names = [o.name for o in geometry.geometryObjects]
+    return tuple((_body(names[p.first]), _body(names[p.second])) for p in geometry.collisionPairs)
+
+
+def _matrix_key(arm: Arm, geometry: pin.GeometryModel) -> tuple[Any, ...]:
+    """What identifies an arm's self pairs for the matrix cache."""
+    urdf = Path(str(arm.urdf_file))
+    names = [o.name for o in geometry.geometryObjects]
+    return (
+        str(urdf.resolve()),
+        urdf.stat().st_mtime_ns,
+        tuple(arm.package_dirs),
+        tuple(sorted((k, float(v)) for k, v in arm.locked.items())),
+        tuple((names[p.first], names[p.second]) for p in geometry.collisionPairs),
+    )
+
+
+def _keep_pairs(geometry: pin.GeometryModel, drop: set[int]) -> None:
+    """Remove the pairs whose indices are in ``drop``, keeping the others' order."""
+    pairs = [(int(p.first), int(p.second)) for p in geometry.collisionPairs]
+    geometry.removeAllCollisionPairs()
+    for k, (first, second) in enumerate(pairs):
+        if k not in drop:
+            geometry.addCollisionPair(pin.CollisionPair(first, second))
 
 
 def validate_srdf(path: str | Path) -> None:

@@ -87,7 +87,7 @@ def precheck_entries(
         if q_m is not None and np.all(np.isfinite(q_m[i])):
             points.append(("q_m", q_m[i]))
         for label, q in points:
-            distance, pair = model.distance(q)
+            distance, pair = model.distance(q, options.margin)
             distances[i] = min(distances[i], distance)
             if distance <= options.margin:
                 colliding[i] = True

@@ -10,7 +10,7 @@ import pinocchio as pin
 import pytest
 
 from rik_pin import load_robot
-from rik_pin.collision import Scene, ShapeKind, collision_model, loop_samples
+from rik_pin.collision import MatrixOptions, Scene, ShapeKind, collision_model, loop_samples
 from rik_pin.collision.scene import Obstacle
 from rik_pin.errors import CollisionModelError
 
@@ -58,7 +58,8 @@ def pairs_of(model) -> Counter:
 
 @pytest.mark.parametrize("use_srdf", [True, False])
 def test_panda_pairs_match_an_independent_count(panda_xyz, use_srdf):
-    model = collision_model(panda_xyz, use_srdf=use_srdf)
+    # the sampled matrix off: it sets pairs aside by sampling (tests/collision/test_matrix.py)
+    model = collision_model(panda_xyz, use_srdf=use_srdf, matrix=MatrixOptions(samples=0))
     srdf = panda_xyz.srdf_file if use_srdf else None
     expected = expected_pairs(panda_xyz.urdf_file, srdf, set(panda_xyz.locked))
     assert pairs_of(model) == expected
@@ -73,7 +74,7 @@ def test_panda_pairs_match_an_independent_count(panda_xyz, use_srdf):
 @pytest.mark.parametrize("name", ["ur5", "kinova"])
 def test_other_arms_pairs_match_an_independent_count(name):
     arm = load_robot(name)
-    model = collision_model(arm)
+    model = collision_model(arm, matrix=MatrixOptions(samples=0))
     assert pairs_of(model) == expected_pairs(arm.urdf_file, arm.srdf_file, set(arm.locked))
     if arm.srdf_file is None:  # kinova ships none: only adjacency is removed
         assert model.removed["srdf"] == 0 and model.removed["adjacent"] > 0
@@ -85,7 +86,7 @@ def test_given_srdf_replaces_the_robots(panda_xyz, tmp_path):
         '<robot name="panda"><disable_collisions link1="panda_link0" link2="panda_link5"'
         ' reason="test"/></robot>'
     )
-    everything = collision_model(panda_xyz, use_srdf=False)
+    everything = collision_model(panda_xyz, use_srdf=False, matrix=MatrixOptions(samples=0))
     one = collision_model(panda_xyz, srdf=srdf)
     assert one.srdf == str(srdf)
     assert frozenset(("panda_link0", "panda_link5")) in pairs_of(everything)
