@@ -12,7 +12,8 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 # Never -march=native: Pinocchio's wheel is built for baseline x86-64 (SSE2) and a module
 # built with -march=native aborts ("free(): invalid pointer", Eigen alignment ABI); baseline
-# flags also keep the floating-point results those of the Python bindings (no FMA).
+# flags also keep the floating-point results close to the Python bindings' (no FMA; the tests
+# compare the two within rounding, not bit for bit).
 
 find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
 

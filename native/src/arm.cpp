@@ -167,7 +167,7 @@ namespace rik
   double tracking_error(const Arm & arm, ArmWork & work, const Vector & q, const Target & target, TaskVector & e)
   {
     residual(arm, placement(arm, work, q), target, e);
-    return std::sqrt(lane_sumsq(e));
+    return e.norm();
   }
 
   void integrate(const Arm & arm, const Vector & q, const Vector & v, Vector & out)
@@ -188,6 +188,6 @@ namespace rik
   double distance(const Arm & arm, const Vector & q1, const Vector & q2, Vector & v)
   {
     difference(arm, q1, q2, v);
-    return std::sqrt(seq_sumsq(v));
+    return v.norm();
   }
 } // namespace rik

@@ -81,8 +81,8 @@ namespace rik
       for (int k = 2; k < points && !std::isnan(work.errors[best]); ++k)
         if (std::isnan(work.errors[k]) || work.errors[k] > work.errors[best])
           best = k;
-      const double sum =
-        np_sum(points, [&](Index i) { return 0.5 * (work.errors[i + 1] + work.errors[i]); });
+      const Eigen::Map<const Vector> errors(work.errors.data(), points + 1);
+      const double sum = 0.5 * (errors.tail(points) + errors.head(points)).sum();
       const double t_best = best * step;
       return {work.errors[best], s_a + t_best * ds, sum * ds / points};
     }
@@ -107,7 +107,7 @@ namespace rik
       BandWork & work,
       std::string & reason)
     {
-      if (!all_finite(q0))
+      if (!q0.allFinite())
       {
         reason = "entry configuration q0 = " + py_list(q0.data(), q0.size()) + " has non-finite values";
         return false;
@@ -116,7 +116,7 @@ namespace rik
       loop.point(0.0, x0);
       const SE3 & tip = placement(arm, work.kin, q0);
       residual(arm, tip, x0, work.e);
-      const double offset = std::sqrt(seq_sumsq(work.e));
+      const double offset = work.e.norm();
       if (offset > options.entry_tolerance)
       {
         Target fk;

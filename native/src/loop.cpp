@@ -41,8 +41,7 @@ namespace rik
     loop.cumulative_.assign(1, 0.0);
     for (Index k = 0; k < K; ++k)
     {
-      const auto edge = loop.edges_.row(k);
-      const double length = std::sqrt(np_sum(d, [&](Index i) { return edge[i] * edge[i]; }));
+      const double length = loop.edges_.row(k).norm();
       if (!(length > 1e-12))
         throw std::invalid_argument("a polygon loop has two equal consecutive vertices");
       loop.lengths_.push_back(length);

@@ -108,7 +108,7 @@ namespace rik
       if (options.max_step)
       {
         const double cap = *options.max_step;
-        const double norm = std::sqrt(np_sum(dq.size(), [&](Index i) { return dq[i] * dq[i]; }));
+        const double norm = dq.norm();
         if (norm > cap)
           dq *= cap / std::max(norm, 1e-300);
       }
@@ -174,7 +174,7 @@ namespace rik
           work.v = work.q - work.anchor[a];
         else
           difference(arm, work.anchor[a], work.q, work.v);
-        const double norm = std::sqrt(lane_sumsq(work.v));
+        const double norm = work.v.norm();
         if (norm > 1e-12)
           work.grad += work.v / norm;
       }
@@ -201,7 +201,7 @@ namespace rik
     for (int iteration = 0; iteration <= options.max_iterations; ++iteration)
     {
       residual_jacobian(arm, kin, work.q, target, work.e, work.J);
-      error_norm = std::sqrt(seq_sumsq(work.e));
+      error_norm = work.e.norm();
       if (error_norm < options.tolerance)
         return {true, iteration, error_norm};
       if (iteration == options.max_iterations)
@@ -212,7 +212,7 @@ namespace rik
       limited_step(arm, work.q, use_anchors ? &work.grad : nullptr, eta, options, work);
       if (use_anchors)
         eta *= options.eta_decay;
-      if (!all_finite(work.dq))
+      if (!work.dq.allFinite())
         break;
       integrate(arm, work.q, work.dq, work.q_next);
       work.q.swap(work.q_next);

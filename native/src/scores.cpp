@@ -42,7 +42,7 @@ namespace rik
           component += U(i, j) * t[i];
         scaled[j] = component == 0.0 ? 0.0 : component * recip[j];
       }
-      return std::sqrt(np_sum(k, [&](Index j) { return scaled[j] * scaled[j]; }));
+      return Eigen::Map<const Eigen::VectorXd>(scaled, k).norm();
     }
 
     double weighted_norms(const SmallMatrix & U, const WideSvd::Values & recip, const Matrix & rows, const Vector & w)
@@ -57,7 +57,7 @@ namespace rik
   void score_row(const Arm & arm, const ScoreInputs & inputs, const double * q, ScoreWork & work, double * out)
   {
     work.q = Eigen::Map<const Vector>(q, arm.nq);
-    if (!all_finite(work.q))
+    if (!work.q.allFinite())
     {
       for (int c = 0; c < kScoreCount; ++c)
         out[c] = kNaN;
