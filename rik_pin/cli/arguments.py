@@ -6,6 +6,7 @@ import argparse
 import os
 import sys
 from collections.abc import Callable, Sequence
+from typing import NoReturn
 
 from ..errors import InvalidOptionError, RikError
 from ..kinematics import ORIENTATION_WEIGHT, ArmSpec, TaskMapKind
@@ -17,6 +18,18 @@ NOT_CONVERGED = 1
 BAD_INPUT = 2
 #: Exit code of a run stopped by Ctrl-C (128 + SIGINT), after saving what was finished.
 INTERRUPTED = 130
+
+
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line: the error, then where the help is.
+
+    argparse prints the whole usage block before its ``error:`` line; a user of a command
+    with forty options reads the one line that says what is wrong.
+    """
+
+    def error(self, message: str) -> NoReturn:
+        """Print ``PROG: error: MESSAGE (see PROG --help)`` and exit with 2."""
+        self.exit(BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
 def add_arm_arguments(parser: argparse.ArgumentParser, lock_values: bool = True) -> None:
@@ -107,7 +120,7 @@ def arm_spec(args: argparse.Namespace) -> ArmSpec:
             orientation_weight=weight,
         )
     return ArmSpec(
-        robot=args.robot or "pend5",
+        robot="pend5" if args.robot is None else args.robot,
         frame=args.frame,
         task_map=task_map,
         lock=lock,

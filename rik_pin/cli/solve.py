@@ -32,6 +32,7 @@ from ..job import (
     EntrySource,
     GivenEntries,
     GridEntries,
+    JobResult,
     RankBy,
     SampledEntries,
     SolveJob,
@@ -40,6 +41,7 @@ from ..job import (
 )
 from ..kinematics import TaskMapKind
 from ..scores import Score, Variant
+from ..solver import StopReason
 from .arguments import INTERRUPTED, NOT_CONVERGED, arm_spec, run_guarded
 from .checks import check_outputs, refuse_unused
 from .collisions import (
@@ -160,8 +162,7 @@ def run(args: argparse.Namespace) -> int:
     if result.shortest is None:
         print(
             f"error: none of the {len(result.candidates)} loops converged"
-            f"{' collision-free' if checked else ''} (statuses above); try other entries, a "
-            "larger --max-nodes or a looser --tolerance",
+            f"{' collision-free' if checked else ''} (statuses above); {hint(result)}",
             file=sys.stderr,
         )
         return NOT_CONVERGED
@@ -180,6 +181,19 @@ def run(args: argparse.Namespace) -> int:
         if args.view:
             play_live(arm, loop, played, playback, timed=timed)
     return 0 if saved else NOT_CONVERGED
+
+
+def hint(result: JobResult) -> str:
+    """What to try when no loop converged, from why the loops stopped."""
+    stops = {c.status for c in result.candidates}
+    if stops == {StopReason.JOINT_LIMITS}:
+        return (
+            "every loop stopped at the joint limits: pass --ignore-limits to let the loops "
+            "leave them (as the paper does), or choose a smaller loop"
+        )
+    if stops == {StopReason.COLLISION}:
+        return "every loop collides: choose other entries, another loop or fewer obstacles"
+    return "try other entries, a larger --max-nodes or a looser --tolerance"
 
 
 def save(path: Path, option: str, write: Callable[[Path], object]) -> bool:

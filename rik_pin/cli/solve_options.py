@@ -16,7 +16,7 @@ from ..loops import LoopFrame, LoopKind, LoopSpec
 from ..loops.spec import REQUIRED
 from ..scores import Score, Variant
 from ..solver import BandOptions
-from .arguments import add_arm_arguments
+from .arguments import Parser, add_arm_arguments
 from .checks import (
     FINITE,
     MAX_NODES,
@@ -39,7 +39,7 @@ LOOP_OPTIONS = ("x0", "delta", "width", "height", "side1", "side2", "radius", "c
 
 def build_parser(description: str | None = None) -> argparse.ArgumentParser:
     """Command-line options, each with its unit (``description``: the help's text)."""
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="rik-pin solve",
         description=description,
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -251,7 +251,9 @@ def check_arguments(args: argparse.Namespace) -> None:
             uses.add("x0")
         refuse_unused(args, [n for n in LOOP_OPTIONS if n not in uses], f"with --loop {kind.value}")
     if args.q0 is not None:
-        refuse_unused(args, ["samples", "grid", "seed"], "with --q0 (it is the one entry)")
+        refuse_unused(
+            args, ["samples", "grid", "seed", "select", "top"], "with --q0 (it is the one entry)"
+        )
     elif args.grid is not None:
         refuse_unused(args, ["samples", "seed"], "with --grid (the grid is not random)")
     if args.select is None:

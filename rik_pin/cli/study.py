@@ -38,7 +38,7 @@ from ..study import (
     write_outputs,
 )
 from ..timing import TimingOptions
-from .arguments import NOT_CONVERGED, parse_lock, run_guarded
+from .arguments import NOT_CONVERGED, Parser, parse_lock, run_guarded
 from .checks import MAX_SAMPLES, Range, integer, number, output_path, refuse_unused
 from .collisions import (
     add_collision_arguments,
@@ -56,7 +56,7 @@ PAPER_OPTIONS = ("pend3_grid", "pend5_grid", "arm22_samples")
 
 def build_parser() -> argparse.ArgumentParser:
     """Command-line options."""
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="rik-pin study",
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,

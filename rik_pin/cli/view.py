@@ -28,7 +28,7 @@ from ..viz import (
     timed_playback_entries,
     write_html,
 )
-from .arguments import run_guarded
+from .arguments import Parser, run_guarded
 from .checks import Range, check_outputs, number, output_path, refuse_unused
 from .collisions import collision_playback
 
@@ -38,7 +38,7 @@ MAX_FRAMES_PER_METER = 10_000.0
 
 def build_parser() -> argparse.ArgumentParser:
     """Command-line options."""
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="rik-pin view",
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,

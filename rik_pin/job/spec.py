@@ -13,7 +13,6 @@ import math
 import typing
 from dataclasses import dataclass, field
 from enum import Enum
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -21,8 +20,8 @@ import numpy as np
 from .._enums import parse_choice
 from .._values import ArrayValue
 from ..collision import CollisionSpec
-from ..errors import InvalidOptionError, ResultsFileError, RikError, UrdfNotFoundError
-from ..kinematics import ArmSpec
+from ..errors import InvalidOptionError, ResultsFileError, RikError
+from ..kinematics import ArmSpec, check_urdf_path
 from ..loops import LoopSpec, waypoints_csv
 from ..scores import Score, Variant
 from ..solver import BandOptions
@@ -287,10 +286,7 @@ class SolveJob:
             CollisionModelError: the SRDF file is missing or not an SRDF.
         """
         if self.arm.urdf is not None:
-            path = Path(self.arm.urdf)
-            if not path.is_file():
-                what = "is a directory, not a URDF file" if path.is_dir() else "not found"
-                raise UrdfNotFoundError(f"URDF file {what}: {str(path)!r}")
+            check_urdf_path(self.arm.urdf)
         if self.loop is not None and self.loop.csv is not None:
             waypoints_csv(self.loop.csv, close=self.loop.close)
         if self.collisions is not None:

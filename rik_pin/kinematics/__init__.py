@@ -7,7 +7,7 @@ Modules: ``task_maps``, ``limits``, ``chain`` (tool frames of a model), ``arm``,
 
 from .arm import Arm, Chart
 from .limits import JointLimits
-from .loading import ArmSpec, load_robot, load_urdf
+from .loading import ArmSpec, check_urdf_path, load_robot, load_urdf
 from .posture import start_posture
 from .registry import (
     BUNDLED_ARMS,
@@ -42,6 +42,7 @@ __all__ = [
     "TaskMap",
     "TaskMapKind",
     "bundled_urdf",
+    "check_urdf_path",
     "default_task_map",
     "load_robot",
     "load_urdf",

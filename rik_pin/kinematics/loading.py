@@ -18,7 +18,14 @@ from typing import Any
 
 import pinocchio as pin
 
-from ..errors import ToolFrameError, UnknownChoiceError, UnknownFrameError, UrdfNotFoundError
+from ..errors import (
+    InvalidOptionError,
+    RedundancyError,
+    ToolFrameError,
+    UnknownChoiceError,
+    UnknownFrameError,
+    UrdfNotFoundError,
+)
 from .arm import Arm
 from .chain import frame_index, frame_moves, off_chain_joints, tool_frame_candidates
 from .locking import Lock, lock_joints, lock_values
@@ -68,14 +75,21 @@ def load_urdf(
         UrdfNotFoundError: the file does not exist or Pinocchio cannot parse it.
         UnknownChoiceError: a joint to lock is not in the model (the message lists them).
     """
-    path = Path(path)
-    if not path.is_file():
-        what = "is a directory, not a URDF file" if path.is_dir() else "not found"
-        raise UrdfNotFoundError(f"URDF file {what}: {str(path)!r}")
+    path = check_urdf_path(path)
+    for folder in package_dirs:
+        if not Path(folder).is_dir():
+            raise UrdfNotFoundError(
+                f"package folder {str(folder)!r} (--package-dir) does not exist or is not a folder"
+            )
     try:
         model = pin.buildModelFromUrdf(str(path))
     except (RuntimeError, ValueError) as exc:
         raise UrdfNotFoundError(f"Pinocchio cannot parse URDF {str(path)!r}: {exc}") from exc
+    if model.nv == 0:
+        raise RedundancyError(
+            f"the URDF {str(path)!r} has no movable joints (only fixed ones, or a single link); "
+            "repeatable IK needs an arm with joints"
+        )
     frame, lock, notes = _tool_chain(model, frame, lock)
     model, locked = lock_joints(model, lock)
     return Arm(
@@ -91,6 +105,27 @@ def load_urdf(
         srdf_file=srdf_file,
         notes=notes,
     )
+
+
+def check_urdf_path(path: str | Path) -> Path:
+    """``path`` as a Path, if it names a non-empty regular file.
+
+    Raises:
+        UrdfNotFoundError: it does not exist, is a folder, a device or a pipe, or is empty
+            (the message says which).
+    """
+    path = Path(path)
+    if not path.is_file():
+        if path.is_dir():
+            what = "is a directory, not a URDF file"
+        elif path.exists():
+            what = "is a device or a pipe, not a URDF file"
+        else:
+            what = "not found"
+        raise UrdfNotFoundError(f"URDF file {what}: {str(path)!r}")
+    if path.stat().st_size == 0:
+        raise UrdfNotFoundError(f"URDF file {str(path)!r} is empty")
+    return path
 
 
 def _tool_chain(model: pin.Model, frame: str | None, lock: Lock) -> tuple[str, Lock, list[str]]:
@@ -207,6 +242,19 @@ class ArmSpec:
     lock: tuple[tuple[str, float | None], ...] | None = None
     orientation_weight: float = ORIENTATION_WEIGHT
     check_redundancy: bool = True
+
+    def __post_init__(self) -> None:
+        for what, value in (("robot name", self.robot), ("URDF path", self.urdf)):
+            if value is not None and not str(value).strip():
+                raise InvalidOptionError(f"the {what} is empty; give a name or a URDF file")
+        if self.lock is not None:
+            names = [name for name, _ in self.lock]
+            twice = sorted({n for n in names if names.count(n) > 1})
+            if twice:
+                raise InvalidOptionError(
+                    f"joint {', '.join(twice)} is locked more than once (--lock); lock each "
+                    "joint once"
+                )
 
     @property
     def name(self) -> str:

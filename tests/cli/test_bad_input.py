@@ -37,6 +37,8 @@ FILES = {
     "nokeys.json": '{"a": 1}\n',
     "list.json": "[]\n",
     "file.txt": "a file, not a folder\n",
+    "nojoint.urdf": '<robot name="empty"><link name="base"/></robot>\n',
+    "empty.urdf": "",
 }
 
 #: (argument vector, exit code, pattern of the message on stderr)
@@ -168,6 +170,15 @@ CASES = [
     ("solve --frame nosuch", 2, r"unknown frame 'nosuch'; frames of this model: .*tip"),
     ("solve --lock nosuch", 2, r"unknown joint to lock 'nosuch'; valid choices: joint1"),
     ("frobnicate", 2, r"unknown command 'frobnicate'; valid commands: solve, study, view"),
+    # issue 19: the last tracebacks and silent acceptances
+    ("solve --urdf {tmp}/nojoint.urdf", 2, r"has no movable joints"),
+    ("solve --urdf {tmp}/empty.urdf", 2, r"URDF file .*empty.urdf' is empty"),
+    ("solve --urdf /dev/null", 2, r"URDF file is a device or a pipe, not a URDF file: '/dev/null'"),
+    ("solve --q0 0 0 0 0 0 --select lhat", 2, r"--select has no effect with --q0"),
+    ("solve --lock joint1=0.1 joint1=0.2", 2, r"joint joint1 is locked more than once"),
+    ("solve --robot ''", 2, r"the robot name is empty"),
+    ("solve --urdf urdf/pend5.urdf --package-dir {tmp}/nosuch", 2, r"package folder .* not exist"),
+    ("solve --q0 0 0 0", 2, r"--q0: .*shape \(3,\); this arm needs \(5,\)"),
 ]
 
 
@@ -254,3 +265,15 @@ def test_help_describes_the_real_default_loop(capsys):
         main(["solve", "--help"])
     text = capsys.readouterr().out
     assert "any other\narm a 10 cm square in the tool's x-y plane" in text
+
+
+@pytest.mark.parametrize(
+    "command", ["solve --samples 0", "solve --bogus", "study --jobs 0", "view", "solve --loop x"]
+)
+def test_usage_errors_are_one_line_naming_the_help(command, capsys):
+    code, err = run_cli(shlex.split(command), capsys)
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err  # not argparse's usage block first
+    prog = "rik-pin " + command.split()[0]
+    assert lines[0].startswith(f"{prog}: error: ") and lines[0].endswith(f"(see {prog} --help)")

@@ -208,7 +208,11 @@ def test_every_converged_loop_closes_and_tracks_the_loop_in_raw_pinocchio(result
     assert data["longest"] == converged[int(np.argmax(lengths))]
     order = np.load(results)["order"]  # the ranked order: the converged loops, shortest first
     assert sorted(order.tolist()) == converged
-    assert [candidates[i]["length_rad"] for i in order] == sorted(lengths)
+    # the order sorts rik_pin's own lengths; numpy's sum of the same steps may differ in the
+    # last bit, so compare with the recomputed lengths, sorted, within rounding
+    ordered = [candidates[i]["length_rad"] for i in order]
+    assert ordered == sorted(ordered)
+    assert ordered == pytest.approx(sorted(lengths), rel=1e-12)
 
 
 def test_same_seed_same_file(tmp_path, root, monkeypatch):
