@@ -6,6 +6,17 @@ collision point can move) is M_k is checked at n_k = ceil(M_k / step) equal step
 no point of any link moves more than ``step`` metres between two checks. Each check is one
 ``pin.computeDistances`` over the tested pairs; the loop collides where the smallest signed
 distance is at most ``margin``.
+
+With the mesh verdict (the default) each check is :meth:`~.model.CollisionModel.distance`:
+hulls first, and the pairs the hulls find within ``margin`` measured again on their meshes.
+What keeps the check along the path conservative is unchanged by the verdict: the checked
+points are placed by the motion bound alone (it bounds the meshes' points too, since each
+hull, whose bounding box gives the bound, contains its mesh), never by the clearance found,
+and the distance used at each point is never more than the mesh distance (a pair apart on
+the hulls counts by its hull distance, a lower bound of its mesh distance; a pair touching
+on the hulls by its mesh distance). So confirming on meshes removes the hulls' false alarms
+and adds no missed contact; a step logic that grew the step from the clearance would have to
+use this lower bound, not a mesh distance of some pairs only.
 """
 
 from __future__ import annotations
