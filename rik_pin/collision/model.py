@@ -355,7 +355,7 @@ def _object_pair_names(geometry: pin.GeometryModel) -> tuple[tuple[str, str], ..
 
 
 def _matrix_key(arm: Arm, geometry: pin.GeometryModel) -> tuple[Any, ...]:
-    """What identifies an arm's self pairs for the matrix cache."""
+    """What identifies an arm's self pairs and the configurations drawn, for the cache."""
     urdf = Path(str(arm.urdf_file))
     names = [o.name for o in geometry.geometryObjects]
     return (
@@ -363,6 +363,7 @@ def _matrix_key(arm: Arm, geometry: pin.GeometryModel) -> tuple[Any, ...]:
         urdf.stat().st_mtime_ns,
         tuple(arm.package_dirs),
         tuple(sorted((k, float(v)) for k, v in arm.locked.items())),
+        tuple(np.concatenate(arm.limits.sampling_box()).tolist()),  # the box sampled
         tuple((names[p.first], names[p.second]) for p in geometry.collisionPairs),
     )
 
