@@ -18,6 +18,10 @@ CHROMIUM_ARGS = (
     "--disable-quic",
 )
 
+#: True once a playback page has handed its whole scene to meshcat's viewer (or failed to:
+#: ``window.rikPlaybackError``), and at once for a page without rik_pin's loader.
+PAGE_READY = "() => window.rikPlaybackReady !== false || window.rikPlaybackError !== undefined"
+
 
 def screenshot_html(
     html: str | Path,
@@ -25,6 +29,7 @@ def screenshot_html(
     chromium: str = "/usr/bin/chromium",
     size: tuple[int, int] = (1000, 640),
     wait_seconds: float = 1.5,
+    ready_seconds: float = 120.0,
 ) -> Path:
     """Render a playback page to PNG in headless Chromium, every network request blocked.
 
@@ -35,10 +40,15 @@ def screenshot_html(
         png: the image to write; its folder is created.
         chromium: path of the Chromium executable.
         size: viewport width and height [px].
-        wait_seconds: how long the page renders before the shot [s].
+        wait_seconds: how long the page renders before the shot [s], once its scene is
+            loaded (:data:`PAGE_READY`).
+        ready_seconds: how long the page may take to load its scene [s].
 
     Returns:
         The path of the PNG.
+
+    Raises:
+        RuntimeError: the page could not play its scene (the shot is written all the same).
     """
     from playwright.sync_api import Route, sync_playwright
 
@@ -56,8 +66,12 @@ def screenshot_html(
             page = browser.new_page(viewport={"width": size[0], "height": size[1]})
             page.route("**/*", only_files)
             page.goto(html_path.resolve().as_uri())
+            page.wait_for_function(PAGE_READY, timeout=ready_seconds * 1000)
             page.wait_for_timeout(int(wait_seconds * 1000))
             page.screenshot(path=str(png_path))
+            error = page.evaluate("() => window.rikPlaybackError")
         finally:
             browser.close()
+    if error is not None:
+        raise RuntimeError(f"{html_path} could not play its scene: {error}")
     return png_path

@@ -7,6 +7,7 @@ import numpy as np
 from rik_pin import load_urdf
 from rik_pin.kinematics import bundled_urdf
 from rik_pin.viz import playback_entries, write_html
+from rik_pin.viz.screenshot import PAGE_READY
 
 #: Every drawn mesh, line and point set of the page's scene, by its node path.
 SCENE_NODES = """() => {
@@ -45,9 +46,7 @@ def open_offline(browser, path):
 
     page.route("**/*", only_files)
     page.goto(path.as_uri())
-    page.wait_for_function(
-        "() => typeof viewer !== 'undefined' && viewer.scene.children.length > 0"
-    )
+    page.wait_for_function(PAGE_READY, timeout=120_000)  # the whole scene is loaded
     return page, errors, blocked
 
 

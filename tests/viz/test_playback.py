@@ -206,7 +206,9 @@ def test_offline_page_is_self_contained(pend3_loops, tmp_path):
     assert text.startswith("<!DOCTYPE html>") and "new MeshCat.Viewer" in text
     assert not re.search(r"<script[^>]+src=", text)  # the viewer script is inlined
     assert not re.search(r"""(src|href)=["']?https?://""", text)
-    commands = re.findall(r'handle_command_bytearray\(decode\("([^"]+)"\)\)', text)
+    listed = re.search(r"const COMMANDS = \[\n(.*?)\n\];", text, re.S)
+    assert listed is not None
+    commands = re.findall(r'"([^"]+)"', listed.group(1))
     decoded = [umsgpack.unpackb(base64.b64decode(c)) for c in commands]
     assert sum(c["type"] == "set_animation" for c in decoded) == 1
     assert any(c["path"] == "/meshcat/rik/longest/tip_path" for c in decoded)
