@@ -47,7 +47,7 @@ def main() -> None:
     args = parser.parse_args()
     arm = rk.load_robot("pend5")
     loop = rk.line([3.5, 0.1], [0.0, 1.0])
-    min_distance = rk.SamplingOptions().min_distance
+    min_distance = rk.solver.SamplingOptions().min_distance
     rows = []
     for count in args.counts:
         entries = rk.sample_entry_configurations(arm, loop.start, count, np.random.default_rng(0))

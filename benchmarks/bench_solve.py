@@ -88,7 +88,7 @@ def run_case(arm: rk.Arm, loop: rk.XLoop, entries: int, repeats: int) -> dict:
     ignore joint limits (as the paper does); the real arms keep them.
     """
     options = rk.BandOptions(tolerance=1e-3)
-    if robot_name(arm) in rk.BUNDLED_ARMS:
+    if robot_name(arm) in rk.kinematics.BUNDLED_ARMS:
         options = options.without_limits()
     configurations = rk.sample_entry_configurations(
         arm, loop.start, entries, np.random.default_rng(0)

@@ -2,6 +2,6 @@
 
 import sys
 
-from rik_pin.cli.solve import main
+from rik_pin.cli.main import main  # light: the solver loads inside, where Ctrl-C exits 130
 
-sys.exit(main())
+sys.exit(main(["solve", *sys.argv[1:]]))

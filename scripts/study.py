@@ -2,6 +2,6 @@
 
 import sys
 
-from rik_pin.cli.study import main
+from rik_pin.cli.main import main  # light: the command loads inside, where Ctrl-C exits 130
 
-sys.exit(main())
+sys.exit(main(["study", *sys.argv[1:]]))

@@ -2,6 +2,6 @@
 
 import sys
 
-from rik_pin.cli.view import main
+from rik_pin.cli.main import main  # light: the command loads inside, where Ctrl-C exits 130
 
-sys.exit(main())
+sys.exit(main(["view", *sys.argv[1:]]))

@@ -25,6 +25,10 @@ def test_api_page_lists_every_public_name_once():
 
 def test_the_readme_uses_public_names_only():
     text = (ROOT / "README.md").read_text()
-    used = set(re.findall(r"\brk\.(\w+)", text))
+    used = set(re.findall(r"\brk\.(\w+)(?:\.(\w+))?", text))
     assert used, "the README shows the Python API as rk.NAME"
-    assert used <= set(rik_pin.__all__), sorted(used - set(rik_pin.__all__))
+    top = {name for name, _ in used if name not in rik_pin._LAYERS}
+    assert top <= set(rik_pin.__all__), sorted(top - set(rik_pin.__all__))
+    for layer, name in used:  # rk.LAYER.NAME: a public name of that layer
+        if layer in rik_pin._LAYERS and name:
+            assert name in getattr(rik_pin, layer).__all__, f"rk.{layer}.{name}"

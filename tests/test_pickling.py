@@ -49,7 +49,7 @@ def xy_loops(tmp_path):
         "line": rk.line([3.5, 0.1], [0.0, 1.0]),
         "rectangle": rk.rectangle([3.4, 0.1], 0.2, 0.3),
         "parallelogram": rk.parallelogram([3.4, 0.1], [0.2, 0.0], [0.1, 0.2]),
-        "polygon": rk.PolygonLoop(((3.5, 0.1), (3.7, 0.2), (3.6, 0.4))),
+        "polygon": rk.loops.PolygonLoop(((3.5, 0.1), (3.7, 0.2), (3.6, 0.4))),
         "csv": rk.waypoints_csv(csv),
         "circle": rk.circle([3.5, 0.1], 0.2),
     }

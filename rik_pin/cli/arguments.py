@@ -1,4 +1,7 @@
-"""Command-line arguments shared by the ``rik-pin`` commands: the arm, and error handling."""
+"""Command-line arguments shared by the ``rik-pin`` commands: the arm, and error handling.
+
+The exit codes are in :mod:`.codes` (re-exported here).
+"""
 
 from __future__ import annotations
 
@@ -11,13 +14,7 @@ from typing import NoReturn
 from ..errors import InvalidOptionError, RikError
 from ..kinematics import ORIENTATION_WEIGHT, ArmSpec, TaskMapKind
 from .checks import POSITIVE
-
-#: Exit code of a run where no loop converged (or an output could not be written).
-NOT_CONVERGED = 1
-#: Exit code of a run stopped by bad input (before any work).
-BAD_INPUT = 2
-#: Exit code of a run stopped by Ctrl-C (128 + SIGINT), after saving what was finished.
-INTERRUPTED = 130
+from .codes import BAD_INPUT, INTERRUPTED, NOT_CONVERGED
 
 
 class Parser(argparse.ArgumentParser):

@@ -5,6 +5,8 @@ from __future__ import annotations
 import importlib
 import sys
 
+from .codes import INTERRUPTED
+
 #: Sub-commands and their modules (imported only when run, so each starts fast).
 COMMANDS = {"solve": "rik_pin.cli.solve", "study": "rik_pin.cli.study", "view": "rik_pin.cli.view"}
 
@@ -31,7 +33,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: unknown command {command!r}; valid commands: {valid}\n", file=sys.stderr)
         print(USAGE, end="", file=sys.stderr)
         return 2
-    module = importlib.import_module(COMMANDS[command])
+    try:  # a Ctrl-C while the command's modules load is an exit, not a traceback
+        module = importlib.import_module(COMMANDS[command])
+    except KeyboardInterrupt:
+        print("\ninterrupted", file=sys.stderr)
+        return INTERRUPTED
     return int(module.main(rest))
 
 

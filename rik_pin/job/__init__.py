@@ -6,7 +6,7 @@ a :class:`JobResult` that writes and reads its own file. The command line, the s
 viewer and a Dask worker all go through here.
 """
 
-from .default_loop import DEFAULT_LOOPS, DEFAULT_TOOL_LOOP, default_loop, default_loop_checked
+from .defaults import DEFAULT_LOOPS, DEFAULT_TOOL_LOOP, default_loop, default_loop_checked
 from .ranking import rank_result
 from .records import from_plain, to_plain
 from .result import OPTIMUM, SCHEMA_VERSION, JobResult, StageSeconds

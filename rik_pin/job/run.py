@@ -67,6 +67,8 @@ def run_job(job: SolveJob | JobSetup, progress: bool = False) -> JobResult:
     # --- q_m, pre-check ------------------------------------------------------------------
     spec = job.collisions
     model = spec.build(arm) if spec is not None else None
+    if model is not None:
+        notes.extend(model.notes)  # e.g. the sampled collision matrix, without an SRDF
     variant = _widest(choice.variant if choice.scores else None, job.score_all)
     q_m = None
     if model is not None or variant not in (None, Variant.Q0):

@@ -23,7 +23,7 @@ from ..solver import (
     sample_entry_configurations,
 )
 from ..timing import TimingLimits
-from .default_loop import default_loop_checked
+from .defaults import default_loop_checked
 from .spec import GivenEntries, GridEntries, SampledEntries, SolveJob
 
 #: How errors name the job's inputs; a command line passes its own option names.

@@ -244,7 +244,9 @@ def arm_specs(draw) -> ArmSpec:
     lock = draw(
         st.none()
         | st.lists(
-            st.tuples(st.sampled_from(["j1", "j2", "finger"]), st.none() | finite), max_size=2
+            st.tuples(st.sampled_from(["j1", "j2", "finger"]), st.none() | finite),
+            max_size=2,
+            unique_by=lambda pair: pair[0],  # a joint locked twice is refused
         ).map(tuple)
     )
     return ArmSpec(

@@ -5,7 +5,8 @@ import pinocchio as pin
 import pytest
 
 from conftest import arm22_fk, pendulum_fk
-from rik_pin import Arm, DimensionError, TaskMapKind
+from rik_pin import Arm, TaskMapKind
+from rik_pin.errors import DimensionError
 
 ARMS = ["pend3", "pend5", "arm22", "ur5", "panda", "kinova"]
 

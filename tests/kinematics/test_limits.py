@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from rik_pin import JointLimits
+from rik_pin.kinematics import JointLimits
 
 INF = np.inf
 

@@ -14,19 +14,21 @@ from conftest import pendulum_fk
 from rik_pin import (
     Arm,
     ArmSpec,
-    RedundancyError,
     RikError,
     TaskMapKind,
-    UnknownChoiceError,
-    UnknownFrameError,
-    UnknownTaskMapError,
-    UrdfNotFoundError,
     load_robot,
     load_urdf,
     robot_names,
     start_posture,
 )
-from rik_pin.errors import ToolFrameError
+from rik_pin.errors import (
+    RedundancyError,
+    ToolFrameError,
+    UnknownChoiceError,
+    UnknownFrameError,
+    UnknownTaskMapError,
+    UrdfNotFoundError,
+)
 from rik_pin.kinematics import (
     BUNDLED_ARMS,
     ROBOT_DEFAULTS,

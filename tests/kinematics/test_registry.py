@@ -5,7 +5,7 @@ from pathlib import Path
 import example_robot_data
 import pytest
 
-from rik_pin import UnknownChoiceError
+from rik_pin.errors import UnknownChoiceError
 from rik_pin.kinematics.registry import robot_files
 
 

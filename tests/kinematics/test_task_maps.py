@@ -7,16 +7,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from rik_pin import (
-    Arm,
-    InvalidOptionError,
-    PoseMap,
-    PositionMap,
-    TaskMapKind,
-    UnknownTaskMapError,
-    task_map,
-)
-from rik_pin.kinematics import ORIENTATION_WEIGHT, pose_target
+from rik_pin import Arm, TaskMapKind
+from rik_pin.errors import InvalidOptionError, UnknownTaskMapError
+from rik_pin.kinematics import ORIENTATION_WEIGHT, PoseMap, PositionMap, pose_target, task_map
 
 ARMS = ["pend3", "pend5", "arm22", "ur5", "panda", "kinova"]
 TASK_MAPS = {

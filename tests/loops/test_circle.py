@@ -3,7 +3,9 @@
 import numpy as np
 import pytest
 
-from rik_pin import CircleLoop, InvalidLoopError, LoopKind, circle
+from rik_pin import LoopKind, circle
+from rik_pin.errors import InvalidLoopError
+from rik_pin.loops import CircleLoop
 
 CIRCLES = {
     "plane": lambda: circle([2.0, 0.5], 0.3),

@@ -3,15 +3,9 @@
 import numpy as np
 import pytest
 
-from rik_pin import (
-    InvalidLoopError,
-    LoopKind,
-    PolygonLoop,
-    line,
-    parallelogram,
-    rectangle,
-    waypoints_csv,
-)
+from rik_pin import LoopKind, line, parallelogram, rectangle, waypoints_csv
+from rik_pin.errors import InvalidLoopError
+from rik_pin.loops import PolygonLoop
 
 LOOPS = {
     "line": lambda: line([2.0, 0.1], [0.0, 0.5]),

@@ -4,7 +4,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from rik_pin import InvalidLoopError, LoopKind, PoseLoop, circle, line, pose_loop, rectangle
+from rik_pin import LoopKind, circle, line, pose_loop, rectangle
+from rik_pin.errors import InvalidLoopError
+from rik_pin.loops import PoseLoop
 
 W = 0.1
 TURNED = pin.exp3(np.array([0.0, 0.0, 0.3]))

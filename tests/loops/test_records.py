@@ -7,15 +7,9 @@ import pinocchio as pin
 import pytest
 
 from rik_pin import (
-    CircleLoop,
-    InvalidLoopError,
     LoopKind,
-    PolygonLoop,
-    PoseLoop,
-    UnknownLoopKindError,
     circle,
     line,
-    loop_from_record,
     parallelogram,
     pose_loop,
     rectangle,
@@ -23,7 +17,8 @@ from rik_pin import (
     tool_loop,
     waypoints_csv,
 )
-from rik_pin.loops import loop_to_record
+from rik_pin.errors import InvalidLoopError, UnknownLoopKindError
+from rik_pin.loops import CircleLoop, PolygonLoop, PoseLoop, loop_from_record, loop_to_record
 
 TURNED = pin.exp3(np.array([0.1, -0.2, 0.3]))
 

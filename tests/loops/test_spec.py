@@ -5,16 +5,10 @@ import pinocchio as pin
 import pytest
 
 from rik_pin import (
-    DimensionError,
-    InvalidLoopError,
     LoopFrame,
     LoopKind,
     LoopSpec,
-    PolygonLoop,
-    PoseLoop,
     TaskMapKind,
-    UnknownChoiceError,
-    UnknownLoopKindError,
     circle,
     line,
     parallelogram,
@@ -23,7 +17,13 @@ from rik_pin import (
     tool_loop,
     waypoints_csv,
 )
-from rik_pin.loops import TOOL_KINDS
+from rik_pin.errors import (
+    DimensionError,
+    InvalidLoopError,
+    UnknownChoiceError,
+    UnknownLoopKindError,
+)
+from rik_pin.loops import TOOL_KINDS, PolygonLoop, PoseLoop
 
 #: Sizes of each tool-frame kind.
 SIZES = {

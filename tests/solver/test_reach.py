@@ -84,7 +84,7 @@ def test_a_line_past_the_reach_names_its_far_part(pend3):
     # |(2, 2.7)| = 3.36 m from the base, the arm reaches 3 m: the far end misses by 0.36 m
     loop = rk.line([2.0, 0.1], [0.0, 2.6])
     with pytest.raises(UnreachableTargetError):  # the crude sum-of-links bound sees it too
-        rk.Problem(pend3, loop)
+        rk.solver.Problem(pend3, loop)
     report = timed("pend3 long line", check_loop_reach(pend3, loop))
     assert not report.reachable
     [(s_from, s_to, worst)] = report.unreachable_ranges

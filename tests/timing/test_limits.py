@@ -45,7 +45,7 @@ def test_options_override_scale_and_per_joint(ur5):
     )
     assert np.array_equal(limits.acceleration, [1, 2, 3, 4, 5, 6])
     assert np.all(limits.velocity == 1.0)
-    with pytest.raises(rk.DimensionError, match="2 acceleration limits for 6 joints"):
+    with pytest.raises(rk.errors.DimensionError, match="2 acceleration limits for 6 joints"):
         TimingLimits.for_arm(ur5, TimingOptions(acceleration=(1, 2)))
 
 
@@ -68,7 +68,7 @@ def test_bad_options_are_refused(kwargs):
 
 def test_mode_parses_from_its_name():
     assert TimingOptions(mode="continuous").mode is rk.CycleMode.CONTINUOUS
-    with pytest.raises(rk.UnknownChoiceError, match="continuous, stop"):
+    with pytest.raises(rk.errors.UnknownChoiceError, match="continuous, stop"):
         TimingOptions(mode="pause")
 
 
@@ -78,7 +78,7 @@ def test_a_zero_velocity_limit_names_the_joint_and_the_option(pend5):
     velocity[2] = 0.0
     model.velocityLimit = velocity
     arm = rk.Arm(model, frame="tip", task_map="xy")
-    with pytest.raises(rk.MissingLimitError) as caught:
+    with pytest.raises(rk.errors.MissingLimitError) as caught:
         TimingLimits.for_arm(arm)
     error = caught.value
     assert error.joint == "joint3" and error.kind == "velocity"

@@ -104,7 +104,7 @@ def test_limit_excess_is_measured_along_the_spline(panda, ur5_case):
     loop = rk.tool_loop(panda, "rectangle", rk.start_posture(panda), width=0.1, height=0.1)
     entries = rk.sample_entry_configurations(panda, loop.start, 10, np.random.default_rng(0))
     smooth = [
-        rk.smooth_loop(panda, loop, q)
+        rk.timing.smooth_loop(panda, loop, q)
         for q in rk.solve_all(panda, loop, entries.configurations)
         if q.converged
     ]

@@ -33,7 +33,7 @@ def test_sampling_is_at_the_rate_from_0_to_the_cycle_time(pend5_case):
     steps = np.diff(trajectory.t)
     assert np.allclose(steps[:-1], 1 / 250.0, atol=1e-9) and 0 < steps[-1] <= 1 / 250.0 + 1e-9
     assert trajectory.rate == pytest.approx(250.0)
-    with pytest.raises(rk.InvalidOptionError, match="rate"):
+    with pytest.raises(rk.errors.InvalidOptionError, match="rate"):
         time_loop(*pend5_case).sample(0.0)
 
 
@@ -65,13 +65,13 @@ def test_csv_has_a_t_header_and_the_joint_names(ur5_case, tmp_path):
 
 
 def test_bad_files_are_named(tmp_path):
-    with pytest.raises(rk.TrajectoryFileError, match="not found"):
+    with pytest.raises(rk.errors.TrajectoryFileError, match="not found"):
         read_trajectory(tmp_path / "missing.csv")
     (tmp_path / "cycle.txt").write_text("t\n")
-    with pytest.raises(rk.TrajectoryFileError, match=r"\.csv, \.json"):
+    with pytest.raises(rk.errors.TrajectoryFileError, match=r"\.csv, \.json"):
         read_trajectory(tmp_path / "cycle.txt")
     (tmp_path / "bad.json").write_text("{}")
-    with pytest.raises(rk.TrajectoryFileError, match="not a rik_pin trajectory"):
+    with pytest.raises(rk.errors.TrajectoryFileError, match="not a rik_pin trajectory"):
         read_trajectory(tmp_path / "bad.json")
 
 

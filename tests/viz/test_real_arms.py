@@ -12,8 +12,8 @@ from rik_pin import (
     solve_all,
     start_posture,
     tool_loop,
-    tracking_error,
 )
+from rik_pin.solver import tracking_error
 from rik_pin.viz import band_configurations, build_scene, playback_entries
 from rik_pin.viz.offline import RecordingWindow
 
