@@ -94,9 +94,8 @@ def test_scripts_are_shims_of_the_commands(script, root, monkeypatch, capsys):
         runpy.run_path(str(root / "scripts" / f"{script}.py"), run_name="__main__")
     assert exited.value.code == 0
     assert capsys.readouterr().out.startswith(f"usage: rik-pin {script}")
-    assert (
-        f"from rik_pin.cli.{script} import main" in (root / "scripts" / f"{script}.py").read_text()
-    )
+    text = (root / "scripts" / f"{script}.py").read_text()  # the command's own main, light
+    assert "from rik_pin.cli.main import main" in text and f'main(["{script}"' in text
 
 
 def test_argparse_errors_name_the_command(run, tmp_path):
