@@ -208,8 +208,10 @@ def rectangle(corner: Any, width: float, height: float) -> PolygonLoop:
 def waypoints_csv(path: str | Path, close: bool = False) -> PolygonLoop:
     """Closed polygon through waypoints read from a CSV file, one point [m] per row.
 
-    A header row of non-numbers is skipped. The last row must repeat the first (a closed
-    path), unless ``close`` is True: then an open path is closed back to its first point.
+    The file is UTF-8 text; a byte-order mark at its start (as spreadsheet programs write)
+    is dropped. A header row of non-numbers is skipped. The last row must repeat the first
+    (a closed path), unless ``close`` is True: then an open path is closed back to its first
+    point.
 
     Raises:
         InvalidLoopError: no such file, a row that is not numeric or not finite, rows of
@@ -221,7 +223,7 @@ def waypoints_csv(path: str | Path, close: bool = False) -> PolygonLoop:
         raise InvalidLoopError(f"waypoint CSV file {what}: {str(path)!r}")
     rows: list[list[float]] = []
     try:
-        with path.open(newline="") as handle:
+        with path.open(newline="", encoding="utf-8-sig") as handle:
             for i, row in enumerate(csv.reader(handle)):
                 cells = [c.strip() for c in row if c.strip()]
                 if not cells:

@@ -125,6 +125,26 @@ def test_csv_waypoints(tmp_path):
     assert waypoints_csv(headless, close=True).vertices == loop.vertices
 
 
+@pytest.mark.parametrize(
+    "text",
+    ["1,0\n1.2,0\n1.2,0.2\n1,0.2\n1,0\n", "x,y\r\n1,0\r\n1.2,0\r\n1.2,0.2\r\n1,0.2\r\n1,0\r\n"],
+    ids=["no header", "header, CRLF"],
+)
+def test_a_byte_order_mark_is_not_part_of_the_first_row(tmp_path, text):
+    # spreadsheet programs write UTF-8 CSV with a BOM: the first row is still a waypoint
+    plain, marked = tmp_path / "plain.csv", tmp_path / "marked.csv"
+    plain.write_text(text, newline="")
+    marked.write_bytes(b"\xef\xbb\xbf" + text.encode())
+    loop = waypoints_csv(marked)
+    assert loop.vertices == waypoints_csv(plain).vertices
+    assert loop.vertices[0] == (1.0, 0.0) and len(loop.vertices) == 4  # closed: not "open"
+    assert loop.s_max == pytest.approx(0.8)
+    only = tmp_path / "only.csv"
+    only.write_bytes(b"\xef\xbb\xbf")
+    with pytest.raises(InvalidLoopError, match="no waypoints"):
+        waypoints_csv(only)
+
+
 def test_bad_csv_files(tmp_path):
     bad = tmp_path / "bad.csv"
     bad.write_text("1,0\n1,zero\n")
