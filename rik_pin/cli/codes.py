@@ -6,3 +6,8 @@ NOT_CONVERGED = 1
 BAD_INPUT = 2
 #: Exit code of a run stopped by Ctrl-C (128 + SIGINT), after saving what was finished.
 INTERRUPTED = 130
+
+
+def stopped_by(signum: int) -> int:
+    """Exit code of a run a signal stopped: 128 + its number (130 for Ctrl-C, 143 SIGTERM)."""
+    return 128 + int(signum)

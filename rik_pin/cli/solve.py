@@ -44,6 +44,7 @@ from ..scores import Score, Variant
 from ..solver import StopReason
 from .arguments import INTERRUPTED, NOT_CONVERGED, arm_spec, run_guarded
 from .checks import check_outputs, refuse_unused
+from .codes import stopped_by
 from .collisions import (
     clearance_column,
     collision_playback,
@@ -129,7 +130,8 @@ def run(args: argparse.Namespace) -> int:
     """The solve job: exit code 0, or 1 when no loop converged or an output was not written.
 
     Every check of the options comes before the arm is loaded; on Ctrl-C the loops solved so
-    far are written to --out and the exit code is 130.
+    far are written to --out and the exit code is 130, as it is when Ctrl-C ends --view
+    (128 + the signal for SIGTERM and SIGHUP).
     """
     outputs = {"--out": args.out, "--html": args.html, "--trajectory": args.trajectory}
     inputs = {"--csv": args.csv, "--obstacles": args.obstacles, "--srdf": args.srdf}
@@ -178,8 +180,10 @@ def run(args: argparse.Namespace) -> int:
         if args.html is not None:
             write = lambda p: write_html(p, arm, loop, played, playback, timed=timed)  # noqa: E731
             saved = save(args.html, "--html", write) and saved
-        if args.view:
-            play_live(arm, loop, played, playback, timed=timed)
+        if args.view:  # the results are written by now; Ctrl-C ends the viewer with 130
+            stopped = play_live(arm, loop, played, playback, timed=timed)
+            if stopped is not None:
+                return stopped_by(stopped)
     return 0 if saved else NOT_CONVERGED
 
 

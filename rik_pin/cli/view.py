@@ -30,6 +30,7 @@ from ..viz import (
 )
 from .arguments import Parser, run_guarded
 from .checks import Range, check_outputs, number, output_path, refuse_unused
+from .codes import stopped_by
 from .collisions import collision_playback
 
 #: Largest --frames-per-meter (a 10 m loop then has 100 000 frames).
@@ -85,11 +86,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    """The view job."""
+    """The view job: 0 once the page is written, 128 + the signal that ends the live viewer."""
     check_outputs({"--html": args.html}, {"results": args.results})
     if not args.real_time:
         refuse_unused(args, ["cycle"], "without --real-time")
     result = JobResult.read(args.results)
+    if args.candidates is None:
+        _check_playable(result, args.results)
     arm = result.arm_spec().build()
     _check_sizes(result, arm.nq, args.results)
     options = PlaybackOptions(frames_per_meter=args.frames_per_meter)
@@ -107,8 +110,28 @@ def run(args: argparse.Namespace) -> int:
         write_html(args.html, arm, result.loop, entries, options, timed)
         print(f"wrote {args.html}")
     else:
-        play_live(arm, result.loop, entries, options, timed=timed)
+        stopped = play_live(arm, result.loop, entries, options, timed=timed)
+        if stopped is not None:  # Ctrl-C: 130, as everywhere
+            return stopped_by(stopped)
     return 0
+
+
+def _check_playable(result: JobResult, path: Path) -> None:
+    """Refuse a results file with no converged loop to play by default (exit 2, no page).
+
+    Without --candidates, view plays the shortest and longest (or, timed, the fastest and
+    slowest) converged loops; a file without one is refused before the arm is loaded.
+    """
+    count = len(result.candidates)
+    if not count:
+        raise ResultsFileError(f"{path}: the results file holds no candidates; nothing to play")
+    if not result.converged:
+        statuses = sorted({c.status.value for c in result.candidates})
+        raise ResultsFileError(
+            f"{path}: none of its {count} loops converged ({', '.join(statuses)}), so there is "
+            "no shortest or longest loop to play; choose loops by index with --candidates "
+            f"(0..{count - 1}) to play them anyway"
+        )
 
 
 def _check_sizes(result: JobResult, nq: int, path: Path) -> None:

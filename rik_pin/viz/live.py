@@ -111,17 +111,27 @@ def play_live(
     options: PlaybackOptions = PlaybackOptions(),  # noqa: B008 - frozen, immutable
     until: Callable[[], bool] | None = None,
     timed: Sequence[TimedLoop] | None = None,
-) -> None:
+) -> signal.Signals | None:
     """Serve the playback on 127.0.0.1 until Ctrl-C, SIGTERM or SIGHUP (or ``until()``).
 
     ``timed`` (one cycle per entry) plays the cycles in real time (:func:`build_scene`).
 
     These signals end the viewer's server before returning. Call from the main thread (it
     installs signal handlers and restores the previous ones on return).
+
+    Returns:
+        The signal that stopped the viewer (``SIGINT`` for Ctrl-C), or None when ``until()``
+        did; a command exits with 128 + its number, as a shell reports a process it ended.
     """
-    previous = signal.signal(signal.SIGTERM, _raise_interrupt)
-    hangup = signal.signal(signal.SIGHUP, _raise_interrupt) if hasattr(signal, "SIGHUP") else None
-    interrupt = signal.signal(signal.SIGINT, signal.default_int_handler)
+    stopped: list[signal.Signals] = []
+
+    def stop(signum: int, frame: FrameType | None) -> None:
+        stopped.append(signal.Signals(signum))
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    hangup = signal.signal(signal.SIGHUP, stop) if hasattr(signal, "SIGHUP") else None
+    interrupt = signal.signal(signal.SIGINT, stop)
     try:
         with LiveViewer() as viewer:
             build_scene(viewer.visualizer, arm, loop, entries, options, timed)
@@ -131,12 +141,10 @@ def play_live(
                     time.sleep(0.2)
             except KeyboardInterrupt:
                 print("\nstopping the viewer", flush=True)
+                return stopped[0] if stopped else signal.SIGINT
     finally:
         signal.signal(signal.SIGTERM, previous)
         signal.signal(signal.SIGINT, interrupt)
         if hangup is not None:
             signal.signal(signal.SIGHUP, hangup)
-
-
-def _raise_interrupt(signum: int, frame: FrameType | None) -> None:
-    raise KeyboardInterrupt
+    return None

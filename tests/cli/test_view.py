@@ -62,8 +62,9 @@ def test_no_converged_loop_exits_2(results, tmp_path, capsys):
     assert JobResult.read(failed).shortest is None
     assert view([str(failed), "--html", str(tmp_path / "x.html")]) == 2
     err = capsys.readouterr().err
-    assert "no converged loop to play back among 5 candidates" in err
-    assert "valid indices: 0..4" in err
+    assert f"error: {failed}: none of its 5 loops converged (node_cap)" in err
+    assert "choose loops by index with --candidates (0..4)" in err
+    assert not (tmp_path / "x.html").exists()
     # a chosen candidate still plays, converged or not
     assert view([str(failed), "--candidates", "1", "--html", str(tmp_path / "x.html")]) == 0
 

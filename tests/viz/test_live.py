@@ -1,6 +1,7 @@
 """Live playback: meshcat's server on 127.0.0.1 only, ended on close, SIGTERM or Ctrl-C."""
 
 import contextlib
+import os
 import re
 import signal
 import subprocess
@@ -94,7 +95,7 @@ def test_play_live_returns_when_asked_and_ends_the_server(pend3_loops, capsys):
         return True
 
     before_term = signal.getsignal(signal.SIGTERM)
-    play_live(arm, loop, playback_entries(loops), until=until)
+    assert play_live(arm, loop, playback_entries(loops), until=until) is None
     assert re.search(r"meshcat viewer: http://127\.0\.0\.1:\d+/static/", capsys.readouterr().out)
     assert len(seen) == 1, "no meshcat server child was found while serving"
     assert wait_gone(seen[0].pid), "the meshcat server outlived play_live"
@@ -130,7 +131,7 @@ def test_view_option_serves_until_terminated():
         assert len(servers) == 1, "the meshcat server child was not found by its module name"
         server = servers[0].pid
         process.send_signal(signal.SIGTERM)
-        assert process.wait(timeout=20) == 0
+        assert process.wait(timeout=20) == 128 + signal.SIGTERM  # 143, as a shell reports it
         assert "stopping the viewer" in process.stdout.read()
         assert wait_gone(server), "the meshcat server outlived the solve run"
         leaked = [
@@ -145,27 +146,78 @@ def test_view_option_serves_until_terminated():
             process.wait()
 
 
-def start_solve_view() -> tuple[subprocess.Popen, int]:
-    """``solve.py --view`` on pend3, once its viewer serves; returns it and the server's pid."""
-    command = [sys.executable, "scripts/solve.py", "--robot", "pend3", "--samples", "3"]
-    process = subprocess.Popen(
-        [*command, "--quiet", "--view"],
+def test_play_live_tells_which_signal_stopped_it(pend3_loops, capsys):
+    arm, loop, loops = pend3_loops
+
+    def ctrl_c():
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(1)  # the handler runs here
+        return False
+
+    before = signal.getsignal(signal.SIGINT)
+    assert play_live(arm, loop, playback_entries(loops), until=ctrl_c) is signal.SIGINT
+    assert "stopping the viewer" in capsys.readouterr().out
+    assert signal.getsignal(signal.SIGINT) == before
+
+
+def test_ctrl_c_in_the_viewer_exits_130_after_the_results_are_written(tmp_path):
+    out = tmp_path / "r.npz"
+    process, server = start_solve_view("--out", str(out))
+    try:
+        assert out.is_file()  # written before the viewer starts
+        process.send_signal(signal.SIGINT)
+        assert process.wait(timeout=20) == 130
+        rest = process.stdout.read()
+        assert "stopping the viewer" in rest and "Traceback" not in rest
+        assert wait_gone(server), "the meshcat server outlived the Ctrl-C"
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+    view = subprocess.Popen(
+        [sys.executable, "-m", "rik_pin", "view", str(out)],
         cwd=ROOT,
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,
     )
+    try:
+        wait_for_viewer(view)
+        view.send_signal(signal.SIGINT)
+        assert view.wait(timeout=20) == 130
+        assert "Traceback" not in view.stdout.read()
+    finally:
+        if view.poll() is None:
+            view.kill()
+            view.wait()
+
+
+def wait_for_viewer(process: subprocess.Popen) -> int:
+    """Read the output of ``process`` until its viewer serves; the server's pid."""
     deadline = time.time() + 60
     while time.time() < deadline:
         line = process.stdout.readline()
         if "meshcat viewer: http://127.0.0.1:" in line:
             servers = server_children(process.pid)
             assert len(servers) == 1
-            return process, servers[0].pid
+            return servers[0].pid
         if not line and process.poll() is not None:
             break
     process.kill()
     raise AssertionError("the viewer address was never printed")
+
+
+def start_solve_view(*extra: str) -> tuple[subprocess.Popen, int]:
+    """``solve.py --view`` on pend3, once its viewer serves; returns it and the server's pid."""
+    command = [sys.executable, "scripts/solve.py", "--robot", "pend3", "--samples", "3"]
+    process = subprocess.Popen(
+        [*command, *extra, "--quiet", "--view"],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    return process, wait_for_viewer(process)
 
 
 @pytest.mark.parametrize("signum", [signal.SIGKILL, signal.SIGHUP], ids=["SIGKILL", "SIGHUP"])
@@ -175,7 +227,7 @@ def test_the_server_ends_when_its_parent_dies(signum):
         assert psutil.Process(server).status() != psutil.STATUS_ZOMBIE
         process.send_signal(signum)
         code = process.wait(timeout=20)
-        assert code == (-signal.SIGKILL if signum == signal.SIGKILL else 0)
+        assert code == (-signal.SIGKILL if signum == signal.SIGKILL else 128 + signal.SIGHUP)
         assert wait_gone(server, timeout=5), f"the meshcat server outlived a {signum.name}"
     finally:
         if process.poll() is None:
