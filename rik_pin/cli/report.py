@@ -20,7 +20,7 @@ def print_setup(setup: JobSetup) -> None:
     arm, loop, reach, options = setup.arm, setup.loop, setup.reach, setup.job.band
     for note in setup.notes:
         print(f"note: {note}")
-    print(f"{arm}\nloop: {loop.record_kind} {loop.parameters()} (s_max = {loop.s_max:.4g} m)")
+    print(f"arm: {arm.summary()}\nloop: {loop.summary()}")
     print(
         f"reach check: {'within reach' if reach.reachable else 'out of reach'} at "
         f"{len(reach.s)} samples (largest IK residual {reach.worst:.2g} m) in "

@@ -258,6 +258,37 @@ class Arm:
             "m": self.m,
         }
 
+    def summary(self) -> str:
+        """The arm as a person reads it: name (URDF as given), tool frame, joints, task map.
+
+        e.g. ``pend5 (urdf/pend5.urdf), tool frame tip, 5 joints (joint1..joint5), task xy
+        [m], redundancy 3``; the locked joints with their values [rad or m], nq and nv where
+        they differ (continuous joints), and the pose task map's weight [m/rad].
+        """
+        source = self.source or ""
+        if source.startswith("robot:"):
+            name, where = source.removeprefix("robot:"), ""
+        else:
+            name = self.model.name or (source.rsplit("/", 1)[-1] if source else "arm")
+            where = f" ({source})" if source else ""
+        joints = self.joint_names
+        listed = ", ".join(joints) if len(joints) <= 3 else f"{joints[0]}..{joints[-1]}"
+        if self.nq != self.nv:
+            listed += f"; nq = {self.nq}, nv = {self.nv}"
+        text = (
+            f"{name}{where}, tool frame {self.frame_name}, "
+            f"{len(joints)} joint{'' if len(joints) == 1 else 's'} ({listed})"
+        )
+        if self.locked:
+            values = ", ".join(f"{j} = {v:g}" for j, v in self.locked.items())
+            text += f", {len(self.locked)} locked"
+            if len(self.locked) <= 3:
+                text += f" ({values})"
+        units = "[m]"
+        if self.kind is TaskMapKind.POSE:
+            units = f"[m; rad counted as {self.orientation_weight:g} m/rad]"
+        return f"{text}, task {self.kind.value} {units}, redundancy {self.redundancy}"
+
     # --- kinematics --------------------------------------------------------------------------
     def check_configuration(self, q: np.ndarray) -> np.ndarray:
         """Return ``q`` as a float array of size ``nq`` or raise :class:`DimensionError`."""

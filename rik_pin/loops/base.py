@@ -108,6 +108,18 @@ class XLoop(ABC):
         s = np.linspace(0.0, self.s_max, count + 1)
         return {"s": s.tolist(), "x": self.point(s).tolist()}
 
+    def summary(self) -> str:
+        """The loop as a person reads it, with units: its shape, where it lies, its length.
+
+        E.g. ``line from (3.5, 0.1) to (3.5, 1.1) and back, s_max = 2 m`` (points in the
+        task space's metres, to 0.1 mm).
+        """
+        return f"{self.outline()}, s_max = {number_text(self.s_max)} m"
+
+    def outline(self) -> str:
+        """The shape and where it lies, without its length (:meth:`summary` adds it)."""
+        return f"{self.record_kind} through {point_text(self.start)}"
+
     def describe(self, count: int = 400) -> dict[str, Any]:
         """Kind, parameters, arc length and a sampling of the loop, JSON-ready."""
         return {
@@ -128,3 +140,18 @@ def as_s(s: np.ndarray | float, s_max: float) -> np.ndarray:
 def as_tuple(vector: Any) -> tuple[float, ...]:
     """A vector as a tuple of floats (for frozen, hashable loop fields)."""
     return tuple(float(v) for v in np.asarray(vector, dtype=float).ravel())
+
+
+def number_text(value: float) -> str:
+    """A number in 4 significant digits, rounding errors (below 1e-12) shown as 0."""
+    value = float(value)
+    return f"{0.0 if abs(value) < 1e-12 else value:.4g}"
+
+
+def point_text(point: Any, decimals: int = 4) -> str:
+    """A point or vector as ``(x, y, ...)``, each coordinate to ``decimals`` places.
+
+    Four places are 0.1 mm for a point in metres; a zero has no sign.
+    """
+    values = (round(float(v), decimals) for v in np.asarray(point, dtype=float).ravel())
+    return "(" + ", ".join(f"{v + 0.0:g}" for v in values) + ")"

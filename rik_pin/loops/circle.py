@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InvalidLoopError
-from .base import LoopKind, XLoop, as_tuple
+from .base import LoopKind, XLoop, as_tuple, number_text, point_text
 from .polygon import vector
 
 
@@ -62,6 +62,21 @@ class CircleLoop(XLoop):
             self.v
         )
 
+    def outline(self) -> str:
+        """``circle of radius 0.05 m about C in the x-y plane, from P``.
+
+        The plane is named by its axes u, v when they are not coordinate axes.
+        """
+        axes = [_axis_name(self.u), _axis_name(self.v)]
+        if None not in axes:
+            plane = f"in the {axes[0]}-{axes[1]} plane"
+        else:
+            plane = f"in the plane of u = {point_text(self.u)} and v = {point_text(self.v)}"
+        return (
+            f"circle of radius {number_text(self.radius)} m about {point_text(self.center)} "
+            f"{plane}, from {point_text(self.start)}"
+        )
+
     def parameters(self) -> dict[str, Any]:
         """Start, radius, center and axes u, v, JSON-ready."""
         return {
@@ -71,6 +86,15 @@ class CircleLoop(XLoop):
             "u": list(self.u),
             "v": list(self.v),
         }
+
+
+def _axis_name(vector: tuple[float, ...]) -> str | None:
+    """``x``, ``-y``, ... for a (signed) coordinate axis of up to 3-D space, else None."""
+    v = np.asarray(vector, dtype=float)
+    i = int(np.argmax(np.abs(v)))
+    if len(v) > 3 or abs(abs(v[i]) - 1.0) > 1e-9:
+        return None
+    return ("-" if v[i] < 0 else "") + "xyz"[i]
 
 
 def circle(start: Any, radius: float, center: Any = None) -> CircleLoop:

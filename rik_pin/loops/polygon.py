@@ -11,7 +11,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from ..errors import InvalidLoopError
-from .base import LoopKind, XLoop, as_s, as_tuple
+from .base import LoopKind, XLoop, as_s, as_tuple, number_text, point_text
 
 
 class _Edges(NamedTuple):
@@ -124,6 +124,30 @@ class PolygonLoop(XLoop):
         """Unit tangent and length [m] of each edge: the exact rule (``samples`` unused)."""
         g = self._geometry
         return g.edges / g.lengths[:, None], g.lengths
+
+    def outline(self) -> str:
+        """The shape by its vertices.
+
+        ``line from A to B and back``, ``rectangle 0.5 m by 1 m, corners A, B, C, D``,
+        ``12 waypoints of path.csv: A, B, C, ..., L``.
+        """
+        v = self.vertex_array
+        corners = ", ".join(point_text(c) for c in v)
+        if self.shape is LoopKind.LINE and len(v) == 2:
+            return f"line from {point_text(v[0])} to {point_text(v[1])} and back"
+        if self.shape is LoopKind.RECTANGLE and len(v) == 4:
+            width = number_text(float(np.linalg.norm(v[1] - v[0])))
+            height = number_text(float(np.linalg.norm(v[3] - v[0])))
+            return f"rectangle {width} m by {height} m, corners {corners}"
+        if self.shape is LoopKind.PARALLELOGRAM and len(v) == 4:
+            return f"parallelogram, corners {corners}"
+        shown = corners
+        if len(v) > 4:
+            shown = f"{', '.join(point_text(c) for c in v[:3])}, ..., {point_text(v[-1])}"
+        if self.shape is LoopKind.CSV:
+            where = f" of {self.source}" if self.source else ""
+            return f"{len(v)} waypoints{where}: {shown}"
+        return f"polygon through {len(v)} vertices {shown}"
 
     def parameters(self) -> dict[str, Any]:
         """The vertices, and the shape's own parameters read off them, JSON-ready."""

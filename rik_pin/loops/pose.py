@@ -11,7 +11,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InvalidLoopError
-from .base import LoopKind, XLoop, as_s, as_tuple
+from .base import LoopKind, XLoop, as_s, as_tuple, number_text, point_text
 
 
 @dataclass(frozen=True)
@@ -128,6 +128,24 @@ class PoseLoop(XLoop):
     def farthest_s(self) -> float:
         """The position loop's farthest point from x(0)."""
         return self.position.farthest_s
+
+    def outline(self) -> str:
+        """The position loop, then the orientation as roll, pitch, yaw [deg].
+
+        ``...; orientation held at rpy (180, 0, 90) [deg]``, or the keyframes it turns
+        through.
+        """
+        rpy = [point_text(np.degrees(pin.rpy.matrixToRpy(R)))
+               for R in np.array(self.keyframe_rotations).reshape(-1, 3, 3)]  # fmt: skip
+        if self.fixed_orientation:
+            turn = f"orientation held at rpy {rpy[0]} [deg]"
+        else:
+            stops = ", ".join(
+                f"{r} at s = {number_text(s)} m"
+                for r, s in zip(rpy[1:], self.keyframe_s[1:], strict=True)
+            )
+            turn = f"orientation from rpy {rpy[0]} through {stops} and back [deg]"
+        return f"{self.position.outline()}; {turn}"
 
     def parameters(self) -> dict[str, Any]:
         """The position loop's kind and parameters, and the orientation keyframes."""

@@ -45,8 +45,13 @@ def test_readme_main_job_prints_a_ranked_table(run, root):
     done = run("python", "scripts/solve.py", "--urdf", "urdf/pend5.urdf", cwd=root)
     assert done.returncode == 0, done.stderr
     out = done.stdout
-    assert "Arm(source='urdf/pend5.urdf', frame='tip', task_map='xy', nq=5" in out
-    assert "loop: line" in out and "100 entry configurations; tolerance 0.001 m" in out
+    first = out.splitlines()[:2]
+    assert first == [
+        "arm: pend5 (urdf/pend5.urdf), tool frame tip, 5 joints (joint1..joint5), task xy [m], "
+        "redundancy 3",
+        "loop: line from (3.5, 0.1) to (3.5, 1.1) and back, s_max = 2 m",
+    ]
+    assert "100 entry configurations; tolerance 0.001 m" in out
     header = r"^rank\s+cand\s+L \[deg\]\s+T \[s\]\s+max err \[m\]\s+nodes\s+status$"
     assert re.search(header, out, re.M)
     rows = ranked_rows(out)
@@ -79,8 +84,57 @@ def test_robot_name_and_urdf_path_give_the_same_loops(tmp_path, root, monkeypatc
 
 def test_default_robot_is_pend5(tmp_path, capsys):
     assert main(["--samples", "3", "--quiet", "--out", str(tmp_path / "r.npz")]) == 0
-    assert "Arm(source='robot:pend5'" in capsys.readouterr().out
+    assert capsys.readouterr().out.startswith("arm: pend5, tool frame tip, 5 joints")
     assert JobResult.read(tmp_path / "r.npz").robot["urdf"] == "robot:pend5"
+
+
+@pytest.mark.parametrize(
+    ("argv", "arm", "loop"),
+    [
+        (
+            [
+                "--robot",
+                "panda",
+                "--task-space",
+                "pose",
+                "--loop",
+                "line",
+                "--delta",
+                "0.1",
+                "0",
+                "0",
+            ],
+            r"arm: panda, tool frame panda_hand_tcp, 7 joints \(panda_joint1\.\.panda_joint7\), "
+            r"2 locked \(panda_finger_joint1 = 0, panda_finger_joint2 = 0\), task pose "
+            r"\[m; rad counted as 0\.1 m/rad\], redundancy 1",
+            r"loop: line from \(([-\d.]+), ([-\d.]+), ([-\d.]+)\) to \(([-\d.]+), \2, \3\) and "
+            r"back; orientation held at rpy \(180, 0, [-\d.]+\) \[deg\], s_max = 0\.2 m",
+        ),
+        (
+            ["--robot", "ur5", "--loop", "circle", "--radius", "0.05"],
+            r"arm: ur5, tool frame tool0, 6 joints \(shoulder_pan_joint\.\.wrist_3_joint\), "
+            r"task xyz \[m\], redundancy 3",
+            r"loop: circle of radius 0\.05 m about \(.*\) in the (plane of u = \(.*\) and v = "
+            r"\(.*\)|\S+ plane), from \(.*\), s_max = 0\.3142 m",
+        ),
+        (
+            ["--robot", "kinova", "--loop", "rectangle", "--width", "0.04", "--height", "0.02"],
+            r"arm: kinova, tool frame j2s6s200_end_effector, 6 joints \(j2s6s200_joint_1\.\."
+            r"j2s6s200_joint_6; nq = 9, nv = 6\), task xyz \[m\], redundancy 3",
+            r"loop: rectangle 0\.04 m by 0\.02 m, corners (\([-\d., ]+\)(, )?){4}, s_max = 0\.12 m",
+        ),
+    ],
+    ids=["panda pose line", "ur5 circle", "kinova rectangle"],
+)
+def test_the_arm_and_loop_are_printed_as_a_person_reads_them(argv, arm, loop, capsys):
+    # the first lines of a run, before any solving: no repr, no dict, no 1e-16
+    assert main([*argv, "--samples", "1", "--quiet", "--no-timing"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    notes = [line for line in lines if line.startswith("note: ")]
+    first = lines[len(notes) : len(notes) + 2]
+    assert re.fullmatch(arm, first[0]), first[0]
+    assert re.fullmatch(loop, first[1]), first[1]
+    assert not re.search(r"e-1\d|\[\[|\{|Arm\(", "\n".join(first))
 
 
 @pytest.mark.parametrize("argv", [["--robot", "pend6"], ["--robot", "ur5", "--frame", "nose"]])
