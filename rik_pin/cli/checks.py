@@ -153,17 +153,74 @@ def check_outputs(outputs: Mapping[str, Path | None], inputs: Mapping[str, Path 
             raise OutputPathError(f"{option} {text}: is a directory; give a file name")
         folder = target.parent
         if not folder.is_dir():
-            raise OutputPathError(f"{option} {text}: the folder {folder} does not exist")
+            raise OutputPathError(f"{option} {text}: {_missing(folder)}")
         if target.exists() and not os.access(target, os.W_OK):
             raise OutputPathError(f"{option} {text}: the file is not writable")
+        _probe_file(option, text, folder)
+        seen[target] = option
+
+
+def check_output_folder(option: str, path: Path, subfolders: Iterable[str] = ()) -> None:
+    """Check that an output folder can be written, before any work.
+
+    An existing ``path`` must be a folder in which a file can be created (probed with a
+    temporary file, as the atomic writer will do), and so must each of its ``subfolders``
+    that exists (a subfolder that does not exist must not be a file either). A ``path`` that
+    does not exist must be creatable: its parent is an existing folder in which a folder can
+    be made (probed with a temporary folder, removed at once).
+
+    Raises:
+        OutputPathError: naming the option, the path and the reason (a file where the
+            folder should be, a missing parent, no permission, a read-only file system).
+    """
+    text = str(path)
+    if not text:
+        raise OutputPathError(f"{option}: an empty folder name; give a path")
+    target = Path(path).resolve()
+    if target.exists() and not target.is_dir():
+        raise OutputPathError(f"{option} {text}: is a file; a folder is needed here")
+    if not target.exists():
+        parent = target.parent
+        if not parent.is_dir():
+            raise OutputPathError(f"{option} {text}: {_missing(parent)}")
         try:
-            with tempfile.NamedTemporaryFile(dir=folder, prefix=".rik-pin-probe-"):
-                pass
+            os.rmdir(tempfile.mkdtemp(dir=parent, prefix=".rik-pin-probe-"))
         except OSError as exc:
             raise OutputPathError(
-                f"{option} {text}: cannot write in {folder} ({exc.strerror or exc})"
+                f"{option} {text}: cannot create a folder in {parent} ({exc.strerror or exc})"
             ) from None
-        seen[target] = option
+        return
+    _probe_file(option, text, target)
+    for name in subfolders:
+        inner = target / name
+        if inner.exists() and not inner.is_dir():
+            raise OutputPathError(f"{option} {text}: {inner} is a file; a folder is needed here")
+        if inner.is_dir():
+            _probe_file(option, text, inner)
+
+
+def _missing(folder: Path) -> str:
+    """Why ``folder`` (not an existing folder) cannot hold an output.
+
+    A file on its way (``out.npz/x/r.npz``), or that it does not exist.
+    """
+    for ancestor in (folder, *folder.parents):
+        if ancestor.exists():
+            if not ancestor.is_dir():
+                return f"{ancestor} is a file, not a folder"
+            break
+    return f"the folder {folder} does not exist"
+
+
+def _probe_file(option: str, text: str, folder: Path) -> None:
+    """Create and remove a temporary file in ``folder``, or raise :class:`OutputPathError`."""
+    try:
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".rik-pin-probe-"):
+            pass
+    except OSError as exc:
+        raise OutputPathError(
+            f"{option} {text}: cannot write in {folder} ({exc.strerror or exc})"
+        ) from None
 
 
 def joint_values(arm: Arm, option: str, values: list[float], limits: bool) -> np.ndarray:

@@ -211,12 +211,17 @@ def study_collisions(spec: CollisionSpec | None, arm: Arm | None) -> CollisionSp
 
 
 def report_study_collisions(units: Sequence[Any]) -> None:
-    """How many loops of the study's units collided (along the loop, or at the pre-check)."""
-    statuses = [status for unit in units for status in unit.status]
-    along = sum(1 for s in statuses if s.startswith("collision: collision between"))
-    early = sum(1 for s in statuses if s.startswith("collision: pre-check"))
+    """The study's collisions: loops along the loop of those solved, entries at the pre-check.
+
+    An entry the pre-check rejected was never solved: it is counted among the entries, not
+    among the solved loops.
+    """
+    entries = sum(len(unit.status) for unit in units)
+    solved = sum(int(unit.solved.sum()) for unit in units)
+    early = sum(int(unit.prechecked.sum()) for unit in units)
+    along = sum(int((unit.collided & unit.solved).sum()) for unit in units)
     print(
-        f"collisions: {along} of {len(statuses)} loops collide along the loop and {early} "
-        "entries were rejected by the pre-check at q0 and q_m (not solved); both are left "
-        "out of the statistics and the regret"
+        f"collisions: {along} of {solved} solved loops collide along the loop; {early} of "
+        f"{entries} entries were rejected by the pre-check at q0 and q_m (not solved); both "
+        "are left out of the statistics and the regret"
     )

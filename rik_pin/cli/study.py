@@ -23,7 +23,7 @@ import time
 from concurrent.futures import Executor
 from pathlib import Path
 
-from ..errors import InvalidOptionError, OutputPathError
+from ..errors import InvalidOptionError
 from ..kinematics import ArmSpec, TaskMapKind
 from ..loops import TOOL_KINDS, LoopKind
 from ..study import (
@@ -37,9 +37,18 @@ from ..study import (
     study_units,
     write_outputs,
 )
+from ..study.report import loop_counts
 from ..timing import TimingOptions
 from .arguments import NOT_CONVERGED, Parser, parse_lock, run_guarded
-from .checks import MAX_SAMPLES, Range, integer, number, output_path, refuse_unused
+from .checks import (
+    MAX_SAMPLES,
+    Range,
+    check_output_folder,
+    integer,
+    number,
+    output_path,
+    refuse_unused,
+)
 from .collisions import (
     add_collision_arguments,
     collision_spec,
@@ -52,6 +61,8 @@ JOBS = 2
 #: Options of a study of any arm, and the paper's grid and sample options.
 CUSTOM_OPTIONS = ("task_space", "frame", "lock", "loop", "samples")
 PAPER_OPTIONS = ("pend3_grid", "pend5_grid", "arm22_samples")
+#: The folders the study writes under --out (probed with it when they exist).
+STUDY_SUBFOLDERS = ("units", "figures")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -195,7 +206,7 @@ SCHEDULER_TIMEOUT = "10s"
 
 
 def check_arguments(args: argparse.Namespace) -> None:
-    """Refuse options with no effect, and an --out that is a file, before any work."""
+    """Refuse options with no effect, and an --out that cannot be written, before any work."""
     custom = bool(args.robot or args.urdf)
     if custom:
         refuse_unused(args, PAPER_OPTIONS, "with --robot/--urdf")
@@ -203,11 +214,7 @@ def check_arguments(args: argparse.Namespace) -> None:
         refuse_unused(args, CUSTOM_OPTIONS, "without --robot or --urdf (the paper's arms)")
     if args.scheduler:
         refuse_unused(args, ["jobs"], "with --scheduler (the cluster has its workers)")
-    if args.out.exists() and not args.out.is_dir():
-        raise OutputPathError(f"--out {args.out}: is a file; the study needs a folder")
-    parent = args.out.resolve().parent
-    if not args.out.exists() and not parent.is_dir():
-        raise OutputPathError(f"--out {args.out}: the folder {parent} does not exist")
+    check_output_folder("--out", args.out, STUDY_SUBFOLDERS)
 
 
 def run(args: argparse.Namespace, argv: list[str]) -> int:
@@ -268,7 +275,10 @@ def run(args: argparse.Namespace, argv: list[str]) -> int:
     )
     if collisions is not None:
         report_study_collisions(results)
-    print(f"{len(results)} units in {time.perf_counter() - start:.1f} s; report: {report}")
+    print(
+        f"{len(results)} units ({loop_counts(results)}) in {time.perf_counter() - start:.1f} s; "
+        f"report: {report}"
+    )
     if failed:
         for key, error in sorted(failed.items()):
             print(f"error: unit {key} failed: {error}", file=sys.stderr)

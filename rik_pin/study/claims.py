@@ -38,9 +38,13 @@ def _pearson_by_r(
 
 
 def check_claims(rows: Sequence[Correlation]) -> list[dict[str, Any]]:
-    """The paper's claims, each with our numbers beside it and a verdict."""
+    """The paper's claims, each with our numbers beside it and a verdict.
+
+    Only the paper's tasks (1 to 5) are judged: the claims are about its arms and loops, so
+    a study of another arm (a custom task, number 100 on) has none.
+    """
     claims = []
-    for task in sorted({r.task for r in rows if is_correlation_task(r.task)}):
+    for task in sorted({r.task for r in rows if r.task in PAPER_CORRELATION_TASKS}):
         task_rows = by(rows, task=task)
         if not task_rows:
             continue

@@ -154,7 +154,7 @@ def write_outputs(
     figure_names = {}
     for task in sorted({u.task for u in study_units}):
         task_units = [u for u in study_units if u.task == task]
-        title = f"Task {task}: {tasks[task].title}"
+        title = tasks[task].heading
         names = [
             plots.plot_coefficients(
                 corr, task, figures / f"task{task}_coefficients.png", title=title
@@ -178,7 +178,7 @@ def write_outputs(
         units, corr, table1, claims, regret_rules, optimizer, figure_names, command, tasks,
         failed,
     )  # fmt: skip
-    text += "\n".join(_timing_section(timed_units, time_corr, time_regret))
+    text += "\n".join(_timing_section(timed_units, time_corr, time_regret, tasks))
     return write_text_atomic(out_dir / "report.md", text)
 
 
@@ -194,7 +194,14 @@ def _report(
     tasks: Mapping[int, StudyTask],
     failed: Mapping[str, str],
 ) -> str:
-    lines = ["# rik_pin study: correlation of Q-loop length with fast scores", ""]
+    numbers = sorted({u.task for u in units})
+    custom = [tasks[n] for n in numbers if n in tasks and not tasks[n].paper]
+    if custom and len(custom) == len(numbers):  # another arm than the paper's: name it
+        studied = "; ".join(t.title for t in custom)
+        lines = [f"# rik_pin study of {studied}: correlation of Q-loop length with fast scores"]
+    else:
+        lines = ["# rik_pin study: correlation of Q-loop length with fast scores"]
+    lines.append("")
     if failed:
         lines += [
             f"**{len(failed)} units failed and are left out of every table below** (re-run the "
@@ -205,11 +212,9 @@ def _report(
         ]
     if command:
         lines += [f"Produced by `{command}`.", ""]
-    total = sum(len(u.q0) for u in units)
-    converged = sum(int(u.converged.sum()) for u in units)
     lines += [
-        f"{len(units)} units (task, R), {total} loops solved, {converged} converged. "
-        "Scores: e1 = 1/d_max, e2 = 1/d_min, e3 = 1/(d1...dm), e4 = ||J# b|| (weighted over "
+        f"{len(units)} units (task, R), {loop_counts(units)}. Scores: e1 = 1/d_max, "
+        "e2 = 1/d_min, e3 = 1/(d1...dm), e4 = ||J# b|| (weighted over "
         "the loop's run directions by arc length), L_hat = integral ||J#(q) x'(s)|| ds; "
         "'q0' at the entry, '0+m' the mean with the value at q_m (first band step). Coefficients "
         "are over converged loops.",
@@ -232,19 +237,20 @@ def _report(
                 f"{row.converged} |"
             )
         lines += ["", "![Table 1](figures/table1.png)", ""]
-    lines += [
-        "## The paper's claims against our numbers",
-        "",
-        "| task | claim | our numbers | verdict |",
-        "|---|---|---|---|",
-    ]
-    for c in claims:
-        numbers = "; ".join(f"{k} = {v}" for k, v in c["numbers"].items())
-        verdict = "supported" if c["supported"] else "**not supported**"
-        lines.append(f"| {c['task']} | {c['claim']} | {numbers} | {verdict} |")
-    lines.append("")
+    if claims:  # the paper's tasks only: another arm is not judged by the paper's claims
+        lines += [
+            "## The paper's claims against our numbers",
+            "",
+            "| task | claim | our numbers | verdict |",
+            "|---|---|---|---|",
+        ]
+        for c in claims:
+            values = "; ".join(f"{k} = {v}" for k, v in c["numbers"].items())
+            verdict = "supported" if c["supported"] else "**not supported**"
+            lines.append(f"| {c['task']} | {c['claim']} | {values} | {verdict} |")
+        lines.append("")
     for task, names in sorted(figure_names.items()):
-        lines += [f"## Task {task}: {tasks[task].title}", ""]
+        lines += [f"## {tasks[task].heading}", ""]
         rows = sorted(by(corr, task=task, score="e4"), key=lambda r: (r.R, r.variant))
         lines += [
             "| R [m] | loops | PCC e4 q0 | SRCC e4 q0 | PCC e4 0+m | SRCC e4 0+m | PCC L_hat 0+m | "
@@ -262,9 +268,9 @@ def _report(
                 f"{_fmt(get[('e3', 'q0')].pearson)} |"
             )
         lines.append("")
-        lines += [f"![Task {task} {name}](figures/{name})" for name in names]
+        lines += [f"![{tasks[task].label} {name}](figures/{name})" for name in names]
         lines.append("")
-    lines += _regret_section(regret_rules)
+    lines += _regret_section(regret_rules, tasks)
     if optimizer:
         lines += [
             "## Optimising the score over the self-motion manifold",
@@ -282,7 +288,7 @@ def _report(
             ratios = np.array([r["ratio"] for r in mine])
             times = [r["optimize_seconds"] / r["solve_all_seconds"] for r in mine]
             lines.append(
-                f"| {task} | {len(mine)} | {int(np.sum(ratios <= 1 + 1e-9))} | "
+                f"| {_label(task, tasks)} | {len(mine)} | {int(np.sum(ratios <= 1 + 1e-9))} | "
                 f"{_fmt(float(np.nanmax(ratios)))} | {_fmt(float(np.nanmedian(ratios)))} | "
                 f"{_fmt(float(np.median(times)))} |"
             )
@@ -290,7 +296,41 @@ def _report(
     return "\n".join(lines) + "\n"
 
 
-def _regret_section(regret_rules: list[dict[str, Any]]) -> list[str]:
+def _label(task: int, tasks: Mapping[int, StudyTask]) -> str:
+    """A task's short name in a table cell (``task 1``, ``ur5 rectangle``)."""
+    return tasks[task].label if task in tasks else f"task {task}"
+
+
+def loop_counts(units: Sequence[UnitResult]) -> str:
+    """What was solved and what was not, the entries rejected counted apart.
+
+    E.g. ``600 entries: 440 loops solved, 402 converged and collision-free, 160 entries
+    rejected by the collision pre-check (not solved)``.
+
+    An entry rejected before solving (by the collision pre-check at q0 and q_m, or as off
+    the loop) is counted as an entry, never as a solved loop; with collision checks,
+    converged loops are the collision-free ones.
+    """
+    entries = sum(len(u.q0) for u in units)
+    solved = sum(int(u.solved.sum()) for u in units)
+    converged = sum(int(u.converged.sum()) for u in units)
+    prechecked = sum(int(u.prechecked.sum()) for u in units)
+    other = entries - solved - prechecked
+    checked = any(u.collided.any() for u in units)
+    text = (
+        f"{entries} entries: {solved} loops solved, {converged} converged"
+        f"{' and collision-free' if checked else ''}"
+    )
+    if prechecked:
+        text += f", {prechecked} entries rejected by the collision pre-check (not solved)"
+    if other:
+        text += f", {other} entries rejected before solving (not solved)"
+    return text
+
+
+def _regret_section(
+    regret_rules: list[dict[str, Any]], tasks: Mapping[int, StudyTask] | None = None
+) -> list[str]:
     """The regret table of the report, or nothing when no task has a correlation study."""
     lines: list[str] = []
     if not regret_rules:
@@ -312,7 +352,7 @@ def _regret_section(regret_rules: list[dict[str, Any]]) -> list[str]:
     regret_tasks = sorted({t for rule in regret_rules for t in rule["per_task"]})
     lines += [
         "| score | variant | k | "
-        + " | ".join(f"task {t} max regret" for t in regret_tasks)
+        + " | ".join(f"{_label(t, tasks or {})} max regret" for t in regret_tasks)
         + " | worst regret | worst time ratio |",
         "|---" * (5 + len(regret_tasks)) + "|",
     ]
@@ -344,7 +384,10 @@ def _regret_section(regret_rules: list[dict[str, Any]]) -> list[str]:
 
 
 def _timing_section(
-    units: Sequence[UnitResult], corr: Sequence[TimeCorrelation], regret: Sequence[TimeRegret]
+    units: Sequence[UnitResult],
+    corr: Sequence[TimeCorrelation],
+    regret: Sequence[TimeRegret],
+    tasks: Mapping[int, StudyTask] | None = None,
 ) -> list[str]:
     """Cycle time against L and the scores, and the regret in seconds (nothing if untimed)."""
     if not units:
@@ -378,7 +421,8 @@ def _timing_section(
         by_length = reg.get((LENGTH, "", 1))
         by_score = reg.get(("lhat", "band", 1))
         lines.append(
-            f"| {unit.task} | {unit.R:g} | {int(np.isfinite(T).sum())} | {np.nanmin(T):.3f} | "
+            f"| {_label(unit.task, tasks or {})} | {unit.R:g} | {int(np.isfinite(T).sum())} | "
+            f"{np.nanmin(T):.3f} | "
             f"{np.nanmax(T):.3f} | {_fmt(length.pearson)} | {_fmt(length.spearman)} | "
             f"{_fmt(get[('lhat', 'band')].pearson)} | {_fmt(get[('e4', 'band')].pearson)} | "
             f"{'yes' if same else 'no'} | {_fmt(by_length.seconds if by_length else None)} | "

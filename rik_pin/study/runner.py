@@ -27,7 +27,7 @@ from .._io import from_json_array, from_json_float, write_json_atomic, write_tex
 from .._values import ArrayValue
 from .._version import __version__
 from ..collision import CollisionSpec
-from ..errors import InvalidOptionError, StudyFolderError
+from ..errors import InvalidOptionError, OutputPathError, StudyFolderError
 from ..job import OPTIMUM, Choice, GivenEntries, SolveJob, prepare_job, run_job
 from ..kinematics import Arm
 from ..scores import Score, ScoreTimings, Variant, combine, entry_scores
@@ -41,6 +41,10 @@ from ..solver import (
 )
 from ..timing import TimingOptions
 from .tasks import CustomTask, StudyTask, resolve_task
+
+#: How the status of an entry the collision pre-check rejected begins (the job's reason,
+#: :meth:`~rik_pin.collision.EntryPrecheck.reason`): its loop was never solved.
+PRECHECK_STATUS = f"{StopReason.COLLISION.value}: pre-check:"
 
 #: The paper's R for the scatter plot and the posture figure (Fig. 2 and 3).
 SCATTER_R = {1: 0.2, 2: 0.2, 3: 0.5, 4: 0.3, 5: 0.3, 0: 3.5}
@@ -152,6 +156,21 @@ class UnitResult(ArrayValue):
     def converged(self) -> np.ndarray:
         """Mask of converged loops (collision-free ones, when collisions were checked)."""
         return np.array([s == StopReason.CONVERGED.value for s in self.status], dtype=bool)
+
+    @property
+    def prechecked(self) -> np.ndarray:
+        """Mask of the entries the collision pre-check rejected at q0 or q_m: never solved."""
+        return np.array([s.startswith(PRECHECK_STATUS) for s in self.status], dtype=bool)
+
+    @property
+    def solved(self) -> np.ndarray:
+        """Mask of the entries whose loop was solved (not rejected before solving).
+
+        Rejected before solving: by the collision pre-check (:attr:`prechecked`), or as an
+        entry off the loop (status ``rejected: why``).
+        """
+        prefix = StopReason.REJECTED.value + ":"
+        return ~self.prechecked & np.array([not s.startswith(prefix) for s in self.status], bool)
 
     @property
     def collided(self) -> np.ndarray:
@@ -452,11 +471,17 @@ def run_sweep(
         StudyFolderError: the folder holds one of these units computed with other
             parameters (unless ``force``: then it is run again and replaced).
         InvalidOptionError: ``jobs`` < 1.
+        OutputPathError: ``<out_dir>/units`` cannot be created (a read-only folder, ...).
     """
     if jobs < 1:
         raise InvalidOptionError(f"jobs must be at least 1, got {jobs}")
     unit_dir = Path(out_dir) / "units"
-    unit_dir.mkdir(parents=True, exist_ok=True)
+    try:
+        unit_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:  # /proc, a read-only or immutable folder, a file on the way
+        raise OutputPathError(
+            f"{out_dir}: cannot create the study's folder {unit_dir} ({exc.strerror or exc})"
+        ) from None
     results: dict[str, UnitResult] = {}
     todo = []
     conflicts: dict[str, list[str]] = {}

@@ -47,6 +47,21 @@ class PaperTask:
         """The arm to build."""
         return ArmSpec(robot=self.arm, task_map=self.task_map)
 
+    @property
+    def heading(self) -> str:
+        """The title of the task's section and figures, e.g. ``Task 1: pend3, ...``."""
+        return f"Task {self.number}: {self.title}" if self.number else f"Table 1: {self.title}"
+
+    @property
+    def label(self) -> str:
+        """A short name for table cells: ``task 1`` (``Table 1`` for number 0)."""
+        return f"task {self.number}" if self.number else "Table 1"
+
+    @property
+    def paper(self) -> bool:
+        """Whether the paper's claims are checked against it (always, for a paper task)."""
+        return True
+
     def loop_spec(self, R: float) -> LoopSpec:
         """The X-loop of this task for parameter R [m], as a spec in the world frame."""
         R = float(R)
@@ -177,6 +192,25 @@ class CustomTask:
         """A short description."""
         kind = self.spec.task_map.value if self.spec.task_map else "default task map"
         return f"{self.spec.name} ({kind}), {self.kind.value} of size R in the tool frame"
+
+    @property
+    def heading(self) -> str:
+        """The title of the task's section and figures: the robot and the loop.
+
+        No number (the paper's tasks have those), e.g. ``ur5 (xyz), rectangle of size R in
+        the tool frame``.
+        """
+        return self.title
+
+    @property
+    def label(self) -> str:
+        """A short name for table cells, e.g. ``ur5 rectangle``."""
+        return f"{self.spec.name} {self.kind.value}"
+
+    @property
+    def paper(self) -> bool:
+        """Whether the paper's claims are checked against it: never (not the paper's arm)."""
+        return False
 
     @property
     def direction_weights(self) -> bool:

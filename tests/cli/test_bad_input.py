@@ -9,8 +9,14 @@ results files are of the earlier schema 1, which ``view`` still reads.
 from __future__ import annotations
 
 import json
+import os
+import pwd
 import re
 import shlex
+import shutil
+import subprocess
+import sys
+import tempfile
 import traceback
 from pathlib import Path
 
@@ -23,6 +29,8 @@ from rik_pin.solver import StopReason
 
 ROOT = Path(__file__).resolve().parents[2]
 PEND5 = str(ROOT / "urdf" / "pend5.urdf")
+#: A small study of any arm (two entries of pend5 on a 5 cm line).
+STUDY = "--robot pend5 --task-space xy --loop line --R 0.05 --samples 2 --jobs 1 --quiet"
 
 FILES = {
     "closed.csv": "3.5,0.1\n3.5,0.6\n3.4,0.6\n3.5,0.1\n",
@@ -62,7 +70,8 @@ CASES = [
     ("study --table1 --jobs 0 --out {tmp}/st", 2, r"argument --jobs: got 0; .* \[1, 256\]"),
     # 5. outputs that cannot be written: refused before any work
     ("solve --out /proc/rik.npz", 2, r"--out /proc/rik.npz: cannot write in /proc"),
-    ("solve --out {tmp}/file.txt/r.npz", 2, r"the folder .*file.txt does not exist"),
+    ("solve --out {tmp}/file.txt/r.npz", 2, r"--out .*: .*file.txt is a file, not a folder"),
+    ("solve --out {tmp}/nosuch/deeper/r.npz", 2, r"the folder .*nosuch/deeper does not exist"),
     (
         "solve --out {tmp}/r.json",
         2,
@@ -179,17 +188,45 @@ CASES = [
     ("solve --robot ''", 2, r"the robot name is empty"),
     ("solve --urdf urdf/pend5.urdf --package-dir {tmp}/nosuch", 2, r"package folder .* not exist"),
     ("solve --q0 0 0 0", 2, r"--q0: .*shape \(3,\); this arm needs \(5,\)"),
+    # issue 19: a study folder is probed before any work, with the messages solve gives
+    (f"study {STUDY} --out /proc/st", 2, r"--out /proc/st: cannot create a folder in /proc"),
+    (f"study {STUDY} --out /proc", 2, r"--out /proc: cannot write in /proc"),
+    (f"study {STUDY} --out {{tmp}}/file.txt", 2, r"--out .*file.txt: is a file; a folder is"),
+    (f"study {STUDY} --out {{tmp}}/file.txt/st", 2, r"file.txt is a file, not a folder"),
+    (f"study {STUDY} --out {{tmp}}/nosuch/st", 2, r"the folder .*nosuch does not exist"),
+    (f"study {STUDY} --out {{tmp}}/withfile", 2, r"withfile/units is a file; a folder is"),
+    ("study --task 1 --out /proc/st", 2, r"--out /proc/st: cannot create a folder in /proc"),
+    # issue 19: a results file with no converged loop has nothing to play by default
+    (
+        "view {tmp}/unconverged.npz --html {tmp}/p.html",
+        2,
+        r"unconverged.npz: none of its 2 loops converged \(node_cap\), .* --candidates \(0\.\.1\)",
+    ),
+    ("view {tmp}/unconverged.npz --real-time --html {tmp}/p.html", 2, r"none of its 2 loops"),
+    ("view {tmp}/unconverged.npz", 2, r"none of its 2 loops converged"),  # nor served live
 ]
 
 
+@pytest.fixture(scope="module")
+def unconverged(tmp_path_factory: pytest.TempPathFactory) -> bytes:
+    """A results file of two pend3 loops that reached the node cap: none converged."""
+    path = tmp_path_factory.mktemp("unconverged") / "unconverged.npz"
+    argv = ["solve", "--robot", "pend3", "--samples", "2", "--max-nodes", "3", "--quiet"]
+    assert main([*argv, "--out", str(path)]) == 1
+    return path.read_bytes()
+
+
 @pytest.fixture
-def scratch(tmp_path: Path) -> tuple[Path, Path]:
+def scratch(tmp_path: Path, unconverged: bytes) -> tuple[Path, Path]:
     for name, text in FILES.items():
         (tmp_path / name).write_text(text)
+    (tmp_path / "withfile").mkdir()
+    (tmp_path / "withfile" / "units").write_text("a file where the study keeps its units\n")
     out = tmp_path / "existing.npz"
     assert main(["solve", "--robot", "pend3", "--samples", "2", "--quiet", "--out", str(out)]) == 0
     whole = out.read_bytes()
     (tmp_path / "truncated.npz").write_bytes(whole[: len(whole) // 3])
+    (tmp_path / "unconverged.npz").write_bytes(unconverged)
     (tmp_path / "empty.npz").write_bytes(b"")
     np.savez(tmp_path / "nosummary.npz", entries=np.zeros((2, 3)))
     for name, summary in (
@@ -216,6 +253,7 @@ def run_cli(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, s
 def test_bad_input_is_a_named_error(command, code, pattern, scratch, capsys):
     tmp, out = scratch
     before = out.read_bytes()
+    files = sorted(tmp.rglob("*"))
     argv = [a.format(tmp=tmp, out=out) for a in shlex.split(command)]
     got, err = run_cli(argv, capsys)
     assert got == code, err
@@ -223,7 +261,7 @@ def test_bad_input_is_a_named_error(command, code, pattern, scratch, capsys):
     assert re.search(pattern, err), err
     assert out.read_bytes() == before, "a refused run changed an existing output"
     if code == 2:  # refused before any work: no output of its own either
-        assert not (tmp / "p.html").exists()
+        assert sorted(tmp.rglob("*")) == files, "a refused run wrote a file"
 
 
 def test_a_run_where_nothing_converges_still_writes_every_loop(scratch, capsys):
@@ -260,6 +298,24 @@ def test_an_output_that_fails_at_the_end_is_saved_elsewhere(scratch, capsys, mon
     assert len(saved.candidates) == 2 and saved.shortest is not None
 
 
+def test_unconverged_loops_play_when_chosen_by_index(scratch, capsys):
+    tmp, _ = scratch
+    page = tmp / "chosen.html"
+    argv = ["view", str(tmp / "unconverged.npz"), "--candidates", "0", "1", "--html", str(page)]
+    code, err = run_cli(argv, capsys)
+    assert code == 0, err
+    assert page.stat().st_size > 0
+
+
+def test_a_closed_csv_with_a_byte_order_mark_is_solved(scratch, capsys):
+    tmp, _ = scratch
+    (tmp / "bom.csv").write_bytes(b"\xef\xbb\xbf" + FILES["closed.csv"].encode())
+    argv = ["solve", "--loop", "csv", "--csv", str(tmp / "bom.csv"), "--samples", "2"]
+    code, err = run_cli([*argv, "--quiet", "--no-timing"], capsys)
+    assert code in (0, 1), err  # solved (whether the loops converge is not the point)
+    assert "the path is open" not in err and "Traceback" not in err
+
+
 def test_help_describes_the_real_default_loop(capsys):
     with pytest.raises(SystemExit):
         main(["solve", "--help"])
@@ -277,3 +333,91 @@ def test_usage_errors_are_one_line_naming_the_help(command, capsys):
     assert len(lines) == 1, err  # not argparse's usage block first
     prog = "rik-pin " + command.split()[0]
     assert lines[0].startswith(f"{prog}: error: ") and lines[0].endswith(f"(see {prog} --help)")
+
+
+def _commands_into(folder: Path) -> list[tuple[list[str], str]]:
+    """solve and study with their outputs in ``folder``, and the message each must give."""
+    study = shlex.split(STUDY)
+    return [
+        (["solve", "--samples", "2", "--out", str(folder / "r.npz")], r"--out .*r\.npz: cannot"),
+        (["study", *study, "--out", str(folder / "st")], r"cannot create a folder in"),
+        (["study", *study, "--out", str(folder)], r"--out .*: cannot write in"),
+    ]
+
+
+def test_an_immutable_folder_is_refused_before_any_work(tmp_path, capsys):
+    folder = tmp_path / "immutable"
+    folder.mkdir()
+    made = subprocess.run(["chattr", "+i", str(folder)], capture_output=True, text=True)
+    if made.returncode != 0:
+        pytest.skip(f"cannot make a folder immutable here: {made.stderr.strip() or 'chattr'}")
+    try:
+        for argv, pattern in _commands_into(folder):
+            code, err = run_cli(argv, capsys)
+            assert code == 2 and "Traceback" not in err, err
+            assert re.search(pattern, err) and "Operation not permitted" in err, err
+        assert list(folder.iterdir()) == []
+    finally:
+        subprocess.run(["chattr", "-i", str(folder)], check=True)
+
+
+def _as_nobody(argv: list[str]) -> tuple[int, str]:
+    """Run ``main(argv)`` in a forked child as the user nobody; its exit code and stderr.
+
+    A fork, not a new interpreter: this interpreter may live where nobody cannot read it
+    (``/root/.pyenv``). The commands' modules are imported first, so the child reads no file
+    of the interpreter's.
+    """
+    import rik_pin.cli.solve
+    import rik_pin.cli.study  # noqa: F401 - imported before the fork
+
+    nobody = pwd.getpwnam("nobody")
+    read, write = os.pipe()
+    child = os.fork()
+    if child == 0:  # pragma: no cover - the child
+        code = 99
+        try:
+            os.close(read)
+            os.dup2(write, 2)
+            os.setgroups([])
+            os.setgid(nobody.pw_gid)
+            os.setuid(nobody.pw_uid)
+            sys.stderr = os.fdopen(2, "w", buffering=1)
+            code = main(argv)
+        except BaseException:  # noqa: BLE001 - the traceback is the parent's to see
+            traceback.print_exc()
+        finally:
+            sys.stderr.flush()
+            os._exit(code)
+    os.close(write)
+    with os.fdopen(read) as pipe:
+        err = pipe.read()
+    _, status = os.waitpid(child, 0)
+    return os.waitstatus_to_exitcode(status), err
+
+
+def test_a_read_only_folder_is_refused_for_a_user_who_cannot_write_it(capsys):
+    if os.geteuid() == 0:
+        try:
+            pwd.getpwnam("nobody")
+        except KeyError:
+            pytest.skip("running as root and there is no user 'nobody' to run as")
+        run_as = _as_nobody
+    else:
+        run_as = None
+    base = Path(tempfile.mkdtemp(prefix="rik-pin-readonly-"))  # /tmp: nobody can reach it
+    try:
+        base.chmod(0o755)
+        folder = base / "readonly"
+        folder.mkdir(mode=0o555)
+        folder.chmod(0o555)
+        if os.geteuid() != 0 and os.access(folder, os.W_OK):
+            pytest.skip("this user can write in a mode-555 folder")
+        for argv, pattern in _commands_into(folder):
+            code, err = run_as(argv) if run_as else run_cli(argv, capsys)
+            assert code == 2 and "Traceback" not in err, err
+            assert re.search(pattern, err) and "Permission denied" in err, err
+        assert list(folder.iterdir()) == []
+    finally:
+        folder.chmod(0o755)
+        shutil.rmtree(base)

@@ -44,16 +44,25 @@ def test_resumed_study_does_not_recompute(task1_study, monkeypatch, capsys):
     assert main([*TASK1, "--out", str(out)]) == 0
     assert [f.stat().st_mtime_ns for f in files] == stamps
     assert [load_unit(f) for f in files] == before
-    assert "2 units in" in capsys.readouterr().out
+    assert "2 units (60 entries: 60 loops solved, 60 converged) in" in capsys.readouterr().out
 
 
-def test_study_of_any_arm(tmp_path):
+def test_study_of_any_arm(tmp_path, capsys):
     argv = ["--robot", "ur5", "--loop", "line", "--R", "0.05", "--samples", "5", "--jobs", "1"]
     assert main([*argv, "--quiet", "--out", str(tmp_path)]) == 0
     unit = load_unit(tmp_path / "units" / f"{unit_key(100, 0.05)}.json")
     assert len(unit.q0) == 5 and unit.converged.sum() >= 3
     report = (tmp_path / "report.md").read_text()
-    assert "## Task 100: ur5 (xyz), line of size R in the tool frame" in report
+    # titled by its robot and loop, not "Task 100", and not judged by the paper's claims
+    title = "ur5 (xyz), line of size R in the tool frame"
+    assert report.startswith(f"# rik_pin study of {title}: correlation")
+    assert f"## {title}\n" in report
+    assert "Task 100" not in report and "paper's claims" not in report
+    assert json.loads((tmp_path / "summary.json").read_text())["claims"] == []
+    converged = int(unit.converged.sum())
+    assert (
+        f"1 units (5 entries: 5 loops solved, {converged} converged) in " in capsys.readouterr().out
+    )
 
 
 @pytest.mark.parametrize(

@@ -1,13 +1,18 @@
 """Fixtures of the study tests: coarse study options, solved units, synthetic units."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
+from rik_pin.collision import CollisionSpec
 from rik_pin.kinematics import ArmSpec, TaskMapKind
 from rik_pin.loops import LoopKind
 from rik_pin.scores import ScoreTimings
 from rik_pin.solver import StopReason
 from rik_pin.study import CustomTask, StudyOptions, UnitResult, run_unit
+
+ROOT = Path(__file__).resolve().parents[2]
 
 #: Coarse grids: every unit solves in well under a second or two.
 SMALL = StudyOptions(pend3_grid_deg=8.0, pend5_grid_deg=45.0, arm22_samples=30)
@@ -44,6 +49,19 @@ def ur5_task() -> CustomTask:
 @pytest.fixture(scope="session")
 def unit_ur5(ur5_task) -> UnitResult:
     return run_unit(ur5_task, 0.05)
+
+
+@pytest.fixture(scope="session")
+def panda_collision_task() -> CustomTask:
+    """A 10 cm square at panda's tool, 24 entries, checked against examples/table.yaml."""
+    return CustomTask(ArmSpec(robot="panda"), r_values=(0.1,), samples=24, seed=0)
+
+
+@pytest.fixture(scope="session")
+def unit_panda_collisions(panda_collision_task) -> UnitResult:
+    """That task's unit: some entries rejected by the pre-check, never solved."""
+    spec = CollisionSpec(obstacles=str(ROOT / "examples" / "table.yaml"))
+    return run_unit(panda_collision_task, 0.1, StudyOptions(collisions=spec))
 
 
 @pytest.fixture()

@@ -1,6 +1,7 @@
 """Study outputs: candidates.csv, summary.json, report.md and the figures."""
 
 import csv
+import dataclasses
 import json
 
 import numpy as np
@@ -119,12 +120,82 @@ def test_nan_becomes_an_empty_cell_and_null(tmp_path, make_unit):
     assert summary["regret"] and all(r["regret"] is not None for r in summary["regret"])
 
 
-def test_custom_task_report_names_the_arm(tmp_path, ur5_task, unit_ur5):
+def test_custom_task_report_names_the_arm(tmp_path, ur5_task, unit_ur5, monkeypatch):
+    from rik_pin.study import plots
+
+    titles = []
+    real = plots.plot_coefficients
+
+    def plot(*args, title=None, **kwargs):
+        titles.append(title)
+        return real(*args, title=title, **kwargs)
+
+    monkeypatch.setattr(plots, "plot_coefficients", plot)
     report = write_outputs([unit_ur5], tmp_path, tasks={100: ur5_task})
     text = report.read_text()
-    assert "## Task 100: ur5 (xyz), rectangle of size R in the tool frame" in text
+    title = "ur5 (xyz), rectangle of size R in the tool frame"
+    assert ur5_task.title == title
+    assert (
+        text.splitlines()[0] == f"# rik_pin study of {title}: correlation of Q-loop length "
+        "with fast scores"
+    )
+    assert f"## {title}\n" in text and titles == [title]  # the section and its figure
+    # another arm is not judged against the paper's claims about its pendulums and arm22
+    assert "Task 100" not in text and "task 100" not in text
+    assert "paper's claims" not in text and "supported" not in text
+    summary = strict_json(tmp_path / "summary.json")
+    assert summary["claims"] == []
+    assert "| ur5 rectangle max regret |" in text or not summary["regret_rules"]
     assert (tmp_path / "figures" / "task100_postures.png").exists()
-    assert set(strict_json(tmp_path / "summary.json")["tasks"]) == {"100"}
+    assert set(summary["tasks"]) == {"100"}
+
+
+def test_the_papers_tasks_keep_their_numbers_and_claims(outputs):
+    _, report = outputs
+    text = report.read_text()
+    assert text.startswith("# rik_pin study: correlation of Q-loop length with fast scores")
+    assert "## The paper's claims against our numbers" in text
+    assert "## Task 1: " in text and "| task 1 max regret |" in text
+
+
+def test_a_collision_study_counts_rejected_entries_apart_from_solved_loops(
+    tmp_path, panda_collision_task, unit_panda_collisions, capsys
+):
+    from rik_pin.cli.collisions import report_study_collisions
+
+    unit = unit_panda_collisions
+    entries = len(unit.q0)
+    prechecked = np.array([s.startswith("collision: pre-check:") for s in unit.status])
+    assert prechecked.any() and not prechecked.all()  # the case of the issue
+    # real properties of what was solved: the rejected entries took no solving time
+    np.testing.assert_array_equal(unit.prechecked, prechecked)
+    np.testing.assert_array_equal(unit.solved, ~prechecked)
+    assert (unit.solve_seconds[unit.solved] > 0).all()
+    assert (unit.solve_seconds[prechecked] == 0).all()
+    solved, rejected = int(unit.solved.sum()), int(prechecked.sum())
+    assert solved + rejected == entries
+    text = write_outputs([unit], tmp_path, tasks={100: panda_collision_task}).read_text()
+    assert (
+        f"1 units (task, R), {entries} entries: {solved} loops solved, "
+        f"{int(unit.converged.sum())} converged and collision-free, {rejected} entries rejected "
+        "by the collision pre-check (not solved). "
+    ) in text
+    assert f"{entries} loops solved" not in text
+    report_study_collisions([unit])
+    along = int((unit.collided & ~prechecked).sum())
+    assert (
+        f"collisions: {along} of {solved} solved loops collide along the loop; {rejected} of "
+        f"{entries} entries were rejected by the pre-check"
+    ) in capsys.readouterr().out
+
+
+def test_entries_rejected_off_the_loop_are_not_counted_as_solved(tmp_path, make_unit):
+    unit = make_unit([10.0, np.nan, 30.0, np.nan, 25.0], task=1, R=0.2)
+    statuses = ("converged", "rejected: q0 is off the loop", "converged", "node_cap", "converged")
+    unit = dataclasses.replace(unit, status=statuses)
+    assert unit.solved.tolist() == [True, False, True, True, True]
+    text = write_outputs([unit], tmp_path).read_text()
+    assert "5 entries: 4 loops solved, 3 converged, 1 entries rejected before solving" in text
 
 
 def test_table1_alone_writes_a_report_without_a_regret_section(tmp_path, unit_table1):
