@@ -50,6 +50,8 @@ class BandOptions:
     resolution: int
     min_segment: float
     entry_tolerance: float
+    continuation: int
+    continuation_max: int
 
 def fk_batch(arm: Arm, Q: np.ndarray, threads: int = ...) -> tuple[np.ndarray, np.ndarray]: ...
 def solve_band(

@@ -27,6 +27,8 @@ namespace rik
     if (max_nodes < 3 || points_per_segment < 2 || resolution < 2)
       throw std::invalid_argument(
         "max_nodes must be at least 3, points_per_segment and resolution at least 2");
+    if (continuation < 0 || continuation_max < continuation)
+      throw std::invalid_argument("continuation must be >= 0 and continuation_max >= continuation");
   }
 
   BandWork::BandWork(const Arm & arm, const BandOptions & options)
@@ -35,6 +37,8 @@ namespace rik
   , grid_q(arm.nq)
   , start(arm.nq)
   , scratch_v(arm.nv)
+  , walk(arm.nq)
+  , failed(arm.nq)
   , point(arm.target_size)
   , e(arm.m)
   {
@@ -167,6 +171,43 @@ namespace rik
                        + py_g(error, 3) + " m)";
     }
 
+    /// continuation() of reference/band.py: x(s*) reached from the node (s_from, q_from)
+    /// through intermediate targets, the result in work.walk; false if every walk failed.
+    bool continuation(
+      const Arm & arm,
+      const Loop & loop,
+      const BandOptions & options,
+      double s_from,
+      const Vector & q_from,
+      double s_star,
+      const double * const * anchors,
+      BandWork & work,
+      int & iterations)
+    {
+      const int most = options.continuation_max;
+      Target target;
+      for (int count = options.continuation; count > 0 && count <= most;
+           count = count > most / 2 ? most + 1 : 2 * count) // count *= 2, without overflow
+      {
+        work.walk = q_from;
+        bool reached = true;
+        for (int i = 1; i <= count && reached; ++i)
+        {
+          const double s = i == count ? s_star : s_from + (static_cast<double>(i) / count) * (s_star - s_from);
+          loop.point(s, target);
+          const NewtonResult step =
+            newton_solve(arm, work.kin, work.newton, options.newton, work.walk, target, anchors, 2);
+          iterations += step.iterations;
+          reached = step.converged;
+          if (reached)
+            work.walk = work.newton.q;
+        }
+        if (reached)
+          return true;
+      }
+      return false;
+    }
+
     BandResult solve(
       const Arm & arm, const Loop & loop, const BandOptions & options, const Vector & q_entry, BandWork & work)
     {
@@ -206,6 +247,8 @@ namespace rik
         if (measure <= options.tolerance)
         {
           result.message = "tracking error " + py_g(measure, 3) + " within tolerance " + py_g(options.tolerance);
+          if (result.recovered_steps > 0)
+            result.message += "; band steps recovered by continuation: " + std::to_string(result.recovered_steps);
           break;
         }
         if (static_cast<int>(s_nodes.size()) >= options.max_nodes)
@@ -233,14 +276,28 @@ namespace rik
           newton_solve(arm, work.kin, work.newton, options.newton, work.start, target, anchors, 2);
         result.newton_iterations += newton.iterations;
         result.band_steps += 1;
+        const Vector * solved = &work.newton.q;
         if (!newton.converged)
         {
-          failure(arm, options, work.newton.q, newton.error, s_star, result);
-          break;
+          work.failed = work.newton.q; // continuation reuses the Newton workspace
+          const bool left = s_star - s_a <= s_b - s_star;
+          const double s_near = left ? s_a : s_b;
+          if (!continuation(
+                arm, loop, options, s_near, left ? q_a : q_b, s_star, anchors, work, result.newton_iterations))
+          {
+            failure(arm, options, work.failed, newton.error, s_star, result);
+            if (options.continuation > 0)
+              result.message += "; continuation from s=" + py_g(s_near, 6) + " in "
+                                + std::to_string(options.continuation) + " to "
+                                + std::to_string(options.continuation_max) + " steps failed too";
+            break;
+          }
+          solved = &work.walk;
+          result.recovered_steps += 1;
         }
         if (result.band_steps == 1)
-          result.q_m = work.newton.q;
-        Vector q_star = work.newton.q;
+          result.q_m = *solved;
+        Vector q_star = *solved;
         const Segment left =
           segment_error(arm, loop, s_a, q_a, s_star, q_star, points_for(options, s_star - s_a, s_max), work);
         const Segment right =

@@ -3,7 +3,9 @@
 // tracking error on its even grid, Newton from L_cont(s*) = interpolate(q_a, q_b, lambda)
 // with anchors (q_a, q_b), insertion of (s*, q); stopping on the criterion (max or
 // integral), the node cap, a failed Newton run (joint limits / newton failed) or a segment
-// too short to split (stalled).
+// too short to split (stalled). A failed Newton run is first retried by continuation: from
+// the nearer neighbouring node (s_n, q_n) through the targets x(s_n + (i / k) (s* - s_n)),
+// i = 1..k, each run from the last, k = continuation doubled up to continuation_max.
 #pragma once
 
 #include "arm.hpp"
@@ -44,6 +46,8 @@ namespace rik
     int resolution = 256;
     double min_segment = 1e-7;
     double entry_tolerance = 1e-3;
+    int continuation = 4;      // 0: off
+    int continuation_max = 32; // >= continuation
 
     void validate() const;
   };
@@ -59,6 +63,7 @@ namespace rik
     double integral_error = kNaN;
     int newton_iterations = 0;
     int band_steps = 0;
+    int recovered_steps = 0; // band steps continuation recovered
     Vector q_m; // NaN if no band step was taken
   };
 
@@ -69,6 +74,7 @@ namespace rik
     ArmWork kin;
     NewtonWork newton;
     Vector grid_q, start, scratch_v;
+    Vector walk, failed; // continuation's iterate; the failed run's configuration
     Target point;
     TaskVector e;
     std::vector<double> errors;

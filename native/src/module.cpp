@@ -148,7 +148,7 @@ namespace
         static_cast<int>(r.status), r.message, to_numpy(std::move(r.s), {K}), to_numpy(std::move(q), {K, nq}),
         r.length_rad, r.max_error, r.integral_error, r.newton_iterations, r.band_steps,
         to_numpy(std::move(q_m), {nq}),
-        to_numpy(std::move(out.x), {K, static_cast<std::size_t>(arm.target_size)})));
+        to_numpy(std::move(out.x), {K, static_cast<std::size_t>(arm.target_size)}), r.recovered_steps));
     }
     return results;
   }
@@ -345,6 +345,8 @@ NB_MODULE(_native, m)
     .def_rw("resolution", &rik::BandOptions::resolution)
     .def_rw("min_segment", &rik::BandOptions::min_segment)
     .def_rw("entry_tolerance", &rik::BandOptions::entry_tolerance)
+    .def_rw("continuation", &rik::BandOptions::continuation)
+    .def_rw("continuation_max", &rik::BandOptions::continuation_max)
     .def("validate", &rik::BandOptions::validate);
 
   m.def(
@@ -354,7 +356,7 @@ NB_MODULE(_native, m)
     "solve_band", &solve_band, "arm"_a, "loop"_a, "Q0"_a, "options"_a, "threads"_a = 1,
     "Solve the band from each entry Q0[i]; one tuple per entry: (status code, message, s (K,), "
     "q (K, nq), length_rad, max_error, integral_error, newton_iterations, band_steps, q_m (nq,), "
-    "x (K, target_size)).");
+    "x (K, target_size), recovered_steps).");
   m.def(
     "newton_batch", &newton_batch, "arm"_a, "starts"_a, "targets"_a, "anchors"_a, "options"_a, "threads"_a = 1,
     "newton_solve from each start: (Q (N, nq), converged (N,), errors (N,), iterations (N,)).");

@@ -7,9 +7,10 @@ loop ((0, q0), (s_max, q0)). Its continuous form L_cont(s) interpolates the node
 k(L_cont(s)), starts Newton (eq. 5) from L_cont(s*) = interpolate(q_j, q_j+1, lambda)
 with lambda = (s* - s_j) / (s_j+1 - s_j) (the band's own interpolation; the paper's eq. 6
 writes the weights the other way round), minimises f(q) = ||q - q_j|| + ||q - q_j+1|| in
-the null space, and inserts (s*, q) between its neighbours. It stops once the tracking
-error is within tolerance. The result is closed by construction: the first and last nodes
-are both q0.
+the null space, and inserts (s*, q) between its neighbours. When that Newton run fails,
+continuation (:func:`continuation`) walks to x(s*) from the nearer neighbour before the band
+gives up. It stops once the tracking error is within tolerance. The result is closed by
+construction: the first and last nodes are both q0.
 
 Each band step takes three decisions by comparing floats: which segment is worst
 (:func:`_worst`), which grid point of it is worst (an argmax), and whether the error is
@@ -77,7 +78,7 @@ def solve_problem(problem: Problem, q0: np.ndarray, margins: list[float] | None 
     segments: list[TrackingError] = [
         segment_error(arm, loop, 0.0, q0, s_max, q0, _points_for(options, s_max, s_max))
     ]
-    iterations = steps = 0
+    iterations = steps = recovered = 0
     q_m = np.full(arm.nq, np.nan)
     status, message = StopReason.CONVERGED, ""
     use_max = options.criterion is Criterion.MAX
@@ -88,6 +89,8 @@ def solve_problem(problem: Problem, q0: np.ndarray, margins: list[float] | None 
             margins.append(decision_margin(problem, s_nodes, q_nodes, segments, measure))
         if measure <= options.tolerance:
             message = f"tracking error {measure:.3g} within tolerance {options.tolerance:g}"
+            if recovered:
+                message += f"; band steps recovered by continuation: {recovered}"
             break
         if len(s_nodes) >= options.max_nodes:
             status = StopReason.NODE_CAP
@@ -105,19 +108,31 @@ def solve_problem(problem: Problem, q0: np.ndarray, margins: list[float] | None 
         result = newton_solve(arm, start, target, options.newton, anchors=(q_a, q_b))
         iterations += result.iterations
         steps += 1
+        q_star = result.q
         if not result.converged:
-            status, message = _failure(arm, options, result.q, result.error, s_star)
-            break
+            near = (s_a, q_a) if s_star - s_a <= s_b - s_star else (s_b, q_b)
+            walked, walk_iterations = continuation(problem, near[0], near[1], s_star, (q_a, q_b))
+            iterations += walk_iterations
+            if walked is None:
+                status, message = _failure(arm, options, result.q, result.error, s_star)
+                if options.continuation:
+                    message += (
+                        f"; continuation from s={near[0]:.6g} in {options.continuation} to "
+                        f"{options.continuation_max} steps failed too"
+                    )
+                break
+            q_star = walked
+            recovered += 1
         if steps == 1:
-            q_m = result.q.copy()
+            q_m = q_star.copy()
         s_nodes.insert(worst + 1, s_star)
-        q_nodes.insert(worst + 1, result.q)
+        q_nodes.insert(worst + 1, q_star)
         segments[worst : worst + 1] = [
             segment_error(
-                arm, loop, s_a, q_a, s_star, result.q, _points_for(options, s_star - s_a, s_max)
+                arm, loop, s_a, q_a, s_star, q_star, _points_for(options, s_star - s_a, s_max)
             ),
             segment_error(
-                arm, loop, s_star, result.q, s_b, q_b, _points_for(options, s_b - s_star, s_max)
+                arm, loop, s_star, q_star, s_b, q_b, _points_for(options, s_b - s_star, s_max)
             ),
         ]
     s_arr, q_arr = np.array(s_nodes), np.array(q_nodes)
@@ -133,7 +148,44 @@ def solve_problem(problem: Problem, q0: np.ndarray, margins: list[float] | None 
         status=status,
         message=message,
         q_m=q_m,
+        recovered_steps=recovered,
     )
+
+
+def continuation(
+    problem: Problem,
+    s_from: float,
+    q_from: np.ndarray,
+    s_star: float,
+    anchors: tuple[np.ndarray, np.ndarray],
+) -> tuple[np.ndarray | None, int]:
+    """Reach x(s*) from the node (s_from, q_from) through intermediate targets.
+
+    Walks x(s_from + (i / k) (s* - s_from)) for i = 1, ..., k (the last exactly x(s*)),
+    each Newton run (eq. 5, with the band step's ``anchors``) started from the previous
+    solution; k is ``options.continuation``, doubled after a failed walk while it is at
+    most ``options.continuation_max``.
+
+    Returns:
+        The configuration at x(s*) (None if every walk failed, or continuation is off) and
+        the Newton iterations spent.
+    """
+    arm, loop, options = problem.arm, problem.loop, problem.options
+    iterations = 0
+    count = options.continuation
+    while 0 < count <= options.continuation_max:
+        q = q_from
+        for i in range(1, count + 1):
+            s = s_star if i == count else s_from + (i / count) * (s_star - s_from)
+            result = newton_solve(arm, q, loop.point(np.array([s]))[0], options.newton, anchors)
+            iterations += result.iterations
+            if not result.converged:
+                break
+            q = result.q
+        else:
+            return q, iterations
+        count *= 2
+    return None, iterations
 
 
 def decision_margin(

@@ -143,7 +143,8 @@ def native_options(options: BandOptions) -> Any:
     out.tolerance = options.tolerance
     out.criterion = 0 if options.criterion is Criterion.MAX else 1
     out.newton = native_newton_options(options.newton)
-    for name in ("max_nodes", "points_per_segment", "resolution"):
+    counts = ("max_nodes", "points_per_segment", "resolution", "continuation", "continuation_max")
+    for name in counts:
         setattr(out, name, int(getattr(options, name)))
     out.min_segment = options.min_segment
     out.entry_tolerance = options.entry_tolerance
@@ -151,12 +152,14 @@ def native_options(options: BandOptions) -> Any:
 
 
 def _qloop(record: tuple[Any, ...]) -> QLoop:
-    status, message, s, q, length, max_error, integral, iterations, steps, q_m, x = record
+    status, message, s, q, length, max_error, integral, iterations, steps, q_m, x, recovered = (
+        record
+    )
     return QLoop(
         s=s, q=q, x=x, length_rad=float(length), max_error=float(max_error),
         integral_error=float(integral), newton_iterations=int(iterations),
         band_steps=int(steps), status=StopReason(native_module().STATUS_NAMES[status]),
-        message=str(message), q_m=q_m,
+        message=str(message), q_m=q_m, recovered_steps=int(recovered),
     )  # fmt: skip
 
 

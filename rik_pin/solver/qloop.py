@@ -47,6 +47,8 @@ class QLoop(ArrayValue):
         status: why the band stopped.
         message: a sentence on it.
         q_m: the first band step's configuration (NaN if none was taken).
+        recovered_steps: band steps whose Newton run failed from L_cont(s*) and that
+            continuation (``BandOptions.continuation``) brought to x(s*) instead.
     """
 
     s: np.ndarray
@@ -60,6 +62,7 @@ class QLoop(ArrayValue):
     status: StopReason
     message: str
     q_m: np.ndarray
+    recovered_steps: int = 0
 
     @property
     def length_deg(self) -> float:
@@ -104,6 +107,7 @@ class QLoop(ArrayValue):
             "integral_error": self.integral_error,
             "newton_iterations": self.newton_iterations,
             "band_steps": self.band_steps,
+            "recovered_steps": self.recovered_steps,
             "node_count": self.node_count,
             "q_m": self.q_m,
             "nodes": {"s": self.s, "q": self.q, "x": self.x},
@@ -126,4 +130,5 @@ class QLoop(ArrayValue):
             status=StopReason(record["status"]),
             message=str(record.get("message", "")),
             q_m=from_json_array(record["q_m"]),
+            recovered_steps=int(record.get("recovered_steps", 0)),
         )

@@ -20,6 +20,7 @@ key                       shape, dtype     content
 ``integral_error``        (N,) float64     integral of the tracking error [m^2]
 ``newton_iterations``     (N,) int64       Newton iterations of every band step
 ``band_steps``            (N,) int64       band steps taken
+``recovered_steps``       (N,) int64       band steps recovered by continuation
 ``status``                (N,) uint8       index into ``status_names``
 ``status_names``          (S,) unicode     the :class:`StopReason` values, in code order
 ``message_utf8``          (B,) uint8       every message in UTF-8, one after another
@@ -27,12 +28,14 @@ key                       shape, dtype     content
 ========================  ===============  ===============================================
 
 With no loops, ``q``, ``x`` and ``q_m`` are (0, 0). The float arrays keep the loops' own
-dtype (float64 for every loop rik_pin makes), so the round trip is exact, NaN included.
+dtype (float64 for every loop rik_pin makes), so the round trip is exact, NaN included. A
+file written before ``recovered_steps`` existed reads with 0 there.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -51,12 +54,22 @@ LOOP_KEYS = (
     "integral_error",
     "newton_iterations",
     "band_steps",
+    "recovered_steps",
     "status",
     "status_names",
     "message_utf8",
     "message_offset",
 )
 
+#: The per-loop numbers among them, QLoop's fields of the same names.
+_SCALAR_KEYS = (
+    "length_rad",
+    "max_error",
+    "integral_error",
+    "newton_iterations",
+    "band_steps",
+    "recovered_steps",
+)
 _STATUS_CODE = {member: code for code, member in enumerate(StopReason)}
 #: Messages may hold lone surrogates (any Python str round-trips).
 _UTF8_ERRORS = "surrogatepass"
@@ -128,6 +141,7 @@ def pack_loops(loops: Sequence[QLoop], prefix: str = "") -> dict[str, np.ndarray
         "integral_error": np.array([loop.integral_error for loop in loops], dtype=np.float64),
         "newton_iterations": np.array([loop.newton_iterations for loop in loops], np.int64),
         "band_steps": np.array([loop.band_steps for loop in loops], dtype=np.int64),
+        "recovered_steps": np.array([loop.recovered_steps for loop in loops], np.int64),
         "status": np.array(codes, dtype=np.uint8),
         "status_names": np.array([member.value for member in StopReason], dtype=np.str_),
         "message_utf8": np.frombuffer(bytearray(b"".join(messages)), dtype=np.uint8),
@@ -183,8 +197,12 @@ def unpack_loops(arrays: Mapping[str, np.ndarray], prefix: str = "") -> tuple[QL
         )
     if q_m.ndim != 2 or len(q_m) != count:
         raise ResultsFileError(f"{prefix}q_m must be ({count}, nq), not {q_m.shape}")
-    scalars = {}
-    for key in ("length_rad", "max_error", "integral_error", "newton_iterations", "band_steps"):
+    scalars: dict[str, list[Any]] = {}
+    if prefix + "recovered_steps" not in arrays:  # written before continuation
+        scalars["recovered_steps"] = [0] * count
+    for key in _SCALAR_KEYS:
+        if key in scalars:
+            continue
         value = get(key)
         if value.shape != (count,):
             raise ResultsFileError(f"{prefix}{key} must be ({count},), not {value.shape}")
@@ -220,26 +238,12 @@ def unpack_loops(arrays: Mapping[str, np.ndarray], prefix: str = "") -> tuple[QL
             s=s[a:b],
             q=q[a:b],
             x=x[a:b],
-            length_rad=length,
-            max_error=max_error,
-            integral_error=integral,
-            newton_iterations=iterations,
-            band_steps=steps,
             status=status,
             message=message,
             q_m=row,
+            **{key: scalars[key][i] for key in _SCALAR_KEYS},
         )
-        for a, b, length, max_error, integral, iterations, steps, status, message, row in zip(
-            starts[:-1],
-            starts[1:],
-            scalars["length_rad"],
-            scalars["max_error"],
-            scalars["integral_error"],
-            scalars["newton_iterations"],
-            scalars["band_steps"],
-            statuses,
-            messages,
-            q_m,
-            strict=True,
+        for i, (a, b, status, message, row) in enumerate(
+            zip(starts[:-1], starts[1:], statuses, messages, q_m, strict=True)
         )
     )

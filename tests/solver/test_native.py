@@ -72,7 +72,11 @@ ASYMMETRIC = {
     "panda-circle": lambda arm: loops.tool_loop(arm, "circle", radius=0.05),
 }
 
-OPTIONS = {"limits": BandOptions(), "no-limits": BandOptions().without_limits()}
+OPTIONS = {
+    "limits": BandOptions(),
+    "no-limits": BandOptions().without_limits(),
+    "no-continuation": BandOptions(continuation=0),
+}
 
 
 @functools.cache
@@ -128,6 +132,7 @@ def assert_same_loops(ref_and_margins, nat):
         np.testing.assert_allclose(n.x, r.x, rtol=0, atol=1e-11, err_msg=where)
         np.testing.assert_allclose(n.q_m, r.q_m, rtol=0, atol=Q_TOL, err_msg=where)
         assert n.band_steps == r.band_steps, where
+        assert n.recovered_steps == r.recovered_steps, where
         # a Newton error within rounding of its tolerance stops one iteration later or sooner
         slack = max(1, r.newton_iterations // 100)
         assert abs(n.newton_iterations - r.newton_iterations) <= slack, where
@@ -171,6 +176,9 @@ STOPS = {
     "node_cap": BandOptions(max_nodes=6, tolerance=1e-5),
     "stalled": BandOptions(min_segment=0.02, tolerance=1e-6),
     "newton_failed": BandOptions(newton=NewtonOptions(max_iterations=3)),
+    # Newton cut short: band steps that continuation recovers (and walks that fail)
+    "continued": BandOptions(newton=NewtonOptions(max_iterations=8)),
+    "continued-off": BandOptions(newton=NewtonOptions(max_iterations=8), continuation=0),
     "integral": BandOptions(criterion="integral", tolerance=1e-7),
     "faithful": BandOptions.faithful(),
     "coarse": BandOptions(tolerance=1e-5, points_per_segment=8, resolution=64),
@@ -315,14 +323,22 @@ def test_built_against_the_running_pinocchio():
 
 
 def test_options_cross_the_boundary():
-    options = BandOptions(criterion="integral", tolerance=2e-4, max_nodes=77).without_limits()
+    options = BandOptions(
+        criterion="integral", tolerance=2e-4, max_nodes=77, continuation=3, continuation_max=12
+    ).without_limits()
     native = backend.native_options(replace(options, newton=replace(options.newton, max_step=None)))
     assert native.criterion == 1 and native.tolerance == 2e-4 and native.max_nodes == 77
+    assert native.continuation == 3 and native.continuation_max == 12
+    assert backend.native_options(BandOptions.faithful()).continuation == 0
     assert native.newton.joint_limits is False and native.newton.max_step is None
     native.newton.eta = 0.3  # nested options are edited in place
     assert native.newton.eta == 0.3
     with pytest.raises(ValueError):
         native.newton.max_iterations = 0
+        native.validate()
+    native.newton.max_iterations = 100
+    native.continuation_max = 2  # below continuation = 3
+    with pytest.raises(ValueError, match="continuation"):
         native.validate()
 
 

@@ -2,7 +2,11 @@
 task, or is refused with an error that names --frame (or the redundancy it lacks).
 
 The default task of an arm without a paper task is a 10 cm square in the tool's x-y plane
-at its start posture, shrunk until reachable; at least 8 of 10 sampled entries must converge.
+at its start posture, shrunk until reachable; at least the README's count of 10 sampled
+entries converges (8 or more). Continuation (``BandOptions.continuation``, on by default)
+recovers none of the loops that stop: they all stop at joint limits that the arm meets
+along the loop from its entry whichever way the loop is walked (measured: also 0 of the 50
+such stops among 50 entries per arm), the same counts as with continuation off.
 """
 
 import numpy as np
@@ -11,6 +15,7 @@ import pytest
 import rik_pin as rk
 from rik_pin.errors import RedundancyError, ToolFrameError
 from rik_pin.job import default_loop
+from rik_pin.solver import BandOptions, StopReason
 
 #: (robot, tool frame or None for its default).
 ARMS = [
@@ -23,6 +28,15 @@ ARMS = [
     ("tiago", "arm_tool_link"),
 ]
 
+#: Converged of 10 where the README's table says fewer than 10 (continuation on or off).
+FEWER = {
+    ("panda", None): 9,
+    ("bravo7_gripper", None): 9,
+    ("bluevolta_bravo7_gripper", None): 9,
+    ("baxter", "left_gripper"): 8,
+    ("baxter", "right_gripper"): 8,
+}
+
 
 @pytest.mark.parametrize(("name", "frame"), ARMS)
 def test_default_task_converges_from_most_entries(name, frame):
@@ -31,10 +45,15 @@ def test_default_task_converges_from_most_entries(name, frame):
     entries = rk.sample_entry_configurations(arm, loop.start, 10, np.random.default_rng(0))
     loops = rk.solve_all(arm, loop, entries.configurations)
     converged = sum(result.converged for result in loops)
-    assert converged >= 8, [r.message for r in loops if not r.converged]
+    assert converged >= FEWER.get((name, frame), 10), [r.message for r in loops if not r.converged]
     for result in loops:
         if result.converged:
             np.testing.assert_array_equal(result.q[0], result.q[-1])
+        elif result.status in (StopReason.NEWTON_FAILED, StopReason.JOINT_LIMITS):
+            assert "continuation from s=" in result.message  # tried before giving up
+    off = rk.solve_all(arm, loop, entries.configurations, BandOptions(continuation=0))
+    recovered = sum(a.converged and not b.converged for a, b in zip(loops, off, strict=True))
+    assert recovered == 0  # the README's count
 
 
 @pytest.mark.parametrize("name", ["baxter", "tiago", "tiago_dual"])
