@@ -286,13 +286,16 @@ class JobResult(ArrayValue):
             None if c is None else LoopCollisions.from_dict(c) for c in summary["checks"]
         )
         seconds = StageSeconds(**summary.get("seconds", {}))
+        candidates = unpack_loops(arrays, prefix="cand/")
+        entries = np.asarray(arrays["entries"], float)
+        _check_shapes(candidates, entries, np.asarray(arrays["entry_index"]))
         return cls(
             job=SolveJob.from_dict(_given_from(summary["job"], arrays)),
             robot=dict(summary["robot"]),
             loop=loop_from_record(summary["loop"]),
-            entries=np.asarray(arrays["entries"], float),
+            entries=entries,
             entry_index=np.asarray(arrays["entry_index"], np.int64),
-            candidates=unpack_loops(arrays, prefix="cand/"),
+            candidates=candidates,
             checks=checks,
             collision_model=summary["collision_model"],
             ranking=np.asarray(arrays["ranking"], np.int64) if summary["ranking"] else None,
@@ -383,6 +386,30 @@ def _is_json(path: Path) -> bool:
     except OSError:
         return False  # read_npz names what is wrong
     return bool(head) and not _ZIP_MAGIC.startswith(head)
+
+
+def _check_shapes(candidates: tuple[QLoop, ...], entries: np.ndarray, index: np.ndarray) -> None:
+    """Refuse arrays that do not fit together: node widths, entry indices.
+
+    Raises:
+        ResultsFileError: naming the candidate or array that does not fit.
+    """
+    if entries.ndim != 2:
+        raise ResultsFileError(f"entries have shape {entries.shape}; expected (N, nq)")
+    if index.shape != (len(candidates),):
+        raise ResultsFileError(
+            f"{len(candidates)} candidates but entry_index has shape {index.shape}"
+        )
+    if len(index) and (index.max() >= len(entries) or index.min() < OPTIMUM):
+        raise ResultsFileError(f"entry_index outside -1..{len(entries) - 1}")
+    for i, loop in enumerate(candidates):
+        if loop.q.ndim != 2 or (
+            loop.q.size and entries.size and loop.q.shape[1] != entries.shape[1]
+        ):
+            raise ResultsFileError(
+                f"candidate {i} has configurations of shape {loop.q.shape}; the entries have "
+                f"{entries.shape[1]} coordinates"
+            )
 
 
 def _given_from(record: dict[str, Any], arrays: dict[str, np.ndarray]) -> dict[str, Any]:
