@@ -247,18 +247,17 @@ def test_a_relative_urdf_is_found_from_another_folder(tmp_path, monkeypatch):
 
 
 def test_a_file_whose_nodes_do_not_fit_its_entries_is_named(tmp_path):
-    import dataclasses
-
     import numpy as np
     import pytest
 
+    from rik_pin._io import read_npz, write_npz_atomic
     from rik_pin.errors import ResultsFileError
     from rik_pin.job import JobResult, SampledEntries, SolveJob, run_job
     from rik_pin.kinematics import ArmSpec
 
     result = run_job(SolveJob(ArmSpec(robot="pend3"), entries=SampledEntries(2), timing=None))
-    wide = dataclasses.replace(result.candidates[0], q=np.zeros((len(result.candidates[0].s), 5)))
-    bad = dataclasses.replace(result, candidates=(wide, *result.candidates[1:]))
-    path = bad.write(tmp_path / "bad.npz")
+    summary, arrays = read_npz(result.write(tmp_path / "good.npz"))
+    arrays["cand/q"] = np.hstack([arrays["cand/q"], np.zeros((len(arrays["cand/q"]), 2))])
+    path = write_npz_atomic(tmp_path / "bad.npz", arrays, summary)
     with pytest.raises(ResultsFileError, match=r"bad.npz: candidate 0 has configurations"):
         JobResult.read(path)
