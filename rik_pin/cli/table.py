@@ -27,6 +27,16 @@ def time_column(times: np.ndarray) -> Column:
     return Column("T [s]", 8, lambda i: f"{times[i]:.3f}" if np.isfinite(times[i]) else "-")
 
 
+def binding_column(result: JobResult) -> Column:
+    """The limit that binds each candidate's cycle: ``j3 torque`` (``-`` where untimed)."""
+
+    def cell(i: int) -> str:
+        binding = result.bindings[i] if i < len(result.bindings) else None
+        return "-" if binding is None else binding.label
+
+    return Column("binds", 16, cell)
+
+
 def entry_column(result: JobResult) -> Column:
     """The entry each candidate was solved from (``opt``: the optimised entry)."""
 
@@ -45,13 +55,16 @@ def print_table(
 ) -> None:
     """Ranked table of the converged loops (in the result's order), then the others.
 
-    A timed result adds the cycle time T [s] of each candidate after L (``-`` where untimed);
+    A timed result adds the cycle time T [s] of each candidate after L (``-`` where untimed)
+    and the limit that binds it (``binds``);
     a result whose candidates are not entries 0, 1, ... adds the entry of each; ``columns``
     go after ``nodes``; ``converged`` names what the last line counts (e.g. ``converged and
     collision-free``).
     """
     loops = result.candidates
     first = [time_column(result.cycle_times)] if result.timed else []  # T next to L
+    if result.timed and result.bindings:
+        first.append(binding_column(result))
     named = (
         [] if np.array_equal(result.entry_index, np.arange(len(loops))) else [entry_column(result)]
     )

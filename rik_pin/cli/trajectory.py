@@ -22,7 +22,7 @@ from ..timing import (
     TimedLoop,
     TimingOptions,
 )
-from ..timing.trajectory import check_trajectory_suffix
+from ..timing.trajectory import check_trajectory_suffix, meta_path
 from .checks import POSITIVE, Range, number, output_path, refuse_unused
 
 #: Largest --rate [Hz].
@@ -97,6 +97,28 @@ def add_trajectory_arguments(parser: argparse.ArgumentParser) -> None:
         help="fraction of the velocity limits used, in (0, 1] (default: 1)",
     )
     group.add_argument(
+        "--torque-limits",
+        action="store_true",
+        help="time within the joint torque limits too (the URDF's effort limits; inverse "
+        "dynamics by Pinocchio's RNEA)",
+    )
+    group.add_argument(
+        "--effort-limit",
+        type=effort_pair,
+        nargs="+",
+        default=None,
+        metavar="J=V",
+        help="torque limit [N m, N for a prismatic joint] of joint J instead of the URDF's; "
+        "repeatable pairs (needs --torque-limits)",
+    )
+    group.add_argument(
+        "--payload",
+        type=POSITIVE,
+        default=None,
+        metavar="KG",
+        help="a point mass [kg] at the tool frame for the torques (needs --torque-limits)",
+    )
+    group.add_argument(
         "--rank-by",
         choices=[r.value for r in RankBy],
         default=RankBy.LENGTH.value,
@@ -107,6 +129,17 @@ def add_trajectory_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="do not time the loops (no T column; not with --trajectory, --plot, --rank-by time)",
     )
+
+
+def effort_pair(text: str) -> tuple[str, float]:
+    """An argparse ``type`` for ``J=V``: a joint name and a positive finite torque [N m]."""
+    name, sep, value = text.partition("=")
+    if not sep or not name.strip():
+        raise argparse.ArgumentTypeError(f"{text!r} is not JOINT=VALUE (e.g. joint2=40)")
+    try:
+        return name.strip(), float(POSITIVE(value))
+    except argparse.ArgumentTypeError as exc:
+        raise argparse.ArgumentTypeError(f"{name.strip()}: {exc}") from None
 
 
 def wants_timing(args: argparse.Namespace) -> bool:
@@ -129,7 +162,10 @@ def timing_options(args: argparse.Namespace) -> TimingOptions | None:
         refuse_unused(args, ["rate", "trajectory_candidate"], "without --trajectory")
     if args.no_timing:
         unused = ["cycle", "accel_limit", "velocity_limit", "velocity_scale"]
+        unused += ["torque_limits", "effort_limit", "payload"]
         refuse_unused(args, unused, "with --no-timing")
+    if not args.torque_limits:
+        refuse_unused(args, ["effort_limit", "payload"], "without --torque-limits")
     if args.trajectory is not None:
         check_trajectory_suffix(args.trajectory)
     if args.plot is not None:
@@ -148,6 +184,9 @@ def timing_options(args: argparse.Namespace) -> TimingOptions | None:
         acceleration=None if args.accel_limit is None else tuple(args.accel_limit),
         velocity=None if args.velocity_limit is None else tuple(args.velocity_limit),
         velocity_scale=1.0 if args.velocity_scale is None else args.velocity_scale,
+        torque_limits=bool(args.torque_limits),
+        effort=None if args.effort_limit is None else tuple(args.effort_limit),
+        payload=0.0 if args.payload is None else args.payload,
     )
 
 
@@ -185,6 +224,11 @@ def print_timing_summary(result: JobResult) -> None:
         f"{fast}), slowest T = {T[slow]:.3f} s (candidate {slow}), "
         f"{100 * (1 - T[fast] / T[slow]):.1f}% faster"
     )
+    if len(result.bindings) == len(T):
+        for name, index in (("fastest", fast), ("slowest", slow)):
+            binding = result.bindings[index]
+            if binding is not None:
+                print(f"the {name} cycle is bound by {binding.describe()}")
     if shortest is not None and np.isfinite(T[shortest]):
         same = "is also" if shortest == fast else "is not"
         print(
@@ -218,6 +262,8 @@ def write_outputs(args: argparse.Namespace, arm: Arm, result: JobResult) -> int:
             f"wrote {args.trajectory}: candidate {index}, T = {trajectory.duration:.3f} s, "
             f"{len(trajectory.t)} samples at {rate:g} Hz ({trajectory.mode.value})"
         )
+        if args.trajectory.suffix.lower() == ".csv":
+            print(f"wrote {meta_path(args.trajectory)}: its metadata")
     if args.plot is not None:
         from ..timing.plots import plot_cycles  # matplotlib only when plotting
 

@@ -26,6 +26,7 @@ from ..loops import XLoop, loop_from_record, loop_to_record
 from ..scores import EntryScores, OptimizedEntry
 from ..solver import BandOptions, QLoop, ReachReport, SolveRun, pack_loops, unpack_loops
 from ..timing import CandidateTimes, TimedLoop, TimingLimits, TimingOptions
+from ..timing.dynamics import BindingConstraint
 from .records import from_plain, pack_value, unpack_value
 from .spec import GivenEntries, SampledEntries, SolveJob
 
@@ -80,6 +81,8 @@ class JobResult(ArrayValue):
         cycle_times: T of each candidate [s] (C,), NaN where there is none.
         timing_messages: why a converged candidate has no cycle ("" otherwise), per candidate.
         timing_limits: the limits the cycles were timed within (None: not timed).
+        bindings: the limit that decides each candidate's T (None where untimed); empty
+            when not timed (or a file written before it was recorded).
         order: the converged candidates, ranked by the job's ``rank_by``.
         shortest, longest: candidates with the shortest and longest converged loop.
         fastest, slowest: candidates with the shortest and longest cycle time.
@@ -109,6 +112,7 @@ class JobResult(ArrayValue):
     cycle_times: np.ndarray = field(default_factory=lambda: np.zeros(0))
     timing_messages: tuple[str, ...] = ()
     timing_limits: TimingLimits | None = None
+    bindings: tuple[BindingConstraint | None, ...] = ()
     order: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     shortest: int | None = None
     longest: int | None = None
@@ -231,6 +235,7 @@ class JobResult(ArrayValue):
             "checks": [None if c is None else c.to_dict() for c in self.checks],
             "collision_model": self.collision_model,
             "timing_messages": list(self.timing_messages),
+            "bindings": [None if b is None else b.to_dict() for b in self.bindings],
             "shortest": self.shortest,
             "longest": self.longest,
             "fastest": self.fastest,
@@ -301,6 +306,10 @@ class JobResult(ArrayValue):
             ranking=np.asarray(arrays["ranking"], np.int64) if summary["ranking"] else None,
             cycle_times=np.asarray(arrays["cycle_times"], float),
             timing_messages=tuple(str(m) for m in summary["timing_messages"]),
+            bindings=tuple(
+                None if b is None else BindingConstraint.from_dict(b)
+                for b in summary.get("bindings", [])
+            ),
             order=np.asarray(arrays["order"], np.int64),
             loop_seconds=np.asarray(arrays["loop_seconds"], float),
             shortest=summary["shortest"],

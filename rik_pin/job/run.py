@@ -207,6 +207,7 @@ def run_job(job: SolveJob | JobSetup, progress: bool = False) -> JobResult:
         cycle_times=times,
         timing_messages=tuple(messages),
         timing_limits=setup.timing_limits,
+        bindings=tuple(None if c is None else c.binding for c in cycles),
         halvings=setup.halvings,
         interrupted=interrupted,
         notes=tuple(notes),
@@ -284,6 +285,7 @@ def retime(result: JobResult, arm: Arm, mode: CycleMode | None = None) -> JobRes
             cycle_times=timed.durations,
             timing_messages=timed.messages,
             timing_limits=timed.limits,
+            bindings=timed.bindings,
             cycles=timed.loops,
         )
     )

@@ -1,9 +1,11 @@
-"""Joint velocity and acceleration limits of a timed trajectory, and the timing options.
+"""Joint velocity, acceleration and torque limits of a timed trajectory, and the timing options.
 
 Velocity limits come from the model (``model.velocityLimit``, the URDF's
 ``<limit velocity=...>``) unless given; acceleration limits are never in a URDF, so they come
 from :attr:`TimingOptions.acceleration` or, by default, from :data:`ACCELERATION_DEFAULTS`
-(keyed by the model's name) and else :data:`DEFAULT_ACCELERATION`.
+(keyed by the model's name) and else :data:`DEFAULT_ACCELERATION`. Torque limits, with
+:attr:`TimingOptions.torque_limits`, come from the model (``model.effortLimit``, the URDF's
+``<limit effort=...>``) unless a joint's is overridden by :attr:`TimingOptions.effort`.
 """
 
 from __future__ import annotations
@@ -54,6 +56,7 @@ def default_acceleration(arm: Arm, names: tuple[str, ...]) -> np.ndarray:
 #: Where each limit can be given instead, for error messages.
 VELOCITY_OPTION = "TimingOptions(velocity=...) / --velocity-limit [rad/s]"
 ACCELERATION_OPTION = "TimingOptions(acceleration=...) / --accel-limit [rad/s²]"
+EFFORT_OPTION = "TimingOptions(effort=((joint, value), ...)) / --effort-limit J=V [N m or N]"
 
 
 class CycleMode(str, Enum):
@@ -85,6 +88,13 @@ class TimingOptions:
         min_grid: toppra grid segments over the loop at least (default 256); finer grids
             need less of the uniform slow-down after the fine check (about 0.5% here).
         seam_tolerance: relative precision of the bisection on the seam speed (continuous).
+        torque_limits: time within the joint torque limits too (default False): the URDF's
+            effort limits (``model.effortLimit``), a joint's replaced by ``effort``.
+        effort: torque limits [N m, or N for a prismatic joint] that replace the model's,
+            as (joint name, value) pairs; None for the model's (only with
+            ``torque_limits``).
+        payload: a point mass [kg] at the tool frame, added to the model before the torques
+            are computed (default 0; only with ``torque_limits``).
     """
 
     mode: CycleMode = CycleMode.STOP
@@ -94,6 +104,9 @@ class TimingOptions:
     grid_per_segment: int = 8
     min_grid: int = 256
     seam_tolerance: float = 1e-3
+    torque_limits: bool = False
+    effort: tuple[tuple[str, float], ...] | None = None
+    payload: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mode", parse_choice(CycleMode, self.mode, "cycle mode"))
@@ -117,6 +130,22 @@ class TimingOptions:
                 raise InvalidOptionError(
                     f"{name} must be at least {least}, got {getattr(self, name)}"
                 )
+        object.__setattr__(self, "torque_limits", bool(self.torque_limits))
+        if self.effort is not None:
+            object.__setattr__(self, "effort", _effort_pairs(self.effort))
+        payload = self.payload
+        if isinstance(payload, bool) or not (
+            isinstance(payload, int | float) and np.isfinite(payload) and payload >= 0
+        ):
+            raise InvalidOptionError(f"payload must be a finite mass >= 0 [kg], got {payload!r}")
+        object.__setattr__(self, "payload", float(payload))
+        if not self.torque_limits:
+            unused = [n for n in ("effort", "payload") if getattr(self, n)]
+            if unused:
+                raise InvalidOptionError(
+                    f"{' and '.join(unused)} have no effect without torque_limits=True "
+                    "(--torque-limits)"
+                )
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready copy."""
@@ -128,7 +157,32 @@ class TimingOptions:
             "grid_per_segment": self.grid_per_segment,
             "min_grid": self.min_grid,
             "seam_tolerance": self.seam_tolerance,
+            "torque_limits": self.torque_limits,
+            "effort": None if self.effort is None else [list(p) for p in self.effort],
+            "payload": self.payload,
         }
+
+
+def _effort_pairs(value: Any) -> tuple[tuple[str, float], ...]:
+    """``value`` as (joint, torque limit) pairs, each name once, each limit positive finite."""
+    pairs: list[tuple[str, float]] = []
+    try:
+        items = list(value.items()) if isinstance(value, dict) else list(value)
+        for name, limit in items:
+            pairs.append((str(name), float(limit)))
+    except (TypeError, ValueError):
+        raise InvalidOptionError(
+            f"effort must be (joint name, limit) pairs, got {value!r}"
+        ) from None
+    names = [n for n, _ in pairs]
+    for name, limit in pairs:
+        if not (np.isfinite(limit) and limit > 0):
+            raise InvalidOptionError(
+                f"effort limit of {name!r} must be a positive finite number [N m], got {limit!r}"
+            )
+        if names.count(name) > 1:
+            raise InvalidOptionError(f"effort limit of {name!r} given more than once")
+    return tuple(pairs)
 
 
 @dataclass(frozen=True, eq=False)
@@ -140,21 +194,29 @@ class TimingLimits(ArrayValue):
         velocity: velocity limits used [rad/s] (after ``velocity_scale``).
         acceleration: acceleration limits [rad/s²].
         velocity_scale: the fraction of the model's (or given) velocity limits in ``velocity``.
+        torque: torque limits tau_max [N m or N] per joint coordinate; None when the cycle
+            is not timed within torque limits.
+        payload: the point mass at the tool frame the torques are computed with [kg].
     """
 
     joint_names: tuple[str, ...]
     velocity: np.ndarray
     acceleration: np.ndarray
     velocity_scale: float
+    torque: np.ndarray | None = None
+    payload: float = 0.0
 
     @classmethod
     def for_arm(cls, arm: Arm, options: TimingOptions = TimingOptions()) -> TimingLimits:  # noqa: B008
         """The limits of ``arm`` under ``options``.
 
         Raises:
-            MissingLimitError: a joint's velocity limit is zero, missing or infinite in the
-                model and none is given (the message names the joint and the option).
+            MissingLimitError: a joint's velocity limit (or, with ``torque_limits``, its
+                effort limit) is zero, missing or infinite in the model and none is given
+                (the message names the joint and the option).
             DimensionError: a per-joint option has the wrong length.
+            InvalidOptionError: ``effort`` names a joint the arm does not have (the
+                message lists its joints).
         """
         names = _coordinate_names(arm)
         if options.velocity is None:
@@ -168,18 +230,21 @@ class TimingLimits(ArrayValue):
             acceleration = default_acceleration(arm, names)
         else:
             acceleration = _per_joint(options.acceleration, names, "acceleration")
+        torque = _torque_limits(arm, names, options) if options.torque_limits else None
         return cls(
             joint_names=names,
             velocity=velocity * options.velocity_scale,
             acceleration=acceleration,
             velocity_scale=float(options.velocity_scale),
+            torque=torque,
+            payload=float(options.payload) if options.torque_limits else 0.0,
         )
 
     def scaled(self, factor: float) -> TimingLimits:
         """These limits with velocity times ``factor`` and acceleration times ``factor``²."""
         return TimingLimits(
             self.joint_names, self.velocity * factor, self.acceleration * factor**2,
-            self.velocity_scale,
+            self.velocity_scale, self.torque, self.payload,
         )  # fmt: skip
 
     def to_dict(self) -> dict[str, Any]:
@@ -189,17 +254,49 @@ class TimingLimits(ArrayValue):
             "velocity": self.velocity.tolist(),
             "acceleration": self.acceleration.tolist(),
             "velocity_scale": self.velocity_scale,
+            "torque": None if self.torque is None else self.torque.tolist(),
+            "payload": self.payload,
         }
 
     @classmethod
     def from_dict(cls, record: dict[str, Any]) -> TimingLimits:
-        """Rebuild from :meth:`to_dict` output."""
+        """Rebuild from :meth:`to_dict` output (a record without ``torque``: None)."""
+        torque = record.get("torque")
         return cls(
             tuple(str(n) for n in record["joint_names"]),
             np.array(record["velocity"], dtype=float),
             np.array(record["acceleration"], dtype=float),
             float(record["velocity_scale"]),
+            None if torque is None else np.array(torque, dtype=float),
+            float(record.get("payload", 0.0)),
         )
+
+
+def _torque_limits(arm: Arm, names: tuple[str, ...], options: TimingOptions) -> np.ndarray:
+    """tau_max per coordinate: the model's effort limits, replaced where ``effort`` names one.
+
+    Raises:
+        InvalidOptionError: ``effort`` names no joint of the arm (the message lists them).
+        MissingLimitError: a joint's effort limit is zero, missing or infinite and not given.
+    """
+    torque = np.array(arm.model.effortLimit, dtype=float)
+    given = dict(options.effort or ())
+    joints = list(arm.joint_names)
+    for name, value in given.items():
+        if name in names:
+            torque[names.index(name)] = value
+        elif name in joints:  # a joint of several coordinates: all of them
+            for i, coordinate in enumerate(names):
+                if coordinate == name or coordinate.startswith(f"{name}_"):
+                    torque[i] = value
+        else:
+            raise InvalidOptionError(
+                f"effort limit for unknown joint {name!r}; joints of this arm: {', '.join(joints)}"
+            )
+    for name, value in zip(names, torque, strict=True):
+        if not (np.isfinite(value) and value > 0):
+            raise MissingLimitError(name, "effort", float(value), EFFORT_OPTION)
+    return torque
 
 
 def _coordinate_names(arm: Arm) -> tuple[str, ...]:

@@ -8,7 +8,10 @@ and the time of segment i is 2 (s_i+1 - s_i) / (sd_i + sd_i+1) [s]. Toppra meets
 at the grid points; the profile is then checked on a grid 16 times finer (and 64 times
 finer again around its peaks) and, where a limit is exceeded there, the whole cycle is
 slowed uniformly by the factor c >= 1 that brings it back (velocity / c, acceleration / c²;
-c - 1 is about 0.5% on the default grid).
+c - 1 is about 0.5% on the default grid). With torque limits (``limits.torque`` and a
+:class:`~.dynamics.Dynamics`), toppra's ``JointTorqueConstraint`` |a(s) sdd + b(s) sd² +
+c(s)| <= tau_max is added, its inverse dynamics Pinocchio's RNEA on the (payload) model, and
+the fine check covers it too (the dynamic part a sdd + b sd² scales by 1/c², gravity not).
 
 ``stop`` mode times the cycle from rest to rest; ``continuous`` mode finds the largest
 common path speed sd(0) = sd(s_max) for which a parametrisation exists (:func:`seam_speed`),
@@ -32,6 +35,8 @@ from .spline import PeriodicSpline
 
 if TYPE_CHECKING:
     import toppra.algorithm
+
+    from .dynamics import Dynamics
 
 #: Sub-points per toppra grid segment of the limit check.
 CHECK_REFINE = 16
@@ -150,18 +155,29 @@ def _ratios(
     limits: TimingLimits,
     i: np.ndarray,
     s: np.ndarray,
+    dynamics: Dynamics | None = None,
 ) -> np.ndarray:
-    """max_j of |qd_j| / v_max,j and sqrt(|qdd_j| / a_max,j) at points s of grid segments i."""
+    """max_j of |qd_j| / v_max,j and sqrt(|qdd_j| / a_max,j) at points s of grid segments i.
+
+    With ``dynamics``, also the torque's stretch (:meth:`~.dynamics.Dynamics.torque_use`).
+    """
     u = _path_accelerations(grid, sd)[i]
     x = np.maximum(sd[i] ** 2 + 2.0 * u * (s - grid[i]), 0.0)
     dp, ddp = spline(s, 1), spline(s, 2)
     velocity = np.abs(dp) * np.sqrt(x)[:, None] / limits.velocity
     acceleration = np.abs(ddp * x[:, None] + dp * u[:, None]) / limits.acceleration
-    return np.maximum(np.max(velocity, axis=1), np.sqrt(np.max(acceleration, axis=1)))
+    ratio = np.maximum(np.max(velocity, axis=1), np.sqrt(np.max(acceleration, axis=1)))
+    if dynamics is not None:
+        ratio = np.maximum(ratio, np.max(dynamics.torque_use(spline, s, x, u)[1], axis=1))
+    return ratio
 
 
 def _limit_ratio(
-    spline: PeriodicSpline, grid: np.ndarray, sd: np.ndarray, limits: TimingLimits
+    spline: PeriodicSpline,
+    grid: np.ndarray,
+    sd: np.ndarray,
+    limits: TimingLimits,
+    dynamics: Dynamics | None = None,
 ) -> float:
     """The largest limit ratio (:func:`_ratios`) over the cycle.
 
@@ -174,17 +190,19 @@ def _limit_ratio(
     i = np.repeat(np.arange(steps), len(ts))
     h = np.diff(grid)
     s = (grid[:-1, None] + ts[None, :] * h[:, None]).ravel()
-    ratios = _ratios(spline, grid, sd, limits, i, s)
+    ratios = _ratios(spline, grid, sd, limits, i, s, dynamics)
     top = float(np.max(ratios))
     near = np.flatnonzero(ratios >= top - 1e-4)
     zoom = np.linspace(-1.0, 1.0, 65) / CHECK_REFINE
     zi = np.repeat(i[near], len(zoom))
     zs = (s[near, None] + zoom[None, :] * h[i[near], None]).ravel()
     zs = np.clip(zs, grid[zi], grid[zi + 1])
-    return max(top, float(np.max(_ratios(spline, grid, sd, limits, zi, zs))))
+    return max(top, float(np.max(_ratios(spline, grid, sd, limits, zi, zs, dynamics))))
 
 
-def _instance(path: Any, grid: np.ndarray, limits: TimingLimits) -> toppra.algorithm.TOPPRA:
+def _instance(
+    path: Any, grid: np.ndarray, limits: TimingLimits, dynamics: Dynamics | None = None
+) -> toppra.algorithm.TOPPRA:
     import toppra.algorithm
     import toppra.constraint
 
@@ -192,6 +210,16 @@ def _instance(path: Any, grid: np.ndarray, limits: TimingLimits) -> toppra.algor
         toppra.constraint.JointVelocityConstraint(limits.velocity),
         toppra.constraint.JointAccelerationConstraint(limits.acceleration),
     ]
+    if dynamics is not None:
+        bounds = np.column_stack([-dynamics.torque, dynamics.torque])
+        constraints.append(
+            toppra.constraint.JointTorqueConstraint(
+                dynamics.inverse,
+                bounds,
+                np.zeros(len(dynamics.torque)),
+                discretization_scheme=toppra.constraint.DiscretizationType.Interpolation,
+            )
+        )
     return toppra.algorithm.TOPPRA(
         constraints,
         path,
@@ -292,30 +320,40 @@ def time_path(
     spline: PeriodicSpline,
     limits: TimingLimits,
     options: TimingOptions = TimingOptions(),  # noqa: B008 - frozen, immutable
+    dynamics: Dynamics | None = None,
 ) -> TimedPath:
     """The time-optimal cycle of ``spline`` within ``limits`` (see the module docstring).
 
+    ``dynamics`` (the arm's inverse dynamics and torque limits) is required when
+    ``limits.torque`` is set.
+
     Raises:
-        TimingError: toppra finds no parametrisation (the message gives its return code).
+        TimingError: toppra finds no parametrisation (the message gives its return code),
+            or torque limits without ``dynamics``.
     """
     if spline.dof != len(limits.velocity):
         raise TimingError(f"the path has {spline.dof} joints and the limits {len(limits.velocity)}")
+    if limits.torque is not None and dynamics is None:
+        raise TimingError("torque limits need the arm's dynamics (time_path(..., dynamics=))")
     path = _spline_path_class()(spline)
     grid = timing_grid(spline, options)
-    instance = _instance(path, grid, limits)
+    instance = _instance(path, grid, limits, dynamics)
     speed = 0.0
     if options.mode is CycleMode.CONTINUOUS:
         speed = seam_speed(instance, len(grid), options.seam_tolerance)
     sd = _parametrize(instance, speed, options.seam_tolerance)
     if sd is None:
+        torque = "" if limits.torque is None else f" and torque limits {limits.torque} N m"
         raise TimingError(
             f"toppra found no parametrisation ({instance.problem_data.return_code}) of the "
             f"path within the velocity limits {limits.velocity} rad/s and acceleration limits "
-            f"{limits.acceleration} rad/s²"
+            f"{limits.acceleration} rad/s²{torque}"
         )
     if options.mode is CycleMode.CONTINUOUS:
         sd[-1] = sd[0]  # toppra's forward pass nudges the end by a few 1e-8
-    stretch = max(1.0, _limit_ratio(spline, grid, sd, limits) * (1.0 + 1e-9))
+    stretch = max(1.0, _limit_ratio(spline, grid, sd, limits, dynamics) * (1.0 + 1e-9))
+    if not np.isfinite(stretch):
+        raise TimingError("the gravity torque exceeds a torque limit between grid points")
     sd = sd / stretch
     duration = float(_grid_times(grid, sd)[-1])
     return TimedPath(

@@ -6,12 +6,18 @@ are joint coordinates, one per joint (a continuous joint's angle, unwrapped), ve
 [rad/s] and accelerations [rad/s²] likewise; a configuration is
 ``integrate(neutral, positions)`` (:meth:`TimedTrajectory.configurations`).
 
-CSV: ``#`` comment lines with the cycle mode, the cycle time and the limits, then the header
-``t``, the joint names, ``<joint>.velocity`` and ``<joint>.acceleration`` for each joint,
-one row per sample (``numpy.loadtxt(path, delimiter=",", skiprows=...)`` or
-``pandas.read_csv(path, comment="#")`` read it). JSON: ``joint_names`` and ``points`` with
-``positions``, ``velocities``, ``accelerations``, ``effort`` (empty) and ``time_from_start``
-as in ``trajectory_msgs/JointTrajectory``, plus ``rik_pin`` with the mode, cycle time and limits.
+CSV: the header line first, ``t``, the joint names, ``<joint>_vel`` and ``<joint>_acc`` for
+each joint, then ``<joint>_effort`` [N m] when the cycle was timed within torque limits, one
+row per sample (``numpy.loadtxt(path, delimiter=",", skiprows=1)`` or ``pandas.read_csv``
+read it as it is). Its metadata (cycle mode, cycle time, limits, payload, the binding limit)
+is the sidecar ``<name>.meta.json`` next to it (:func:`meta_path`); older CSVs carried it in
+four ``#`` lines before the header (still read, with ``.velocity``/``.acceleration``
+columns). JSON: ``joint_names`` and ``points`` with ``positions``, ``velocities``,
+``accelerations``, ``effort`` (empty without torque limits) and ``time_from_start`` as in
+``trajectory_msgs/JointTrajectory``, plus ``rik_pin`` with the same metadata.
+
+The effort is Pinocchio's RNEA on the model the cycle was timed with (the payload added) at
+each sample's positions, velocities and accelerations.
 """
 
 from __future__ import annotations
@@ -29,6 +35,7 @@ from .._io import write_json_atomic, write_text_atomic
 from .._values import ArrayValue
 from ..errors import InvalidOptionError, TrajectoryFileError
 from ..kinematics import Arm
+from .dynamics import BindingConstraint, Dynamics
 from .limits import CycleMode, TimingLimits
 from .parametrize import TimedPath
 from .spline import configurations_of
@@ -55,6 +62,9 @@ class TimedTrajectory(ArrayValue):
         duration: the cycle time T [s].
         mode: how cycles join (``stop``: qd = 0 at both ends; ``continuous``: qd[-1] = qd[0]).
         limits: the limits the cycle was timed within.
+        effort: joint torques [N m] (N, nv) under torque limits (RNEA on the payload
+            model), else None.
+        binding: the limit that decides T, if known.
     """
 
     joint_names: tuple[str, ...]
@@ -65,6 +75,8 @@ class TimedTrajectory(ArrayValue):
     duration: float
     mode: CycleMode
     limits: TimingLimits
+    effort: np.ndarray | None = None
+    binding: BindingConstraint | None = None
 
     @property
     def rate(self) -> float:
@@ -82,11 +94,12 @@ class TimedTrajectory(ArrayValue):
         return velocity, acceleration
 
     def metadata(self) -> dict[str, Any]:
-        """Mode, cycle time [s] and limits, as in the files."""
+        """Mode, cycle time [s], limits (with torque and payload) and binding limit."""
         return {
             "mode": self.mode.value,
             "cycle_time": self.duration,
             "limits": self.limits.to_dict(),
+            "binding": None if self.binding is None else self.binding.to_dict(),
         }
 
     def to_joint_trajectory(self) -> dict[str, Any]:
@@ -98,7 +111,7 @@ class TimedTrajectory(ArrayValue):
                     "positions": self.q[k].tolist(),
                     "velocities": self.qd[k].tolist(),
                     "accelerations": self.qdd[k].tolist(),
-                    "effort": [],
+                    "effort": [] if self.effort is None else self.effort[k].tolist(),
                     "time_from_start": {"sec": int(ns // _NS), "nanosec": int(ns % _NS)},
                 }
             )
@@ -112,6 +125,8 @@ class TimedTrajectory(ArrayValue):
     def write(self, path: str | Path) -> Path:
         """Write to ``path`` (.csv or .json, see the module docstring) atomically.
 
+        A CSV gets its sidecar :func:`meta_path` (the metadata) written first.
+
         Raises:
             InvalidOptionError: the suffix is neither .csv nor .json.
         """
@@ -119,24 +134,32 @@ class TimedTrajectory(ArrayValue):
         suffix = check_trajectory_suffix(path)
         if suffix == ".json":
             return write_json_atomic(path, self.to_joint_trajectory())
+        columns = self.csv_columns()
+        write_json_atomic(meta_path(path), {**self.metadata(), "columns": columns})
         return write_text_atomic(path, self.csv_text())
 
-    def csv_text(self) -> str:
-        """The CSV file's text."""
-        buffer = io.StringIO()
-        meta = self.metadata()
-        buffer.write("# rik_pin timed trajectory\n")
-        buffer.write(f"# mode: {meta['mode']}\n# cycle_time: {self.duration!r}\n")
-        buffer.write(f"# limits: {json.dumps(meta['limits'])}\n")
-        writer = csv.writer(buffer, lineterminator="\n")
+    def csv_columns(self) -> list[str]:
+        """The CSV header: t, the joint names, then _vel, _acc (and _effort) per joint."""
         names = list(self.joint_names)
-        writer.writerow(
-            ["t", *names, *(f"{n}.velocity" for n in names), *(f"{n}.acceleration" for n in names)]
-        )
-        for k in range(len(self.t)):
-            row = [self.t[k], *self.q[k], *self.qd[k], *self.qdd[k]]
+        columns = ["t", *names, *(f"{n}_vel" for n in names), *(f"{n}_acc" for n in names)]
+        return columns + ([] if self.effort is None else [f"{n}_effort" for n in names])
+
+    def csv_text(self) -> str:
+        """The CSV file's text: the header line, then one row per sample."""
+        buffer = io.StringIO()
+        writer = csv.writer(buffer, lineterminator="\n")
+        writer.writerow(self.csv_columns())
+        parts = [self.t[:, None], self.q, self.qd, self.qdd]
+        table = np.hstack(parts + ([] if self.effort is None else [self.effort]))
+        for row in table:
             writer.writerow([repr(float(v)) for v in row])
         return buffer.getvalue()
+
+
+def meta_path(path: str | Path) -> Path:
+    """The metadata sidecar of a trajectory CSV: ``traj.csv`` -> ``traj.meta.json``."""
+    path = Path(path)
+    return path.with_name(f"{path.stem}.meta.json")
 
 
 def check_trajectory_suffix(
@@ -155,8 +178,15 @@ def check_trajectory_suffix(
     return suffix
 
 
-def sample_trajectory(timed: TimedPath, rate: float = DEFAULT_RATE) -> TimedTrajectory:
+def sample_trajectory(
+    timed: TimedPath,
+    rate: float = DEFAULT_RATE,
+    dynamics: Dynamics | None = None,
+    binding: BindingConstraint | None = None,
+) -> TimedTrajectory:
     """Sample a timed cycle at ``rate`` [Hz]: t = k / rate for t < T, then t = T.
+
+    With ``dynamics`` (torque limits), the effort of every sample is its RNEA torque.
 
     Raises:
         InvalidOptionError: ``rate`` is not a positive finite number.
@@ -171,9 +201,11 @@ def sample_trajectory(timed: TimedPath, rate: float = DEFAULT_RATE) -> TimedTraj
     q, qd, qdd = timed.state(exact)
     if timed.mode is CycleMode.STOP:  # rest at both ends, exactly
         qd[[0, -1]] = 0.0
+    effort = None if dynamics is None else dynamics.effort(q, qd, qdd)
     return TimedTrajectory(
         joint_names=timed.spline.joint_names, t=t, q=q, qd=qd, qdd=qdd,
-        duration=end / _NS, mode=timed.mode, limits=timed.limits,
+        duration=end / _NS, mode=timed.mode, limits=timed.limits, effort=effort,
+        binding=binding,
     )  # fmt: skip
 
 
@@ -187,8 +219,11 @@ def check_rate(rate: float) -> float:
 def read_trajectory(path: str | Path) -> TimedTrajectory:
     """Read a trajectory written by :meth:`TimedTrajectory.write` (.csv or .json).
 
+    A CSV's metadata is its sidecar :func:`meta_path`, or (an older file) its ``#`` lines.
+
     Raises:
-        TrajectoryFileError: the file is missing, of another suffix, or malformed.
+        TrajectoryFileError: the file (or a CSV's sidecar) is missing, of another suffix,
+            or malformed.
     """
     path = Path(path)
     suffix = path.suffix.lower()
@@ -201,8 +236,19 @@ def read_trajectory(path: str | Path) -> TimedTrajectory:
         text = path.read_text()
     except FileNotFoundError:
         raise TrajectoryFileError(f"trajectory file not found: {str(path)!r}") from None
+    meta: dict[str, Any] | None = None
+    if suffix == ".csv" and not text.startswith("#"):
+        sidecar = meta_path(path)
+        try:
+            meta = json.loads(sidecar.read_text())
+        except FileNotFoundError:
+            raise TrajectoryFileError(
+                f"{path}: its metadata file {str(sidecar)!r} is missing"
+            ) from None
+        except ValueError as exc:
+            raise TrajectoryFileError(f"{sidecar}: not a metadata file ({exc!r})") from None
     try:
-        return _from_json(json.loads(text)) if suffix == ".json" else _from_csv(text)
+        return _from_json(json.loads(text)) if suffix == ".json" else _from_csv(text, meta)
     except (KeyError, IndexError, TypeError, ValueError) as exc:
         raise TrajectoryFileError(f"{path}: not a rik_pin trajectory file ({exc!r})") from None
 
@@ -212,6 +258,8 @@ def _from_json(data: dict[str, Any]) -> TimedTrajectory:
     stamps = [p["time_from_start"] for p in points]
     t = np.array([int(s["sec"]) * _NS + int(s["nanosec"]) for s in stamps], dtype=np.int64) / _NS
     meta = data["rik_pin"]
+    efforts = [p.get("effort", []) for p in points]
+    effort = np.array(efforts, dtype=float) if efforts and all(efforts) else None
     return TimedTrajectory(
         joint_names=tuple(str(n) for n in data["joint_names"]),
         t=t,
@@ -221,30 +269,57 @@ def _from_json(data: dict[str, Any]) -> TimedTrajectory:
         duration=float(meta["cycle_time"]),
         mode=CycleMode(meta["mode"]),
         limits=TimingLimits.from_dict(meta["limits"]),
+        effort=effort,
+        binding=_binding(meta.get("binding")),
     )
 
 
-def _from_csv(text: str) -> TimedTrajectory:
+def _binding(record: dict[str, Any] | None) -> BindingConstraint | None:
+    return None if record is None else BindingConstraint.from_dict(record)
+
+
+def _joint_count(header: list[str]) -> tuple[int, bool]:
+    """The number of joints of a CSV header and whether it has effort columns.
+
+    Raises:
+        ValueError: the header is not ``t``, names, then their velocity and acceleration
+            columns (``_vel``/``_acc``, or the older ``.velocity``/``.acceleration``) and
+            optionally ``_effort``.
+    """
+    if header and header[0] == "t":
+        for n, effort in (((len(header) - 1) // 3, False), ((len(header) - 1) // 4, True)):
+            names = header[1 : 1 + n]
+            for vel, acc in (("_vel", "_acc"), (".velocity", ".acceleration")):
+                expected = [*names, *(f"{j}{vel}" for j in names), *(f"{j}{acc}" for j in names)]
+                expected += [f"{j}_effort" for j in names] if effort else []
+                if n > 0 and header[1:] == expected:
+                    return n, effort
+    raise ValueError(f"unexpected header {header[:4]}...")
+
+
+def _from_csv(text: str, sidecar: dict[str, Any] | None) -> TimedTrajectory:
     lines = text.splitlines()
-    meta: dict[str, str] = {}
-    for line in lines:
-        if not line.startswith("#"):
-            break
-        key, _, value = line[1:].partition(":")
-        meta[key.strip()] = value.strip()
+    meta: dict[str, Any] = {} if sidecar is None else dict(sidecar)
+    if sidecar is None:  # an older file: the metadata in '#' lines
+        for line in lines:
+            if not line.startswith("#"):
+                break
+            key, _, value = line[1:].partition(":")
+            meta[key.strip()] = value.strip()
+        meta["limits"] = json.loads(meta["limits"])
     rows = list(csv.reader(line for line in lines if not line.startswith("#")))
     header, body = rows[0], np.array(rows[1:], dtype=float).reshape(-1, len(rows[0]))
-    n = (len(header) - 1) // 3
-    if header[0] != "t" or len(header) != 1 + 3 * n:
-        raise ValueError(f"unexpected header {header[:4]}...")
+    n, has_effort = _joint_count(header)
     ticks = np.rint(body[:, 0] * _NS).astype(np.int64)
     return TimedTrajectory(
         joint_names=tuple(header[1 : 1 + n]),
         t=ticks / _NS,
         q=body[:, 1 : 1 + n].copy(),
         qd=body[:, 1 + n : 1 + 2 * n].copy(),
-        qdd=body[:, 1 + 2 * n :].copy(),
+        qdd=body[:, 1 + 2 * n : 1 + 3 * n].copy(),
         duration=float(meta["cycle_time"]),
         mode=CycleMode(meta["mode"]),
-        limits=TimingLimits.from_dict(json.loads(meta["limits"])),
+        limits=TimingLimits.from_dict(meta["limits"]),
+        effort=body[:, 1 + 3 * n :].copy() if has_effort else None,
+        binding=_binding(meta.get("binding")),
     )

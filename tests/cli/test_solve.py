@@ -19,8 +19,10 @@ from rik_pin.job import (
 )
 from rik_pin.loops import loop_to_record
 
+#: The optional ``binds`` cell of a timed table (the limit that binds the cycle).
+BINDS = r"(?:\s+(?:j\d+ (?:velocity|acceleration|torque)|-))?"
 ROW = re.compile(
-    r"^\s*(\d+)\s+(\d+)\s+([\d.]+)\s+([\d.]+|nan)\s+([\d.e+-]+)\s+(\d+)\s+converged"
+    r"^\s*(\d+)\s+(\d+)\s+([\d.]+)\s+([\d.]+|nan)" + BINDS + r"\s+([\d.e+-]+)\s+(\d+)\s+converged"
     r"(\s+<- ((?:shortest|longest|fastest|slowest)(?:, (?:shortest|longest|fastest|slowest))*))?$"
 )
 
@@ -52,7 +54,7 @@ def test_readme_main_job_prints_a_ranked_table(run, root):
         "loop: line from (3.5, 0.1) to (3.5, 1.1) and back, s_max = 2 m",
     ]
     assert "100 entry configurations; tolerance 0.001 m" in out
-    header = r"^rank\s+cand\s+L \[deg\]\s+T \[s\]\s+max err \[m\]\s+nodes\s+status$"
+    header = r"^rank\s+cand\s+L \[deg\]\s+T \[s\]\s+binds\s+max err \[m\]\s+nodes\s+status$"
     assert re.search(header, out, re.M)
     rows = ranked_rows(out)
     assert len(rows) == 20  # --show 10 at each end
@@ -362,7 +364,9 @@ def test_grid_option_uses_the_pendulum_grid(tmp_path, capsys):
 
 #: A ranked row with the entry column: rank, candidate, entry, L [deg], T [s], then the rest.
 ENTRY_ROW = re.compile(
-    r"^\s*(\d+)\s+(\d+)\s+(\d+|opt)\s+([\d.]+)\s+([\d.]+)\s+[\d.e+-]+\s+\d+\s+converged"
+    r"^\s*(\d+)\s+(\d+)\s+(\d+|opt)\s+([\d.]+)\s+([\d.]+)"
+    + BINDS
+    + r"\s+[\d.e+-]+\s+\d+\s+converged"
 )
 CHOSEN = re.compile(r"^  #(\d+): entry (\d+) \(candidate (\d+)\), lhat = ([\d.e+-]+)$")
 

@@ -11,7 +11,10 @@ import pytest
 import rik_pin as rk
 from rik_pin.cli.solve import main
 
-ROW = re.compile(r"^\s*(\d+)\s+(\d+)\s+([\d.]+)\s+([\d.]+)\s+[\d.e+-]+\s+\d+\s+converged(.*)$")
+BINDS = r"(?:\s+(?:j\d+ (?:velocity|acceleration|torque)|-))?"  # the binding limit's cell
+ROW = re.compile(
+    r"^\s*(\d+)\s+(\d+)\s+([\d.]+)\s+([\d.]+)" + BINDS + r"\s+[\d.e+-]+\s+\d+\s+converged(.*)$"
+)
 
 
 def table(text):
@@ -113,3 +116,23 @@ def test_a_missing_velocity_limit_names_the_joint_and_the_option(tmp_path, capsy
     # the option supplies it
     code = main(["--urdf", str(path), "--samples", "3", "--quiet", "--velocity-limit", "5"])
     assert code == 0 and "T [s]" in capsys.readouterr().out
+
+
+def test_torque_limits_bind_in_the_table_the_results_and_the_csv(tmp_path, capsys, root):
+    out, traj = tmp_path / "run.npz", tmp_path / "traj.csv"
+    argv = ["--urdf", str(root / "urdf/pend5.urdf"), "--samples", "4", "--quiet"]
+    argv += ["--torque-limits", "--effort-limit", "joint3=0.5", "joint1=40", "--payload", "1"]
+    assert main([*argv, "--out", str(out), "--trajectory", str(traj)]) == 0
+    text = capsys.readouterr().out
+    assert " binds " in text and "j3 torque" in text
+    assert "cycle is bound by the torque limit of joint 'joint3'" in text
+    result = rk.JobResult.read(out)
+    assert result.timing_limits.torque.tolist() == [40.0, 10.0, 0.5, 10.0, 10.0]
+    assert result.timing_limits.payload == 1.0 and result.job.timing.payload == 1.0
+    timed = [b for b in result.bindings if b is not None]
+    assert timed and all((b.joint, b.kind) == ("joint3", "torque") for b in timed)
+    header = traj.read_text().splitlines()[0].split(",")
+    assert header[0] == "t" and header[-1] == "joint5_effort"
+    trajectory = rk.read_trajectory(traj)
+    assert trajectory.binding == result.bindings[result.fastest]
+    assert np.max(np.abs(trajectory.effort[:, 2])) <= 0.5 * (1 + 1e-6)

@@ -51,17 +51,50 @@ def test_json_is_shaped_like_a_ros_joint_trajectory(ur5_case, tmp_path):
     assert data["rik_pin"]["cycle_time"] == trajectory.duration
 
 
-def test_csv_has_a_t_header_and_the_joint_names(ur5_case, tmp_path):
+def test_csv_starts_with_its_header_and_the_rest_is_numbers(ur5_case, tmp_path):
     trajectory = sampled(ur5_case)
     path = trajectory.write(tmp_path / "cycle.csv")
-    lines = [line for line in path.read_text().splitlines() if not line.startswith("#")]
+    lines = path.read_text().splitlines()
     header = next(csv.reader(lines[:1]))
     names = list(ur5_case.arm.joint_names)
-    assert header[: 1 + len(names)] == ["t", *names]
-    assert header[1 + len(names)] == f"{names[0]}.velocity"
-    table = np.loadtxt(path, delimiter=",", skiprows=5)  # 4 comment lines and the header
+    assert header == [
+        "t", *names, *(f"{n}_vel" for n in names), *(f"{n}_acc" for n in names)
+    ]  # fmt: skip
+    rows = [[float(v) for v in row] for row in csv.reader(lines[1:])]  # every cell a float
+    assert len(rows) == len(trajectory.t) and all(len(r) == len(header) for r in rows)
+    table = np.loadtxt(path, delimiter=",", skiprows=1)
     assert np.array_equal(table[:, 0], trajectory.t)
     assert np.array_equal(table[:, 1 : 1 + len(names)], trajectory.q)
+    meta = json.loads((tmp_path / "cycle.meta.json").read_text())  # the sidecar
+    assert meta["mode"] == "continuous" and meta["cycle_time"] == trajectory.duration
+    assert meta["columns"] == header and meta["binding"]["kind"] in {"velocity", "acceleration"}
+
+
+def test_older_csv_with_comment_lines_is_still_read(ur5_case, tmp_path):
+    trajectory = sampled(ur5_case)
+    names = list(trajectory.joint_names)
+    meta = trajectory.metadata()
+    old = [
+        "# rik_pin timed trajectory", f"# mode: {meta['mode']}",
+        f"# cycle_time: {trajectory.duration!r}", f"# limits: {json.dumps(meta['limits'])}",
+        ",".join(["t", *names, *(f"{n}.velocity" for n in names)]
+                 + [f"{n}.acceleration" for n in names]),
+    ]  # fmt: skip
+    table = np.hstack([trajectory.t[:, None], trajectory.q, trajectory.qd, trajectory.qdd])
+    old += [",".join(repr(float(v)) for v in row) for row in table]
+    path = tmp_path / "old.csv"
+    path.write_text("\n".join(old) + "\n")
+    again = read_trajectory(path)
+    assert np.array_equal(again.q, trajectory.q) and np.array_equal(again.qdd, trajectory.qdd)
+    assert again.duration == trajectory.duration and again.mode is trajectory.mode
+    assert again.effort is None and again.binding is None
+
+
+def test_csv_without_its_sidecar_is_named(ur5_case, tmp_path):
+    path = sampled(ur5_case).write(tmp_path / "cycle.csv")
+    (tmp_path / "cycle.meta.json").unlink()
+    with pytest.raises(rk.errors.TrajectoryFileError, match=r"cycle\.meta\.json' is missing"):
+        read_trajectory(path)
 
 
 def test_bad_files_are_named(tmp_path):
