@@ -41,6 +41,7 @@ nanobind_add_module(
   src/newton.cpp
   src/band.cpp
   src/scores.cpp
+  src/topp.cpp
   src/format.cpp
   src/module.cpp)
 target_include_directories(_native PRIVATE src)

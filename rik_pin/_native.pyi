@@ -1,5 +1,6 @@
 """Type stub of the compiled extension (native/src/module.cpp)."""
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -75,3 +76,26 @@ def scores(
     s_max: float,
     threads: int = ...,
 ) -> np.ndarray: ...
+
+class ToppOptions:
+    continuous: bool
+    seam_tolerance: float
+    check_points: int
+    margin: float
+    margin_check: float
+    max_splits: int
+    max_tightenings: int
+    active_tolerance: float
+    def __init__(self) -> None: ...
+
+def topp_batch(
+    arm: Arm | None,
+    breaks: Sequence[np.ndarray],
+    coefs: Sequence[np.ndarray],
+    grids: Sequence[np.ndarray],
+    v_max: np.ndarray,
+    a_max: np.ndarray,
+    tau: np.ndarray | None,
+    options: ToppOptions,
+    threads: int = ...,
+) -> list[tuple[Any, ...]]: ...

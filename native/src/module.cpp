@@ -9,6 +9,7 @@
 #include "newton.hpp"
 #include "parallel.hpp"
 #include "scores.hpp"
+#include "topp.hpp"
 
 #include <pinocchio/config.hpp>
 
@@ -20,6 +21,7 @@
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
 
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -245,6 +247,70 @@ namespace
     }
     return to_numpy(std::move(out), {n, static_cast<std::size_t>(rik::kScoreCount)});
   }
+
+  // --- topp_batch -------------------------------------------------------------------------
+  nb::list topp_batch(
+    const rik::Arm * arm, const std::vector<In1> & breaks, const std::vector<InAny> & coefs,
+    const std::vector<In1> & grids, const In1 & v_max, const In1 & a_max, std::optional<In1> tau,
+    const rik::ToppOptions & options, int threads)
+  {
+    const std::size_t n = breaks.size();
+    require(coefs.size() == n && grids.size() == n, "breaks, coefs and grids must have one entry per path");
+    const Index nv = static_cast<Index>(v_max.shape(0));
+    require(a_max.shape(0) == v_max.shape(0), "v_max and a_max must have the same length");
+    Vector vmax = vector(v_max), amax = vector(a_max), tmax;
+    for (Index j = 0; j < nv; ++j)
+      require(vmax[j] > 0 && amax[j] > 0 && std::isfinite(vmax[j]) && std::isfinite(amax[j]),
+              "v_max and a_max must be positive and finite");
+    if (tau)
+    {
+      require(arm != nullptr, "torque limits need the arm");
+      require(static_cast<Index>(tau->shape(0)) == nv && arm->nv == nv, "tau must have one limit per joint (nv)");
+      tmax = vector(*tau);
+      for (Index j = 0; j < nv; ++j)
+        require(tmax[j] > 0 && std::isfinite(tmax[j]), "tau must be positive and finite");
+    }
+    std::vector<rik::CubicView> views(n);
+    std::vector<std::vector<double>> grid(n);
+    for (std::size_t k = 0; k < n; ++k)
+    {
+      const int K = static_cast<int>(breaks[k].shape(0));
+      require(K >= 2, "a spline needs two breaks at least");
+      require(coefs[k].ndim() == 3 && coefs[k].shape(0) == 4 && static_cast<int>(coefs[k].shape(1)) == K - 1
+                && static_cast<Index>(coefs[k].shape(2)) == nv,
+              "coefs must have shape (4, K - 1, nv)");
+      require(grids[k].shape(0) >= 2, "a grid needs two points at least");
+      views[k] = {breaks[k].data(), K, coefs[k].data(), static_cast<int>(nv)};
+      grid[k].assign(grids[k].data(), grids[k].data() + grids[k].shape(0));
+      for (std::size_t i = 1; i < grid[k].size(); ++i)
+        require(grid[k][i] > grid[k][i - 1], "grid points must increase");
+    }
+    std::vector<rik::ToppResult> results(n);
+    {
+      nb::gil_scoped_release release;
+      struct NoWork
+      {
+      };
+      rik::parallel_for(
+        n, threads, [] { return std::make_unique<NoWork>(); },
+        [&](NoWork &, std::size_t k) {
+          results[k] = rik::topp(views[k], grid[k], vmax, amax, tau ? &tmax : nullptr, arm, options);
+        });
+    }
+    nb::list out;
+    for (auto & r : results)
+    {
+      nb::list active;
+      for (const auto & a : r.active)
+        active.append(nb::make_tuple(a.kind, a.joint, a.s_first, a.s_last, a.length));
+      const std::size_t m = r.grid.size();
+      out.append(nb::make_tuple(
+        r.status, to_numpy(std::move(r.grid), {m}), to_numpy(std::move(r.sd), {m}), r.duration, r.seam_speed,
+        r.splits, r.tightenings, r.backward_passes, r.max_ratio, r.fail_kind, r.fail_joint, r.fail_s, r.fail_value,
+        active));
+    }
+    return out;
+  }
 } // namespace
 
 NB_MODULE(_native, m)
@@ -363,4 +429,21 @@ NB_MODULE(_native, m)
   m.def(
     "scores", &scores, "arm"_a, "Q"_a, "directions"_a, "dweights"_a, "tangents"_a, "qweights"_a, "s_max"_a,
     "threads"_a = 1, "Scores (N, 5): e1, e2, e3, e4, L_hat at each configuration; NaN rows for non-finite q.");
+
+  nb::class_<rik::ToppOptions>(m, "ToppOptions", "Options of the native TOPP-RA (topp.hpp).")
+    .def(nb::init<>())
+    .def_rw("continuous", &rik::ToppOptions::continuous)
+    .def_rw("seam_tolerance", &rik::ToppOptions::seam_tolerance)
+    .def_rw("check_points", &rik::ToppOptions::check_points)
+    .def_rw("margin", &rik::ToppOptions::margin)
+    .def_rw("margin_check", &rik::ToppOptions::margin_check)
+    .def_rw("max_splits", &rik::ToppOptions::max_splits)
+    .def_rw("max_tightenings", &rik::ToppOptions::max_tightenings)
+    .def_rw("active_tolerance", &rik::ToppOptions::active_tolerance);
+  m.def(
+    "topp_batch", &topp_batch, "arm"_a.none(), "breaks"_a, "coefs"_a, "grids"_a, "v_max"_a, "a_max"_a,
+    "tau"_a.none(), "options"_a, "threads"_a = 1,
+    "TOPP-RA of each periodic cubic spline (breaks (K,), coefs (4, K-1, nv)) on its grid; one tuple per "
+    "path: (status, grid, sd, duration, seam_speed, splits, tightenings, backward_passes, max_ratio, "
+    "fail_kind, fail_joint, fail_s, fail_value, active [(kind, joint, s_first, s_last, length)]).");
 }

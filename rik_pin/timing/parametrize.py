@@ -37,6 +37,7 @@ if TYPE_CHECKING:
     import toppra.algorithm
 
     from .dynamics import Dynamics
+    from .topp import ActiveLimit
 
 #: Sub-points per toppra grid segment of the limit check.
 CHECK_REFINE = 16
@@ -95,7 +96,10 @@ class TimedPath(ArrayValue):
         mode: how cycles join.
         duration: the cycle time T [s].
         seam_speed: sd at s = 0 and s = s_max [m/s] (0 in ``stop`` mode).
-        stretch: the uniform slow-down c >= 1 applied after the fine limit check.
+        stretch: the uniform slow-down c >= 1 applied after the fine limit check (1 for
+            the native timing, which refines its grid instead).
+        active: the limits active on the profile, longest first (native timing; () from
+            toppra): kind, joint and s range (:class:`~.topp.ActiveLimit`).
     """
 
     spline: PeriodicSpline
@@ -106,6 +110,7 @@ class TimedPath(ArrayValue):
     duration: float
     seam_speed: float
     stretch: float
+    active: tuple[ActiveLimit, ...] = ()
 
     @property
     def times(self) -> np.ndarray:
@@ -317,6 +322,33 @@ def _parametrize(
 
 
 def time_path(
+    spline: PeriodicSpline,
+    limits: TimingLimits,
+    options: TimingOptions = TimingOptions(),  # noqa: B008 - frozen, immutable
+    dynamics: Dynamics | None = None,
+) -> TimedPath:
+    """The time-optimal cycle of ``spline`` within ``limits``, by the native TOPP-RA.
+
+    :func:`~.topp.time_path_native` (C++, no uniform slow-down: the grid is refined where
+    the check between gridpoints fails); :func:`time_path_toppra` is the same with toppra,
+    the oracle of the tests. ``dynamics`` (the arm with its payload and torque limits) is
+    required when ``limits.torque`` is set.
+
+    Raises:
+        TimingError: no parametrisation (its subclasses name the joint and s where gravity
+            alone exceeds a torque limit, or the s of the empty controllable set), or torque
+            limits without ``dynamics``.
+    """
+    from .topp import time_path_native
+
+    if getattr(limits, "torque", None) is not None and dynamics is None:
+        raise TimingError("torque limits need the arm's dynamics (time_path(..., dynamics=))")
+    if dynamics is None:
+        return time_path_native(spline, limits, options)
+    return time_path_native(spline, limits, options, dynamics.arm, dynamics.torque)
+
+
+def time_path_toppra(
     spline: PeriodicSpline,
     limits: TimingLimits,
     options: TimingOptions = TimingOptions(),  # noqa: B008 - frozen, immutable

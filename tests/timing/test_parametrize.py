@@ -94,5 +94,7 @@ def test_velocities_and_accelerations_are_the_derivatives_of_the_positions(ur5_c
     dt = np.diff(t)[:, None]
     from_qdd = qd[0] + np.vstack([0 * qd[:1], np.cumsum(0.5 * (qdd[1:] + qdd[:-1]) * dt, axis=0)])
     from_qd = q[0] + np.vstack([0 * q[:1], np.cumsum(0.5 * (qd[1:] + qd[:-1]) * dt, axis=0)])
-    assert np.max(np.abs(from_qdd - qd)) < 1e-3 * np.abs(qd).max()
+    # the trapezoid errs by up to a jump of qdd times dt at each grid point (the native
+    # profile's tightened stages jump a little more often than toppra's)
+    assert np.max(np.abs(from_qdd - qd)) < 5e-3 * np.abs(qd).max()
     assert np.max(np.abs(from_qd - q)) < 1e-5

@@ -1,0 +1,560 @@
+// TOPP-RA on the periodic spline: see topp.hpp.
+#include "topp.hpp"
+
+#include <pinocchio/algorithm/joint-configuration.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+
+namespace rik
+{
+  void CubicView::eval(double s, int & segment, double * p, double * dp, double * ddp) const
+  {
+    int k = std::clamp(segment, 0, K - 2);
+    if (!(s >= breaks[k] && s <= breaks[k + 1]))
+    {
+      k = static_cast<int>(std::upper_bound(breaks, breaks + K, s) - breaks) - 1;
+      k = std::clamp(k, 0, K - 2);
+    }
+    segment = k;
+    const double h = s - breaks[k];
+    const std::size_t stride = static_cast<std::size_t>(K - 1) * static_cast<std::size_t>(nv);
+    const double * c0 = coef + static_cast<std::size_t>(k) * static_cast<std::size_t>(nv);
+    for (int j = 0; j < nv; ++j)
+    {
+      const double a = c0[j], b = c0[stride + j], c = c0[2 * stride + j], d = c0[3 * stride + j];
+      if (p)
+        p[j] = ((a * h + b) * h + c) * h + d;
+      if (dp)
+        dp[j] = (3.0 * a * h + 2.0 * b) * h + c;
+      if (ddp)
+        ddp[j] = 6.0 * a * h + 2.0 * b;
+    }
+  }
+
+  namespace
+  {
+    /// u >= slope x + offset (a lower line) or u <= slope x + offset (an upper line).
+    struct Line
+    {
+      double slope, offset;
+    };
+
+    class Topp
+    {
+    public:
+      Topp(
+        const CubicView & spline, const Vector & v_max, const Vector & a_max, const Vector * tau, const Arm * arm,
+        const ToppOptions & options)
+      : sp(spline)
+      , vmax(v_max)
+      , amax(a_max)
+      , tau(tau)
+      , arm(arm)
+      , opt(options)
+      , nv(spline.nv)
+      , torque(tau != nullptr)
+      , rows(2 * nv * (torque ? 2 : 1) + 1)
+      {
+        p.resize(nv);
+        dpv.resize(nv);
+        ddpv.resize(nv);
+        if (torque)
+        {
+          data = std::make_unique<pinocchio::Data>(arm->model);
+          neutral = pinocchio::neutral(arm->model);
+          q.resize(arm->nq);
+          g.resize(nv);
+          zero = Vector::Zero(nv);
+          vt.resize(nv);
+          at.resize(nv);
+        }
+      }
+
+      ToppResult run(const std::vector<double> & grid0)
+      {
+        ToppResult out;
+        s = grid0;
+        const std::size_t cap = 2 * s.size();
+        s.reserve(cap);
+        gamma.assign(s.size() - 1, 1.0 - opt.margin);
+        gamma.reserve(cap);
+        next_s.reserve(cap);
+        next_gamma.reserve(cap);
+        active_len.assign(static_cast<std::size_t>(3 * nv), 0.0);
+        active_first.assign(static_cast<std::size_t>(3 * nv), kNaN);
+        active_last.assign(static_cast<std::size_t>(3 * nv), kNaN);
+        bool grid_changed = true;
+        while (true)
+        {
+          const bool all = grid_changed;
+          if (grid_changed)
+          {
+            points();
+            if (gravity_check(out))
+              return out;
+            grid_changed = false;
+          }
+          stages(all);
+          if (!solve(out))
+            return out;
+          const bool ok = check(out);
+          if (ok)
+            break;
+          if (out.splits < opt.max_splits)
+          {
+            split();
+            ++out.splits;
+            grid_changed = true;
+          }
+          else if (out.tightenings < opt.max_tightenings)
+          {
+            for (std::size_t i = 0; i < ratio.size(); ++i)
+              if (ratio[i] > 1.0 - opt.margin_check)
+              {
+                gamma[i] /= ratio[i] / (1.0 - opt.margin_check) * (1.0 + opt.margin_check);
+                dirty[i] = 1;
+              }
+            ++out.tightenings;
+          }
+          else
+          {
+            out.status = kToppCheckCap;
+            break;
+          }
+        }
+        finish(out);
+        return out;
+      }
+
+    private:
+      const CubicView & sp;
+      const Vector &vmax, &amax;
+      const Vector * tau;
+      const Arm * arm;
+      const ToppOptions & opt;
+      const int nv;
+      const bool torque;
+      const int rows;
+
+      std::unique_ptr<pinocchio::Data> data;
+      Vector neutral, q, g, zero, p, dpv, ddpv, vt, at;
+
+      std::vector<double> s, gamma, next_s, next_gamma;
+      Matrix dp, ddp, A, B, C;  // nv x (N + 1)
+      std::vector<double> xmax; // velocity bound of each gridpoint (gamma 1)
+      std::vector<Line> lower, upper;
+      std::vector<int> n_lower, n_upper;
+      std::vector<double> xl, xh; // x range of each stage without the reach constraint
+      std::vector<double> klo, khi, x;
+      std::vector<double> ratio, worst_s;
+      std::vector<char> dirty;
+      std::vector<double> active_len, active_first, active_last;
+
+      std::size_t n() const { return s.size(); }
+
+      void configuration(const double * pv)
+      {
+        pinocchio::integrate(arm->model, neutral, Eigen::Map<const Vector>(pv, nv), q);
+      }
+
+      /// q', q'', the velocity bound (and A, B, C) at every gridpoint.
+      void points()
+      {
+        const Index N1 = static_cast<Index>(n());
+        dp.resize(nv, N1);
+        ddp.resize(nv, N1);
+        xmax.resize(n());
+        if (torque)
+        {
+          A.resize(nv, N1);
+          B.resize(nv, N1);
+          C.resize(nv, N1);
+        }
+        int seg = 0;
+        for (Index i = 0; i < N1; ++i)
+        {
+          sp.eval(s[static_cast<std::size_t>(i)], seg, p.data(), dp.col(i).data(), ddp.col(i).data());
+          double top = kInf;
+          for (int j = 0; j < nv; ++j)
+          {
+            const double d = std::abs(dp(j, i));
+            if (d > 0)
+              top = std::min(top, (vmax[j] / d) * (vmax[j] / d));
+          }
+          xmax[static_cast<std::size_t>(i)] = top;
+          if (torque)
+          {
+            configuration(p.data());
+            g = pinocchio::rnea(arm->model, *data, q, zero, zero);
+            C.col(i) = g;
+            vt = dp.col(i);
+            at = ddp.col(i);
+            A.col(i) = pinocchio::rnea(arm->model, *data, q, zero, vt) - g;
+            B.col(i) = pinocchio::rnea(arm->model, *data, q, vt, at) - g;
+          }
+        }
+      }
+
+      bool gravity_check(ToppResult & out)
+      {
+        if (!torque)
+          return false;
+        double worst = 1.0;
+        for (Index i = 0; i < static_cast<Index>(n()); ++i)
+          for (int j = 0; j < nv; ++j)
+          {
+            const double r = std::abs(C(j, i)) / (*tau)[j];
+            if (r > worst)
+            {
+              worst = r;
+              out.status = kToppGravity;
+              out.fail_kind = static_cast<int>(LimitKind::Torque);
+              out.fail_joint = j;
+              out.fail_s = s[static_cast<std::size_t>(i)];
+              out.fail_value = std::abs(C(j, i));
+            }
+          }
+        return out.status == kToppGravity;
+      }
+
+      void add_row(std::size_t i, double a, double b, double lo, double hi, bool & empty)
+      {
+        const double scale = std::abs(a) + std::abs(b);
+        Line * L = lower.data() + i * static_cast<std::size_t>(rows);
+        Line * U = upper.data() + i * static_cast<std::size_t>(rows);
+        int & nl = n_lower[i];
+        int & nu = n_upper[i];
+        if (std::abs(a) <= 1e-13 * scale || a == 0.0)
+        { // b x in [lo, hi]
+          if (b > 0)
+          {
+            xh[i] = std::min(xh[i], hi / b);
+            xl[i] = std::max(xl[i], lo / b);
+          }
+          else if (b < 0)
+          {
+            xh[i] = std::min(xh[i], lo / b);
+            xl[i] = std::max(xl[i], hi / b);
+          }
+          else if (lo > 0 || hi < 0)
+            empty = true;
+          return;
+        }
+        const double slope = -b / a;
+        if (a > 0)
+        {
+          if (lo > -kInf)
+            L[nl++] = {slope, lo / a};
+          if (hi < kInf)
+            U[nu++] = {slope, hi / a};
+        }
+        else
+        {
+          if (hi < kInf)
+            L[nl++] = {slope, hi / a};
+          if (lo > -kInf)
+            U[nu++] = {slope, lo / a};
+        }
+      }
+
+      /// The rows of every stage (all, or those whose limits were tightened) as lines in x,
+      /// and the x range their pairs leave.
+      void stages(bool all)
+      {
+        const std::size_t N = n() - 1;
+        if (all)
+        {
+          lower.resize(N * static_cast<std::size_t>(rows));
+          upper.resize(N * static_cast<std::size_t>(rows));
+          n_lower.resize(N);
+          n_upper.resize(N);
+          xl.resize(N);
+          xh.resize(N);
+          dirty.assign(N, 1);
+        }
+        for (std::size_t i = 0; i < N; ++i)
+        {
+          if (!dirty[i])
+            continue;
+          dirty[i] = 0;
+          n_lower[i] = n_upper[i] = 0;
+          xl[i] = 0.0;
+          xh[i] = kInf;
+          const Index a0 = static_cast<Index>(i), a1 = a0 + 1;
+          const double d2 = 2.0 * (s[i + 1] - s[i]);
+          const double gm = gamma[i];
+          bool empty = false;
+          xh[i] = gm * gm * xmax[i];
+          if (xmax[i + 1] < kInf)
+            add_row(i, d2, 1.0, -kInf, gm * gm * xmax[i + 1], empty);
+          for (int j = 0; j < nv; ++j)
+          {
+            const double am = gm * amax[j];
+            add_row(i, dp(j, a0), ddp(j, a0), -am, am, empty);
+            add_row(i, dp(j, a1) + d2 * ddp(j, a1), ddp(j, a1), -am, am, empty);
+            if (torque)
+            {
+              const double tm = gm * (*tau)[j];
+              add_row(i, A(j, a0), B(j, a0), -tm - C(j, a0), tm - C(j, a0), empty);
+              add_row(i, A(j, a1) + d2 * B(j, a1), B(j, a1), -tm - C(j, a1), tm - C(j, a1), empty);
+            }
+          }
+          const Line * L = lower.data() + i * static_cast<std::size_t>(rows);
+          const Line * U = upper.data() + i * static_cast<std::size_t>(rows);
+          double lo = xl[i], hi = xh[i];
+          for (int a = 0; a < n_lower[i]; ++a)
+            for (int b = 0; b < n_upper[i]; ++b)
+              bound(L[a], U[b], lo, hi, empty);
+          if (empty)
+            lo = kInf; // the stage is infeasible whatever the reach
+          xl[i] = lo;
+          xh[i] = hi;
+        }
+        klo.resize(n());
+        khi.resize(n());
+        x.resize(n());
+      }
+
+      /// low(x) <= up(x) as a bound on x.
+      static void bound(const Line & low, const Line & up, double & lo, double & hi, bool & empty)
+      {
+        const double c = low.slope - up.slope, r = up.offset - low.offset;
+        if (c > 0)
+          hi = std::min(hi, r / c);
+        else if (c < 0)
+          lo = std::max(lo, r / c);
+        else if (r < -1e-12 * (std::abs(up.offset) + std::abs(low.offset)))
+          empty = true;
+      }
+
+      /// K_i from K_i+1 (false: empty).
+      bool project(std::size_t i)
+      {
+        const double d2 = 2.0 * (s[i + 1] - s[i]);
+        const Line reach_low{-1.0 / d2, klo[i + 1] / d2}, reach_up{-1.0 / d2, khi[i + 1] / d2};
+        double lo = xl[i], hi = xh[i];
+        bool empty = false;
+        const Line * L = lower.data() + i * static_cast<std::size_t>(rows);
+        const Line * U = upper.data() + i * static_cast<std::size_t>(rows);
+        for (int a = 0; a < n_lower[i]; ++a)
+          bound(L[a], reach_up, lo, hi, empty);
+        for (int b = 0; b < n_upper[i]; ++b)
+          bound(reach_low, U[b], lo, hi, empty);
+        bound(reach_low, reach_up, lo, hi, empty);
+        lo = std::max(lo, 0.0);
+        if (empty || !(lo <= hi + 1e-12 * std::max(1.0, std::abs(hi))))
+          return false;
+        klo[i] = std::min(lo, hi);
+        khi[i] = hi;
+        return true;
+      }
+
+      /// Backward pass to x_N in [end, end]: -1, or the stage whose set is empty.
+      long backward(double end, ToppResult & out)
+      {
+        ++out.backward_passes;
+        const std::size_t N = n() - 1;
+        klo[N] = khi[N] = end;
+        for (std::size_t i = N; i-- > 0;)
+          if (!project(i))
+            return static_cast<long>(i);
+        return -1;
+      }
+
+      bool contains0(double value) const
+      {
+        const double tol = 1e-9 * std::max(value, 1e-12);
+        return klo[0] <= value + tol && value <= khi[0] + tol;
+      }
+
+      void forward(double start)
+      {
+        const std::size_t N = n() - 1;
+        x[0] = std::clamp(start, klo[0], khi[0]);
+        for (std::size_t i = 0; i < N; ++i)
+        {
+          const double d2 = 2.0 * (s[i + 1] - s[i]);
+          double u = (khi[i + 1] - x[i]) / d2;
+          const Line * U = upper.data() + i * static_cast<std::size_t>(rows);
+          for (int b = 0; b < n_upper[i]; ++b)
+            u = std::min(u, U[b].slope * x[i] + U[b].offset);
+          x[i + 1] = std::max(std::clamp(x[i] + d2 * u, klo[i + 1], khi[i + 1]), 0.0);
+        }
+      }
+
+      bool solve(ToppResult & out)
+      {
+        const std::size_t N = n() - 1;
+        double seam = 0.0;
+        long failed = backward(0.0, out);
+        const bool stop_ok = failed < 0 && contains0(0.0);
+        if (opt.continuous)
+        {
+          const double top = std::min(xh[0], gamma[N - 1] * gamma[N - 1] * xmax[N]);
+          if (top > 0 && top < kInf && backward(top, out) < 0 && contains0(top))
+            seam = std::sqrt(top);
+          else if (stop_ok && top > 0 && top < kInf)
+          {
+            double lo = 0.0, hi = std::sqrt(top);
+            while (hi - lo > opt.seam_tolerance * hi)
+            {
+              const double mid = 0.5 * (lo + hi);
+              if (backward(mid * mid, out) < 0 && contains0(mid * mid))
+                lo = mid;
+              else
+                hi = mid;
+            }
+            seam = lo;
+          }
+          if (seam > 0)
+            failed = backward(seam * seam, out);
+          else
+            failed = backward(0.0, out);
+        }
+        if (failed >= 0 || !contains0(seam * seam))
+        {
+          out.status = kToppInfeasible;
+          out.fail_s = failed >= 0 ? s[static_cast<std::size_t>(failed)] : s[0];
+          return false;
+        }
+        forward(seam * seam);
+        x[N] = seam * seam;
+        if (opt.continuous)
+          x[0] = seam * seam;
+        return true;
+      }
+
+      /// Limit ratios on the check points of every segment (against the untightened limits).
+      bool check(ToppResult & out)
+      {
+        const std::size_t N = n() - 1;
+        ratio.assign(N, 0.0);
+        worst_s.assign(N, 0.0);
+        const int parts = std::max(opt.check_points, 1);
+        bool ok = true;
+        int seg = 0;
+        out.max_ratio = 0.0;
+        for (std::size_t i = 0; i < N; ++i)
+        {
+          const double h = s[i + 1] - s[i];
+          const double u = (x[i + 1] - x[i]) / (2.0 * h);
+          for (int k = 0; k <= parts; ++k)
+          {
+            const double t = h * k / parts;
+            const double xx = std::max(x[i] + 2.0 * u * t, 0.0), sd = std::sqrt(xx);
+            const double ss = s[i] + t;
+            sp.eval(ss, seg, torque ? p.data() : nullptr, dpv.data(), ddpv.data());
+            double r = 0.0;
+            for (int j = 0; j < nv; ++j)
+            {
+              r = std::max(r, std::abs(dpv[j]) * sd / vmax[j]);
+              r = std::max(r, std::abs(ddpv[j] * xx + dpv[j] * u) / amax[j]);
+            }
+            if (torque)
+            {
+              configuration(p.data());
+              vt.noalias() = dpv * sd;
+              at.noalias() = ddpv * xx + dpv * u;
+              const Vector & t_j = pinocchio::rnea(arm->model, *data, q, vt, at);
+              for (int j = 0; j < nv; ++j)
+                r = std::max(r, std::abs(t_j[j]) / (*tau)[j]);
+            }
+            if (r > ratio[i])
+            {
+              ratio[i] = r;
+              worst_s[i] = ss;
+            }
+          }
+          out.max_ratio = std::max(out.max_ratio, ratio[i]);
+          if (ratio[i] > 1.0 - opt.margin_check)
+            ok = false;
+        }
+        return ok;
+      }
+
+      void split()
+      {
+        const std::size_t N = n() - 1;
+        next_s.clear();
+        next_gamma.clear();
+        for (std::size_t i = 0; i < N; ++i)
+        {
+          next_s.push_back(s[i]);
+          next_gamma.push_back(gamma[i]);
+          if (ratio[i] > 1.0 - opt.margin_check)
+          {
+            next_s.push_back(worst_s[i]);
+            next_gamma.push_back(gamma[i]);
+          }
+        }
+        next_s.push_back(s[N]);
+        s.swap(next_s);
+        gamma.swap(next_gamma);
+      }
+
+      /// Duration, path speeds and the active constraints of the final profile.
+      void finish(ToppResult & out)
+      {
+        const std::size_t N = n() - 1;
+        out.grid = s;
+        out.sd.resize(n());
+        double T = 0.0;
+        for (std::size_t i = 0; i <= N; ++i)
+          out.sd[i] = std::sqrt(std::max(x[i], 0.0));
+        for (std::size_t i = 0; i < N; ++i)
+          T += 2.0 * (s[i + 1] - s[i]) / (out.sd[i] + out.sd[i + 1]);
+        out.duration = T;
+        out.seam_speed = out.sd[0];
+        const double near = 1.0 - opt.active_tolerance;
+        for (std::size_t i = 0; i <= N; ++i)
+        {
+          const double weight = 0.5 * ((i > 0 ? s[i] - s[i - 1] : 0.0) + (i < N ? s[i + 1] - s[i] : 0.0));
+          const Index c = static_cast<Index>(i);
+          for (int side = 0; side < 2; ++side)
+          {
+            const std::size_t stage = side == 0 ? (i > 0 ? i - 1 : 0) : std::min(i, N - 1);
+            const double gm = gamma[stage];
+            const double u = (x[stage + 1] - x[stage]) / (2.0 * (s[stage + 1] - s[stage]));
+            for (int j = 0; j < nv; ++j)
+            {
+              double r[3] = {
+                std::abs(dp(j, c)) * out.sd[i] / (gm * vmax[j]), std::abs(dp(j, c) * u + ddp(j, c) * x[i]) / (gm * amax[j]),
+                torque ? std::abs(A(j, c) * u + B(j, c) * x[i] + C(j, c)) / (gm * (*tau)[j]) : 0.0};
+              for (int kind = 0; kind < 3; ++kind)
+              {
+                const std::size_t k = static_cast<std::size_t>(kind * nv + j);
+                if (r[kind] < near || (side == 1 && active_last[k] == s[i]))
+                  continue;
+                if (std::isnan(active_first[k]))
+                  active_first[k] = s[i];
+                active_last[k] = s[i];
+                active_len[k] += weight;
+              }
+            }
+          }
+        }
+        for (int kind = 0; kind < 3; ++kind)
+          for (int j = 0; j < nv; ++j)
+          {
+            const std::size_t k = static_cast<std::size_t>(kind * nv + j);
+            if (active_len[k] > 0 || !std::isnan(active_first[k]))
+              out.active.push_back({kind, j, active_first[k], active_last[k], active_len[k]});
+          }
+        std::stable_sort(out.active.begin(), out.active.end(), [](const ToppActive & a, const ToppActive & b) {
+          return a.length > b.length;
+        });
+      }
+    };
+  } // namespace
+
+  ToppResult topp(
+    const CubicView & spline, const std::vector<double> & grid, const Vector & v_max, const Vector & a_max,
+    const Vector * tau, const Arm * arm, const ToppOptions & options)
+  {
+    Topp solver(spline, v_max, a_max, tau, arm, options);
+    return solver.run(grid);
+  }
+} // namespace rik

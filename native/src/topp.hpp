@@ -1,0 +1,92 @@
+// Time-optimal path parametrisation by reachability analysis (TOPP-RA, Pham and Pham 2018)
+// of a periodic cubic spline p(s) in joint coordinates, with x = sd^2 and u = sdd.
+//
+// Each stage i of the grid s_0 < ... < s_N is a two-variable LP over (u, x) in closed form:
+// every constraint row lo <= a u + b x <= hi is a bound on u linear in x, and the projection
+// of their intersection on x is found pairwise (lower bound against upper bound). The
+// constraints are taken in toppra's interpolation form: those of s_i at (u_i, x_i) and those
+// of s_i+1 at (u_i, x_i + 2 D_i u_i), with
+//   velocity      |p'_j| sd <= v_j               (x <= (v_j / |p'_j|)^2),
+//   acceleration  |p'_j u + p''_j x| <= a_j,
+//   torque        |A_j u + B_j x + C_j| <= tau_j (A = M p', B = M p'' + C(q, p') p', C = g,
+//                 from Pinocchio's RNEA at q(s) = integrate(neutral, p(s))).
+// Backward pass: controllable sets K_i = [lo, hi]; forward pass: the greedy largest u that
+// keeps x_i+1 in K_i+1. The profile (x linear in s per segment, exact for constant u) is
+// then checked at `check_points` points per segment: offending segments are split at their
+// worst point (up to `max_splits` passes), then the limits of the still offending stages are
+// tightened by the excess (up to `max_tightenings` passes); status kCheckCap if that is not
+// enough.
+#pragma once
+
+#include "arm.hpp"
+#include "common.hpp"
+
+#include <vector>
+
+namespace rik
+{
+  enum class LimitKind : int
+  {
+    Velocity = 0,
+    Acceleration = 1,
+    Torque = 2
+  };
+
+  enum ToppStatus : int
+  {
+    kToppOk = 0,
+    kToppGravity = 1,    // |g_j(q(s))| > tau_j at a gridpoint: infeasible even at rest
+    kToppInfeasible = 2, // the backward pass found an empty controllable set
+    kToppCheckCap = 3,   // the check between gridpoints still fails after the refinements
+  };
+
+  struct ToppOptions
+  {
+    bool continuous = false;
+    double seam_tolerance = 1e-3; // relative, on the seam speed (bisection)
+    int check_points = 16;        // sub-intervals per segment of the check
+    // Every limit is used at (1 - margin) of itself in the stages, and the check between
+    // gridpoints requires the ratio value / limit <= 1 - margin_check, so that the points
+    // between the check points (a 16 times finer sampling) stay within the limit too.
+    double margin = 1e-4;
+    double margin_check = 5e-5;
+    int max_splits = 0;
+    int max_tightenings = 24;
+    double active_tolerance = 1e-6;
+  };
+
+  /// The periodic cubic spline as scipy's PPoly: breaks (K,), coefficients (4, K-1, nv)
+  /// C-ordered, highest power first, the winding ramp already folded in.
+  struct CubicView
+  {
+    const double * breaks;
+    int K;
+    const double * coef;
+    int nv;
+    /// p, p', p'' at s (each nv, may be null); `segment` is a search hint, updated.
+    void eval(double s, int & segment, double * p, double * dp, double * ddp) const;
+  };
+
+  struct ToppActive
+  {
+    int kind, joint;
+    double s_first, s_last, length; // first and last active s, and the active s measure
+  };
+
+  struct ToppResult
+  {
+    int status = kToppOk;
+    std::vector<double> grid, sd;
+    double duration = kNaN, seam_speed = 0.0;
+    int splits = 0, tightenings = 0, backward_passes = 0;
+    double max_ratio = 0.0;                   // largest limit ratio on the check points
+    int fail_kind = -1, fail_joint = -1;      // status != ok: what and where
+    double fail_s = kNaN, fail_value = kNaN;  // (kToppGravity: |g_j| [N m])
+    std::vector<ToppActive> active;           // by active length, longest first
+  };
+
+  /// Limits: v_max, a_max (nv); tau (nv) and arm only for torque (tau null: none).
+  ToppResult topp(
+    const CubicView & spline, const std::vector<double> & grid, const Vector & v_max, const Vector & a_max,
+    const Vector * tau, const Arm * arm, const ToppOptions & options);
+} // namespace rik
