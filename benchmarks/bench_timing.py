@@ -97,6 +97,47 @@ def run_case(arm: rk.Arm, loop: rk.XLoop, entries: int, repeats: int) -> dict[st
     return out
 
 
+def compare_native(arm: rk.Arm, loop: rk.XLoop, entries: int, repeats: int) -> dict[str, object]:
+    """Native TOPP-RA against toppra on the same splines (stop mode), interleaved per spline."""
+    import time
+
+    from rik_pin.timing.parametrize import time_path_toppra
+    from rik_pin.timing.topp import time_path_native
+
+    rng = np.random.default_rng(0)
+    configurations = rk.sample_entry_configurations(arm, loop.start, entries, rng).configurations
+    loops = [q for q in rk.solve_all(arm, loop, configurations) if q.converged]
+    splines = [rk.timing.smooth_loop(arm, loop, q).spline for q in loops]
+    options = rk.TimingOptions()
+    limits = rk.TimingLimits.for_arm(arm, options)
+    time_path_native(splines[0], limits, options), time_path_toppra(splines[0], limits, options)
+    native, toppra, agreement, binds = [], [], [], []
+    for spline in splines:
+        best = [np.inf, np.inf]
+        for _ in range(repeats):
+            for k, f in enumerate((time_path_native, time_path_toppra)):
+                start = time.perf_counter()
+                path = f(spline, limits, options)
+                best[k] = min(best[k], time.perf_counter() - start)
+                if k == 0:
+                    ours = path
+                else:
+                    theirs = path
+        native.append(best[0] * 1e3)
+        toppra.append(best[1] * 1e3)
+        agreement.append(ours.duration / theirs.duration - 1)
+        binds.append(f"{ours.active[0].kind} {ours.active[0].joint}" if ours.active else "")
+    return {
+        "splines": len(splines),
+        "native_median_ms": float(np.median(native)),
+        "toppra_median_ms": float(np.median(toppra)),
+        "ratio_median": float(np.median(np.array(toppra) / np.array(native))),
+        "T_rel_diff_max": float(np.max(np.abs(agreement))),
+        "T_rel_diff_median": float(np.median(agreement)),
+        "binding": sorted(set(binds)),
+    }
+
+
 def main(argv: list[str] | None = None) -> None:
     """Run every case, print a table and write ``benchmarks/results/timing.json``."""
     parser = argparse.ArgumentParser(
@@ -105,8 +146,29 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--entries", type=int, default=20, help="entry configurations per case")
     parser.add_argument("--repeats", type=int, default=3, help="timed repeats per loop (best kept)")
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "timing.json")
+    parser.add_argument("--compare-only", action="store_true", help="only native vs toppra")
     args = parser.parse_args(argv)
-    results = {}
+    results: dict[str, object] = {}
+    comparison = {}
+    for name, spec, make_loop in cases():
+        if name.split()[0] not in ("pend5", "ur5", "panda"):
+            continue
+        arm = spec.build()
+        c = compare_native(arm, make_loop(arm), args.entries, args.repeats)
+        comparison[name] = c
+        print(
+            f"{name:<28} native {c['native_median_ms']:.3f} ms  toppra {c['toppra_median_ms']:.2f} "
+            f"ms  x{c['ratio_median']:.1f}  |T/T_toppra - 1| <= {c['T_rel_diff_max']:.2e}  "
+            f"binds {c['binding']}"
+        )
+    results["native_vs_toppra_stop"] = comparison
+    if args.compare_only:
+        write_json_atomic(
+            args.out,
+            {"benchmark": "bench_timing", "machine": machine(), "cases": results},
+        )
+        print(f"wrote {args.out}")
+        return
     print(
         f"{'case':<28} {'mode':<10} {'median ms':>9} {'p90 ms':>7} {'spline':>7} {'toppra':>7} "
         f"{'nodes+':>9} {'grid':>5} {'T min..max [s]':>15} {'loops':>5}"
