@@ -18,19 +18,21 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .._values import ArrayValue
 from ..errors import SplineTrackingError
-from ..kinematics import Arm
+from ..kinematics import Arm, TaskMapKind
 from ..loops import XLoop
 from ..solver import BandOptions, QLoop
-from ..solver.native import native_arm, native_module, native_newton_options
-
-if TYPE_CHECKING:
-    from scipy.interpolate import CubicSpline
+from ..solver.native import (
+    NativeUnavailableError,
+    native_arm,
+    native_loop,
+    native_module,
+    native_newton_options,
+)
 
 #: Points per spline segment of the fine grid on which tracking is checked.
 CHECK_POINTS = 16
@@ -42,6 +44,9 @@ def joint_coordinates(arm: Arm, q: np.ndarray) -> np.ndarray:
     p_0 = difference(neutral, q_0) and p_k+1 = p_k + difference(q_k, q_k+1) [rad or m].
     """
     q = np.atleast_2d(np.asarray(q, dtype=float))
+    if arm.is_vector_space:  # difference(a, b) = b - a on every joint, exactly
+        start = q[0] - arm.neutral()
+        return np.vstack([start, start + np.cumsum(np.diff(q, axis=0), axis=0)])
     steps = [arm.difference(q[k], q[k + 1]) for k in range(len(q) - 1)]
     start = arm.difference(arm.neutral(), q[0])
     return np.vstack([start, start + np.cumsum(np.array(steps).reshape(-1, arm.nv), axis=0)])
@@ -54,6 +59,94 @@ def configurations_of(arm: Arm, p: np.ndarray) -> np.ndarray:
         return p.copy()
     neutral = arm.neutral()
     return np.array([arm.integrate(neutral, row) for row in p])
+
+
+class PeriodicCubic:
+    """A C²-periodic piecewise cubic through (x_k, y_k), y[-1] = y[0], evaluated vectorised.
+
+    Breaks ``x`` and coefficients ``c`` (4, K-1, ...), highest power first, as scipy's
+    ``CubicSpline(x, y, axis=0, bc_type="periodic")``, with its periodic extrapolation and its
+    evaluation arithmetic (the same rounding).
+    """
+
+    __slots__ = ("c", "x")
+
+    def __init__(self, x: np.ndarray, c: np.ndarray):
+        self.x = x
+        self.c = c
+
+    @classmethod
+    def through(cls, x: np.ndarray, y: np.ndarray) -> PeriodicCubic:
+        """Scipy's coefficients through nodes x (K,) increasing and values y (K, ...).
+
+        The refinement keeps scipy's slope solve: the pend5 out-and-back line is symmetric,
+        its seam segments tie to rounding, and only scipy's own rounding keeps the nodes.
+        """
+        from scipy.interpolate import CubicSpline
+
+        spline = CubicSpline(x, y, axis=0, bc_type="periodic")
+        return cls(np.asarray(spline.x, dtype=float), np.asarray(spline.c, dtype=float))
+
+    @classmethod
+    def solved(cls, x: np.ndarray, y: np.ndarray) -> PeriodicCubic:
+        """The periodic spline through x (K,) increasing and y (K, ...) without scipy.
+
+        scipy's slope system solved densely in numpy: scipy's values to ~1e-14, not its rounding.
+        """
+        x = np.asarray(x, dtype=float)
+        y = np.asarray(y, dtype=float)
+        dx = np.diff(x)
+        dxr = dx.reshape((-1,) + (1,) * (y.ndim - 1))
+        slope = np.diff(y, axis=0) / dxr
+        n = len(x)
+        if n == 2:
+            m = np.broadcast_to(slope[0], y.shape)
+        elif n == 3:
+            m = np.broadcast_to((slope / dxr).sum(0) / (1.0 / dxr).sum(0), y.shape)
+        else:
+            # slopes m_0..m_{N-1} (m_N = m_0) of the cyclic system, i = 0..N-1 (indices mod N):
+            # dx_i m_{i-1} + 2 (dx_{i-1} + dx_i) m_i + dx_{i-1} m_{i+1}
+            #   = 3 (dx_i slope_{i-1} + dx_{i-1} slope_i)
+            N = n - 1
+            i = np.arange(N)
+            before = np.roll(dx, 1)
+            A = np.zeros((N, N))
+            A[i, i] = 2.0 * (before + dx)
+            A[i, (i - 1) % N] += dx
+            A[i, (i + 1) % N] += before
+            b = 3.0 * (dxr * np.roll(slope, 1, axis=0) + np.roll(dxr, 1, axis=0) * slope)
+            inner = np.linalg.solve(A, b.reshape(N, -1)).reshape(b.shape)
+            m = np.concatenate([inner, inner[:1]], axis=0)
+        t = (m[:-1] + m[1:] - 2.0 * slope) / dxr
+        c = np.empty((4, n - 1) + y.shape[1:])
+        c[0] = t / dxr
+        c[1] = (slope - m[:-1]) / dxr - t
+        c[2] = m[:-1]
+        c[3] = y[:-1]
+        return cls(x, c)
+
+    def local(self, k: np.ndarray, h: np.ndarray, order: int = 0) -> np.ndarray:
+        """The derivative ``order`` (0, 1, 2) at h past break k, h and k of one shape."""
+        # scipy's PPoly arithmetic, term by term: sum_j c[3 - j - order] h^j (j + order)! / j!
+        h = h.reshape(h.shape + (1,) * (self.c.ndim - 2))
+        out = np.zeros(np.shape(k) + self.c.shape[2:])
+        z: np.ndarray | float = 1.0
+        for j in range(4 - order):
+            factor = 1.0
+            for i in range(j + 1, j + order + 1):
+                factor *= i
+            out = out + self.c[3 - j - order][k] * z * factor
+            z = z * h
+        return out
+
+    def __call__(self, s: np.ndarray | float, order: int = 0) -> np.ndarray:
+        """Values at s (any shape), wrapped into [x_0, x_K) as scipy's periodic extrapolation."""
+        s = np.asarray(s, dtype=float)
+        x = self.x
+        flat = x[0] + (s.ravel() - x[0]) % (x[-1] - x[0])
+        k = np.clip(np.searchsorted(x, flat, side="right") - 1, 0, len(x) - 2)
+        out = self.local(k, flat - x[k], order)
+        return out.reshape(s.shape + self.c.shape[2:])
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,16 +183,15 @@ class PeriodicSpline(ArrayValue):
         return int(self.p.shape[1])
 
     @cached_property
-    def _spline(self) -> CubicSpline:
-        from scipy.interpolate import CubicSpline  # scipy.interpolate only when a loop is timed
-
+    def _spline(self) -> PeriodicCubic:
+        """The periodic part p(s) - ramp as a piecewise cubic (breaks ``x``, coefficients ``c``)."""
         ramp = np.outer(self.s / self.s_max, self.winding)
-        return CubicSpline(self.s, self.p - ramp, axis=0, bc_type="periodic")
+        return PeriodicCubic.through(self.s, self.p - ramp)
 
     def __call__(self, s: np.ndarray | float, order: int = 0) -> np.ndarray:
         """p(s) [rad], p'(s) [rad/m] or p''(s) [rad/m²] for ``order`` 0, 1, 2, s in [0, s_max]."""
         s_arr = np.asarray(s, dtype=float)
-        out = np.asarray(self._spline(s_arr, order))
+        out = self._spline(s_arr, order)
         if order == 0:
             return out + np.multiply.outer(s_arr / self.s_max, self.winding)
         if order == 1:
@@ -138,19 +230,79 @@ class PeriodicSpline(ArrayValue):
         points: int = CHECK_POINTS,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Per segment: the largest tracking error [m] on ``points`` inner points, and its s."""
-        ts = np.linspace(0.0, 1.0, points + 1)[1:-1]
-        grid = (self.s[:-1, None] + ts[None, :] * np.diff(self.s)[:, None]).ravel()
-        errors = tracking_errors(arm, self.configurations(arm, grid), loop.point(grid))
-        errors = errors.reshape(len(self.s) - 1, len(ts))
-        k = np.argmax(errors, axis=1)
-        rows = np.arange(len(k))
-        return errors[rows, k], grid.reshape(errors.shape)[rows, k]
+        errors, s_at, _ = _segment_check(arm, loop, self.s, self._spline, self.winding, points)
+        return errors, s_at
+
+
+def _segment_check(
+    arm: Arm,
+    loop: XLoop,
+    s: np.ndarray,
+    periodic: PeriodicCubic,
+    winding: np.ndarray,
+    points: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per segment: the worst tracking error [m] on ``points`` inner points, its s and p(s).
+
+    Every segment's grid at once: p(s) from the segment's own cubic, one native FK batch.
+    """
+    ts = np.linspace(0.0, 1.0, points + 1)[1:-1]
+    grid = s[:-1, None] + ts[None, :] * np.diff(s)[:, None]
+    rows = np.broadcast_to(np.arange(len(s) - 1)[:, None], grid.shape)
+    p = periodic.local(rows, grid - s[:-1, None]) + np.multiply.outer(grid / s[-1], winding)
+    flat_p = p.reshape(-1, p.shape[-1])
+    flat = grid.ravel()
+    errors = tracking_errors(arm, configurations_of(arm, flat_p), _loop_points(loop, flat))
+    errors = errors.reshape(grid.shape)
+    k = np.argmax(errors, axis=1)
+    at = np.arange(len(k))
+    return errors[at, k], grid[at, k], p[at, k]
+
+
+def _loop_points(loop: XLoop, s: np.ndarray) -> np.ndarray:
+    """x(s) by the loop's native twin (the same points to ~1e-19), or in Python without one."""
+    try:
+        return np.asarray(native_loop(loop).point(np.ascontiguousarray(s)))
+    except NativeUnavailableError:
+        return np.asarray(loop.point(s))
+
+
+def _log3_batch(R: np.ndarray) -> np.ndarray:
+    """log3 of rotations (N, 3, 3), vectorised; rows within 1e-3 rad of pi by ``pin.log3``."""
+    v = 0.5 * np.stack(
+        [R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0], R[:, 1, 0] - R[:, 0, 1]], axis=1
+    )
+    sin = np.sqrt(np.einsum("ni,ni->n", v, v))
+    cos = 0.5 * (np.trace(R, axis1=1, axis2=2) - 1.0)
+    theta = np.arctan2(sin, cos)
+    small = theta < 1e-4
+    factor = np.where(small, 1.0 + theta**2 / 6.0, theta / np.where(small, 1.0, sin))
+    out = factor[:, None] * v
+    near_pi = np.flatnonzero(theta > np.pi - 1e-3)
+    if len(near_pi):
+        import pinocchio as pin
+
+        out[near_pi] = [np.asarray(pin.log3(R[i])) for i in near_pi]
+    return out
+
+
+def _residuals(
+    arm: Arm, translations: np.ndarray, rotations: np.ndarray, targets: np.ndarray
+) -> np.ndarray:
+    """The task map's residuals, the pose map's log3 vectorised (its values to ~1e-16)."""
+    if arm.kind is not TaskMapKind.POSE:
+        return np.asarray(arm.task_map.residuals(translations, rotations, targets))
+    wanted = targets[:, 3:].reshape(-1, 3, 3)
+    logs = _log3_batch(wanted @ np.transpose(rotations, (0, 2, 1)))
+    return np.hstack([targets[:, :3] - translations, arm.orientation_weight * logs])
 
 
 def tracking_errors(arm: Arm, configurations: np.ndarray, targets: np.ndarray) -> np.ndarray:
     """||residual|| [m] of each configuration against its target, FK in C++."""
-    translations, rotations = native_module().fk_batch(native_arm(arm), configurations, 1)
-    residuals = arm.task_map.residuals(np.asarray(translations), np.asarray(rotations), targets)
+    translations, rotations = native_module().fk_batch(
+        native_arm(arm), np.ascontiguousarray(configurations), 1
+    )
+    residuals = _residuals(arm, np.asarray(translations), np.asarray(rotations), targets)
     return np.sqrt(np.einsum("ni,ni->n", residuals, residuals))
 
 
@@ -217,12 +369,17 @@ def smooth_loop(
     names = tuple(arm.joint_names)
     inserted = 0
     while True:
-        spline = PeriodicSpline.through(np.array(s), joint_coordinates(arm, np.array(q)), names)
-        errors, s_at = spline.segment_errors(arm, loop, points)
+        nodes, q_nodes = np.array(s), np.array(q)
+        p = joint_coordinates(arm, q_nodes)
+        winding = p[-1] - p[0]
+        periodic = PeriodicCubic.through(nodes, p - np.outer(nodes / nodes[-1], winding))
+        errors, s_at, p_at = _segment_check(arm, loop, nodes, periodic, winding, points)
         worst = int(np.argmax(errors))
         if errors[worst] <= options.tolerance:
+            spline = PeriodicSpline(s=nodes, p=p, winding=winding, joint_names=names)
+            spline.__dict__["_spline"] = periodic  # the cubic just checked
             return SmoothLoop(
-                spline, np.array(q), float(errors[worst]), float(s_at[worst]), inserted,
+                spline, q_nodes, float(errors[worst]), float(s_at[worst]), inserted,
                 limit_excess(arm, spline, points),
             )  # fmt: skip
         if inserted >= max_inserted:
@@ -232,10 +389,10 @@ def smooth_loop(
                 f"(tolerance {options.tolerance:g} m)"
             )
         bad = _peaks(errors, options.tolerance)
-        starts = spline.configurations(arm, s_at[bad])
-        q_nodes = np.array(q)
+        starts = configurations_of(arm, p_at[bad])
         anchors = (q_nodes[bad], q_nodes[bad + 1])
-        found, converged, residual = _newton(arm, starts, loop.point(s_at[bad]), options, anchors)
+        targets = _loop_points(loop, s_at[bad])
+        found, converged, residual = _newton(arm, starts, targets, options, anchors)
         if not np.all(converged):
             k = int(np.argmin(converged))
             raise SplineTrackingError(

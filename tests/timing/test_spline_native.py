@@ -1,0 +1,115 @@
+"""The vectorised spline refinement against a straightforward reference: scipy's periodic
+CubicSpline, per-point Python FK and loop points, one Newton batch per round (the committed
+algorithm before the refinement was vectorised): the same nodes and the same spline."""
+
+import numpy as np
+import pytest
+from scipy.interpolate import CubicSpline
+
+import rik_pin as rk
+from rik_pin.solver.native import newton_batch
+from rik_pin.timing import smooth_loop
+from rik_pin.timing.spline import PeriodicCubic
+
+CASES = ["pend5_case", "ur5_case", "panda_case", "kinova_case"]
+
+
+def reference_smooth_loop(arm, loop, qloop, options=None, points=16):
+    """(s, q, scipy spline of p - ramp, winding, inserted) by the unvectorised algorithm."""
+    options = rk.BandOptions() if options is None else options
+    s = list(np.asarray(qloop.s, dtype=float))
+    q = [np.asarray(row, dtype=float) for row in qloop.q]
+    ts = np.linspace(0.0, 1.0, points + 1)[1:-1]
+    while True:
+        nodes, Q = np.array(s), np.array(q)
+        p = [arm.difference(arm.neutral(), Q[0])]
+        for a, b in zip(Q[:-1], Q[1:], strict=True):
+            p.append(p[-1] + arm.difference(a, b))
+        p = np.array(p)
+        winding = p[-1] - p[0]
+        spline = CubicSpline(
+            nodes, p - np.outer(nodes / nodes[-1], winding), axis=0, bc_type="periodic"
+        )
+        grid = (nodes[:-1, None] + ts[None, :] * np.diff(nodes)[:, None]).ravel()
+        p_grid = spline(grid) + np.outer(grid / nodes[-1], winding)
+        configs = np.array([arm.integrate(arm.neutral(), row) for row in p_grid])
+        errors = np.array(
+            [
+                np.linalg.norm(arm.residual(c, x))
+                for c, x in zip(configs, loop.point(grid), strict=True)
+            ]
+        ).reshape(len(nodes) - 1, len(ts))
+        k = np.argmax(errors, axis=1)
+        rows = np.arange(len(k))
+        worst, s_at = errors[rows, k], grid.reshape(errors.shape)[rows, k]
+        if worst.max() <= options.tolerance:
+            return nodes, Q, spline, winding, len(s) - len(qloop.s)
+        bad = np.flatnonzero(
+            (worst > options.tolerance)
+            & (worst >= np.roll(worst, 1))
+            & (worst >= np.roll(worst, -1))
+        )
+        starts = configs.reshape(len(nodes) - 1, len(ts), -1)[bad, k[bad]]
+        found, converged, _ = newton_batch(
+            arm, starts, loop.point(s_at[bad]), options.newton, (Q[bad], Q[bad + 1]), threads=1
+        )
+        assert np.all(converged)
+        for j, s_star, q_star in reversed(list(zip(bad, s_at[bad], found, strict=True))):
+            s.insert(int(j) + 1, float(s_star))
+            q.insert(int(j) + 1, np.asarray(q_star))
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_smooth_loop_gives_the_reference_nodes_and_spline(case, request):
+    arm, loop, qloop = request.getfixturevalue(case)
+    smooth = smooth_loop(arm, loop, qloop)
+    nodes, Q, spline, winding, inserted = reference_smooth_loop(arm, loop, qloop)
+    assert smooth.inserted == inserted > 0
+    assert np.max(np.abs(smooth.spline.s - nodes)) <= 1e-12
+    assert np.max(np.abs(smooth.q - Q)) <= 1e-10
+    s = np.linspace(-0.5, loop.s_max + 0.5, 997)
+    scale = max(1.0, float(np.abs(spline.c).max()))
+    assert np.max(np.abs(smooth.spline._spline.c - spline.c)) <= 1e-12 * scale
+    for order in range(3):
+        ours = smooth.spline(s, order)
+        theirs = spline(s, order) + (np.outer(s / nodes[-1], winding) if order == 0 else 0)
+        if order == 1:
+            theirs = theirs + winding / nodes[-1]
+        assert np.max(np.abs(ours - theirs)) <= 1e-12 * max(1.0, np.abs(theirs).max()), order
+
+
+def test_periodic_cubic_matches_scipy_on_random_data():
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        n = int(rng.integers(2, 60))
+        x = np.concatenate([[0.0], np.cumsum(rng.uniform(0.05, 1.0, n - 1))])
+        y = rng.normal(size=(n, int(rng.integers(1, 8))))
+        y[-1] = y[0]
+        theirs = CubicSpline(x, y, axis=0, bc_type="periodic")
+        ours = PeriodicCubic.solved(x, y)
+        assert np.max(np.abs(ours.c - theirs.c)) <= 1e-12 * max(1.0, np.abs(theirs.c).max())
+        s = np.concatenate([rng.uniform(-2.0, x[-1] + 2.0, 300), x])
+        for order in range(4):
+            assert np.max(np.abs(ours(s, order) - theirs(s, order))) <= 1e-12 * max(
+                1.0, np.abs(theirs(s, order)).max()
+            ), order
+
+
+def test_vectorised_log3_matches_pinocchio():
+    import pinocchio as pin
+
+    from rik_pin.timing.spline import _log3_batch
+
+    rng = np.random.default_rng(3)
+    angles = np.concatenate([10.0 ** rng.uniform(-9, 0, 200), rng.uniform(0, np.pi, 100)])
+    angles = np.concatenate([angles, np.pi - 10.0 ** rng.uniform(-8, -2, 50), [0.0, np.pi]])
+    axes = rng.normal(size=(len(angles), 3))
+    axes /= np.linalg.norm(axes, axis=1)[:, None]
+    R = np.array([pin.exp3(a * w) for a, w in zip(angles, axes, strict=True)])
+    ours = _log3_batch(R)
+    theirs = np.array([pin.log3(r) for r in R])
+    # near pi the axis sign is ambiguous; compare the rotations they give back there
+    back = np.array([pin.exp3(v) for v in ours])
+    assert np.max(np.abs(back - R)) <= 1e-12
+    ordinary = angles < np.pi - 1e-2
+    assert np.max(np.abs(ours[ordinary] - theirs[ordinary])) <= 1e-13
