@@ -19,7 +19,8 @@ Policies (each once, for the command line, the study and any Python or Dask call
   stable, NaN last (:func:`~rik_pin.job.rank_result`).
 * **Ctrl-C** returns what is finished, marked ``interrupted``: the candidates solved and
   checked so far, and timed; one pressed while timing keeps every candidate, the ones not
-  yet timed with T = NaN and the reason.
+  yet timed with T = NaN and the reason (timing runs in chunks of :data:`TIMING_CHUNK`
+  candidates, one native call each; the chunk a Ctrl-C lands in is not kept).
 """
 
 from __future__ import annotations
@@ -42,6 +43,10 @@ from .setup import JobSetup, prepare_job
 from .spec import SolveJob
 
 _VARIANTS = (Variant.Q0, Variant.ZERO_M, Variant.BAND)
+
+#: Candidates timed per native call (:func:`~rik_pin.timing.time_candidates`, across
+#: threads); a Ctrl-C keeps the cycles of the chunks finished before it.
+TIMING_CHUNK = 64
 
 
 def run_job(job: SolveJob | JobSetup, progress: bool = False) -> JobResult:
@@ -175,9 +180,10 @@ def run_job(job: SolveJob | JobSetup, progress: bool = False) -> JobResult:
     if setup.timing_limits is not None and job.timing is not None:
         timed_loops: list[TimedLoop | None] = []
         timed_messages: list[str] = []
-        for candidate in candidates:  # one at a time, so that Ctrl-C keeps the cycles found
+        for first in range(0, len(candidates), TIMING_CHUNK):  # Ctrl-C keeps finished chunks
             try:
-                timed = time_candidates(arm, loop, [candidate], job.timing, band)
+                chunk = candidates[first : first + TIMING_CHUNK]
+                timed = time_candidates(arm, loop, chunk, job.timing, band)
             except KeyboardInterrupt:
                 interrupted = True
                 break

@@ -16,8 +16,9 @@ from ..loops import XLoop
 from ..solver import BandOptions, QLoop
 from .dynamics import BindingConstraint, Dynamics, binding_constraint
 from .limits import TimingLimits, TimingOptions
-from .parametrize import TimedPath, time_path, timing_grid
+from .parametrize import TimedPath
 from .spline import SmoothLoop, smooth_loop
+from .topp import time_paths_native
 from .trajectory import DEFAULT_RATE, TimedTrajectory, sample_trajectory
 
 
@@ -29,8 +30,10 @@ class TimedLoop(ArrayValue):
         smooth: the spline, refined to track the X-loop within tolerance.
         timed: the cycle's path-speed profile.
         spline_seconds: wall time of the spline and its refinement [s] (not compared).
-        timing_seconds: wall time of toppra and the limit check [s] (not compared).
-        binding: the limit that decides T (:func:`~.dynamics.binding_constraint`).
+        timing_seconds: wall time of the native timing [s], a batch's wall time shared
+            equally among its loops (not compared).
+        binding: the limit that decides T (:func:`~.dynamics.binding_constraint`; None
+            where no limit is active).
         dynamics: the (payload) arm's inverse dynamics when timed within torque limits
             (for the effort of :meth:`sample`; not compared).
     """
@@ -64,28 +67,60 @@ def time_loop(
     """The time-optimal cycle of a converged Q-loop.
 
     The periodic spline tracks the X-loop within ``band.tolerance`` [m] (nodes inserted by
-    the band's Newton step where it does not); toppra times it within ``limits`` (default:
+    the band's Newton step where it does not); the native TOPP-RA
+    (:func:`~.topp.time_paths_native`) times it within ``limits`` (default:
     :meth:`TimingLimits.for_arm` of ``options``), and within the torque limits with the
     inverse dynamics of the arm with its payload (``dynamics``, default
-    :meth:`Dynamics.of` ``arm`` and ``limits``) when ``limits.torque`` is set.
+    :meth:`Dynamics.of` ``arm`` and ``limits``) when ``limits.torque`` is set. The binding
+    limit is the native timing's longest active one (:func:`~.dynamics.binding_constraint`).
 
     Raises:
         MissingLimitError: a joint has no usable velocity (or effort) limit and none is given.
         SplineTrackingError: the spline cannot be brought within tolerance.
-        TimingError: toppra finds no parametrisation, or the path is infeasible even at
-            rest (the gravity torque of a joint above its limit: the joint and s named).
+        TimingError: no parametrisation exists, or the path is infeasible even at rest (the
+            gravity torque of a joint above its limit: the joint and s named,
+            :class:`~.topp.TorqueInfeasibleError`).
     """
     limits = TimingLimits.for_arm(arm, options) if limits is None else limits
     if dynamics is None:
         dynamics = Dynamics.of(arm, limits)
     start = time.perf_counter()
     smooth = smooth_loop(arm, loop, qloop, band)
-    middle = time.perf_counter()
-    if dynamics is not None:
-        dynamics.check_at_rest(smooth.spline, timing_grid(smooth.spline, options))
-    timed = time_path(smooth.spline, limits, options, dynamics)
-    binding = binding_constraint(timed, dynamics)
-    return TimedLoop(smooth, timed, middle - start, time.perf_counter() - middle, binding, dynamics)
+    spline_seconds = time.perf_counter() - start
+    timed = _time_smooth([smooth], [spline_seconds], limits, options, dynamics)[0]
+    if isinstance(timed, Exception):
+        raise timed
+    return timed
+
+
+def _time_smooth(
+    smooths: Sequence[SmoothLoop],
+    spline_seconds: Sequence[float],
+    limits: TimingLimits,
+    options: TimingOptions,
+    dynamics: Dynamics | None,
+) -> list[TimedLoop | RikError]:
+    """Every spline timed in one native call: a :class:`TimedLoop` or the error, per spline.
+
+    Each loop's ``timing_seconds`` is its share (1 / count) of the call's wall time.
+    """
+    if not smooths:
+        return []
+    start = time.perf_counter()
+    splines = [smooth.spline for smooth in smooths]
+    if dynamics is None:
+        results = time_paths_native(splines, limits, options)
+    else:
+        results = time_paths_native(splines, limits, options, dynamics.arm, dynamics.torque)
+    each = (time.perf_counter() - start) / len(smooths)
+    out: list[TimedLoop | RikError] = []
+    for smooth, seconds, timed in zip(smooths, spline_seconds, results, strict=True):
+        if isinstance(timed, RikError):
+            out.append(timed)
+        else:
+            binding = binding_constraint(timed)
+            out.append(TimedLoop(smooth, timed, seconds, each, binding, dynamics))
+    return out
 
 
 @dataclass(frozen=True)
@@ -141,23 +176,37 @@ def time_candidates(
 ) -> CandidateTimes:
     """The cycle of every converged candidate; a candidate that cannot be timed gets None.
 
+    Every converged candidate's spline is built (:func:`~.spline.smooth_loop`), then all
+    of them are timed in one native call across threads (:func:`~.topp.time_paths_native`);
+    a candidate whose spline or timing fails keeps the error's message.
+
     Raises:
         MissingLimitError: a joint has no usable velocity (or effort) limit and none is
             given (checked once, before any candidate).
     """
     limits = TimingLimits.for_arm(arm, options)
     dynamics = Dynamics.of(arm, limits)
-    loops: list[TimedLoop | None] = []
-    messages: list[str] = []
-    for candidate in candidates:
+    loops: list[TimedLoop | None] = [None] * len(candidates)
+    messages: list[str] = [""] * len(candidates)
+    smooths: list[SmoothLoop] = []
+    seconds: list[float] = []
+    where: list[int] = []
+    for k, candidate in enumerate(candidates):
         if not candidate.converged:
-            loops.append(None)
-            messages.append("")
             continue
+        start = time.perf_counter()
         try:
-            loops.append(time_loop(arm, loop, candidate, options, band, limits, dynamics))
-            messages.append("")
+            smooths.append(smooth_loop(arm, loop, candidate, band))
         except RikError as exc:
-            loops.append(None)
-            messages.append(str(exc))
+            messages[k] = str(exc)
+            continue
+        seconds.append(time.perf_counter() - start)
+        where.append(k)
+    for k, timed in zip(
+        where, _time_smooth(smooths, seconds, limits, options, dynamics), strict=True
+    ):
+        if isinstance(timed, TimedLoop):
+            loops[k] = timed
+        else:
+            messages[k] = str(timed)
     return CandidateTimes(tuple(loops), tuple(messages), limits, options)

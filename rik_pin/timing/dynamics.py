@@ -8,9 +8,10 @@ b = M(q) p'' + C(q, p') p' and c = g(q) (:meth:`Dynamics.coefficients`), the eff
 sampled trajectory, and the check that the path is feasible at rest at all
 (:meth:`Dynamics.check_at_rest`: |g(q(s))| <= tau_max).
 
-:func:`binding_constraint` finds, from a timed profile, the limit that decides the cycle
-time: the joint and kind (velocity, acceleration, torque) whose limit is active over the
-longest stretch of the path, and that stretch's s range.
+:func:`binding_constraint` reads the limit that decides the cycle time from the native
+timing's active limits (:attr:`~.parametrize.TimedPath.active`): the joint and kind
+(velocity, acceleration, torque) whose limit is active over the greatest length of path, the
+s range where it is active and its share of the path; no inverse dynamics is evaluated for it.
 """
 
 from __future__ import annotations
@@ -33,12 +34,6 @@ if TYPE_CHECKING:
 #: Radius [m] of the sphere the payload's point mass is spread over (its inertia about its
 #: centre, m r² 2/5, is then negligible).
 POINT_RADIUS = 1e-6
-
-#: A limit is active where its use is at least this fraction of the profile's largest use.
-ACTIVE = 0.98
-
-#: Sample points per timing-grid segment of :func:`binding_constraint`.
-BINDING_SAMPLES = 2
 
 #: The kinds of limit, as :attr:`BindingConstraint.kind` names them.
 KINDS = ("velocity", "acceleration", "torque")
@@ -190,16 +185,15 @@ class Dynamics:
 
 @dataclass(frozen=True)
 class BindingConstraint:
-    """The limit that decides a cycle's time.
+    """The limit that decides a cycle's time: the native timing's longest active limit.
 
     Attributes:
         joint: the joint coordinate's name.
         index: its index (0-based) among the arm's joint coordinates.
         kind: ``velocity``, ``acceleration`` or ``torque``.
-        s_start: start of the longest stretch of path where the limit is active [m].
-        s_end: its end [m].
+        s_start: the first gridpoint s where the limit is active [m].
+        s_end: the last one [m] (the limit need not be active all the way between).
         share: the fraction of the path's length where the limit is active (in [0, 1]).
-        peak: the largest use |value| / limit of this limit over the cycle (<= 1 inside).
     """
 
     joint: str
@@ -208,7 +202,6 @@ class BindingConstraint:
     s_start: float
     s_end: float
     share: float
-    peak: float
 
     @property
     def label(self) -> str:
@@ -216,11 +209,11 @@ class BindingConstraint:
         return f"j{self.index + 1} {self.kind}"
 
     def describe(self) -> str:
-        """A sentence part: ``the torque limit of joint 'panda_joint2', s in [0.1, 0.3] m``."""
+        """A sentence part: ``the torque limit of joint 'joint3' (active over 40% ...)``."""
         return (
             f"the {self.kind} limit of joint {self.joint!r} (active over "
-            f"{100 * self.share:.0f}% of the path, longest at s in "
-            f"[{self.s_start:.3f}, {self.s_end:.3f}] m)"
+            f"{100 * self.share:.0f}% of the path, between s = {self.s_start:.3f} and "
+            f"{self.s_end:.3f} m)"
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -232,90 +225,36 @@ class BindingConstraint:
             "s_start": self.s_start,
             "s_end": self.s_end,
             "share": self.share,
-            "peak": self.peak,
         }
 
     @classmethod
     def from_dict(cls, record: dict[str, Any]) -> BindingConstraint:
-        """Rebuild from :meth:`to_dict` output."""
+        """Rebuild from :meth:`to_dict` output (an older record's ``peak`` is ignored)."""
         return cls(
             str(record["joint"]), int(record["index"]), str(record["kind"]),
             float(record["s_start"]), float(record["s_end"]), float(record["share"]),
-            float(record["peak"]),
         )  # fmt: skip
 
 
-def limit_uses(
-    spline: PeriodicSpline,
-    grid: np.ndarray,
-    sd: np.ndarray,
-    limits: TimingLimits,
-    dynamics: Dynamics | None = None,
-    samples: int = BINDING_SAMPLES,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The use |value| / limit of every limit at points inside every grid segment.
+def binding_constraint(timed: TimedPath) -> BindingConstraint | None:
+    """The limit active over the greatest length of a natively timed cycle.
 
-    Returns:
-        s (M,) [m], the width of path each point stands for (M,) [m], and the uses
-        (M, kinds, nv) with kinds in :data:`KINDS` order (torque 0 without ``dynamics``).
+    Read from the native TOPP-RA's active limits (``timed.active``, longest first: a limit is
+    active at a gridpoint where it is within :data:`~.topp.ACTIVE_TOLERANCE` of its bound):
+    the first one's joint and kind, its first and last active s, and its active length as a
+    share of the path's. No inverse dynamics runs here. None where no limit is active
+    (a profile timed by toppra, which reports none).
     """
-    steps = len(grid) - 1
-    h = np.diff(grid)
-    ts = (np.arange(samples) + 0.5) / samples
-    i = np.repeat(np.arange(steps), samples)
-    s = (grid[:-1, None] + ts[None, :] * h[:, None]).ravel()
-    u_all = 0.5 * np.diff(sd**2) / h
-    u = u_all[i]
-    x = np.maximum(sd[i] ** 2 + 2.0 * u * (s - grid[i]), 0.0)
-    dp, ddp = spline(s, 1), spline(s, 2)
-    uses = np.zeros((len(s), 3, spline.dof))
-    uses[:, 0] = np.abs(dp) * np.sqrt(x)[:, None] / limits.velocity
-    uses[:, 1] = np.abs(ddp * x[:, None] + dp * u[:, None]) / limits.acceleration
-    if dynamics is not None:
-        uses[:, 2] = dynamics.torque_use(spline, s, x, u)[0]
-    return s, np.repeat(h / samples, samples), uses
-
-
-def binding_constraint(timed: TimedPath, dynamics: Dynamics | None = None) -> BindingConstraint:
-    """The limit active over the longest stretch of a timed cycle.
-
-    The uses are those of toppra's profile before the uniform slow-down (``timed.sd`` times
-    ``timed.stretch``), which rides one limit or another at every grid point but where it
-    switches: a limit is active at a point where its use is at least :data:`ACTIVE` times
-    the largest use of any limit (at most 1: toppra's excess between grid points, which
-    the slow-down removes, does not count). The binding one is active over the greatest length of
-    path; its s range is its longest contiguous active stretch, its peak the largest use in
-    the cycle as timed.
-    """
-    spline, grid, limits = timed.spline, timed.grid, timed.limits
-    s, width, uses = limit_uses(spline, grid, timed.sd * timed.stretch, limits, dynamics)
-    top = min(float(np.max(uses)), 1.0)  # toppra's excess between grid points aside
-    active = uses >= ACTIVE * top
-    length = np.tensordot(width, active, axes=(0, 0))  # (kinds, nv)
-    kind, joint = np.unravel_index(int(np.argmax(length)), length.shape)
-    start, end = _longest_run(active[:, kind, joint])
-    half = 0.5 * width
-    peak = limit_uses(spline, grid, timed.sd, limits, dynamics)[2][:, kind, joint]
+    if not timed.active:
+        return None
+    top = timed.active[0]
+    names = list(timed.limits.joint_names)
+    length = float(timed.grid[-1] - timed.grid[0])
     return BindingConstraint(
-        joint=limits.joint_names[joint],
-        index=int(joint),
-        kind=KINDS[kind],
-        s_start=float(max(s[start] - half[start], grid[0])),
-        s_end=float(min(s[end] + half[end], grid[-1])),
-        share=float(length[kind, joint] / (grid[-1] - grid[0])),
-        peak=float(np.max(peak)),
+        joint=top.joint,
+        index=names.index(top.joint),
+        kind=top.kind,
+        s_start=float(top.s_first),
+        s_end=float(top.s_last),
+        share=float(min(max(top.length / length, 0.0), 1.0)) if length > 0 else 0.0,
     )
-
-
-def _longest_run(mask: np.ndarray) -> tuple[int, int]:
-    """First and last index of the longest run of True in ``mask`` (at least one True)."""
-    best: tuple[int, int, int] = (0, 0, 0)  # (length, first, last)
-    start: int | None = None
-    for k, value in enumerate(np.append(mask, False)):
-        if value and start is None:
-            start = k
-        elif not value and start is not None:
-            if k - start > best[0]:
-                best = (k - start, start, k - 1)
-            start = None
-    return best[1], best[2]

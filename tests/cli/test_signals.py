@@ -69,11 +69,12 @@ def test_a_closed_pipe_is_quiet():
 
 
 def test_ctrl_c_while_timing_keeps_every_loop_and_the_cycles_found(tmp_path, monkeypatch, capsys):
-    # the job times one loop at a time; Ctrl-C at the third keeps the two cycles found
+    # timed one loop per native call here; Ctrl-C at the third keeps the two cycles found
     import rik_pin.job.run as job_run
     from rik_pin.cli.solve import main
 
     real, calls = job_run.time_candidates, []
+    monkeypatch.setattr(job_run, "TIMING_CHUNK", 1)
 
     def interrupted(*args, **kwargs):
         calls.append(1)

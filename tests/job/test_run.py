@@ -365,18 +365,19 @@ def test_score_all_scores_every_entry_without_choosing(untimed):
 
 
 def test_ctrl_c_while_timing_keeps_every_loop_and_the_cycles_found(monkeypatch, plain):
-    """Timing is the longest stage (2 s here against 0.01 s of solving), so that is where a
-    Ctrl-C usually lands; the loops are finished and stay, the cycles found so far too."""
+    """Timing runs in chunks, one native call each; a Ctrl-C between chunks keeps the loops
+    (finished) and the cycles of the chunks timed so far."""
     real = run_module.time_candidates
     calls = []
 
-    def interrupted_after_three(*args, **kwargs):
-        if len(calls) == 3:
+    def interrupted_after_one_chunk(*args, **kwargs):
+        if len(calls) == 1:
             raise KeyboardInterrupt
         calls.append(1)
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(run_module, "time_candidates", interrupted_after_three)
+    monkeypatch.setattr(run_module, "TIMING_CHUNK", 3)  # 12 candidates: four native calls
+    monkeypatch.setattr(run_module, "time_candidates", interrupted_after_one_chunk)
     result = run_job(PEND5_JOB)
     assert result.interrupted
     assert result.candidates == plain.candidates and result.entry_index.tolist() == list(range(12))
@@ -384,6 +385,13 @@ def test_ctrl_c_while_timing_keeps_every_loop_and_the_cycles_found(monkeypatch, 
     assert np.all(np.isnan(result.cycle_times[3:]))
     assert all("interrupted" in m for m in result.timing_messages[3:])
     assert result.fastest in (0, 1, 2) and result.order.tolist() == plain.order.tolist()
+
+
+def test_timing_in_chunks_gives_the_cycles_of_one_call(monkeypatch, plain):
+    monkeypatch.setattr(run_module, "TIMING_CHUNK", 5)  # 12 candidates: 5 + 5 + 2
+    result = run_job(PEND5_JOB)
+    np.testing.assert_allclose(result.cycle_times, plain.cycle_times, rtol=1e-12)
+    assert result.bindings == plain.bindings and not result.interrupted
 
 
 def test_ctrl_c_while_checking_keeps_the_loops_checked(monkeypatch, collision):

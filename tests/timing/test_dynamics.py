@@ -1,6 +1,7 @@
 """Torque limits, the payload and the binding limit: the payload against a hand calculation,
-the torques of an exported trajectory against an independent ``pin.rnea``, and the limit that
-binds in cases built so that one joint must bind."""
+the torques of an exported trajectory against an independent ``pin.rnea``, the limit that
+binds in cases built so that one joint must bind, and the native binding limit against a
+Python oracle that recomputes every limit's use from the profile (``pin.rnea`` for torque)."""
 
 import csv
 import json
@@ -12,7 +13,7 @@ import pytest
 import rik_pin as rk
 from rik_pin.job.records import from_plain, to_plain
 from rik_pin.timing import TimingLimits, TimingOptions, read_trajectory, time_candidates, time_loop
-from rik_pin.timing.dynamics import Dynamics, with_payload
+from rik_pin.timing.dynamics import BindingConstraint, Dynamics, with_payload
 
 G = 9.81
 
@@ -139,8 +140,8 @@ def test_a_tight_velocity_limit_binds(pend5_case):
     velocity = (10.0, 0.05, 10.0, 10.0, 10.0)
     timed = time_loop(arm, loop, qloop, TimingOptions(velocity=velocity))
     assert (timed.binding.joint, timed.binding.kind) == ("joint2", "velocity")
-    assert timed.binding.peak == pytest.approx(1.0, abs=0.02)  # share: see the report
     assert 0 <= timed.binding.s_start < timed.binding.s_end <= loop.s_max
+    assert 0 < timed.binding.share <= 1
 
 
 def test_payload_raises_the_cycle_time_and_at_rest_infeasible_is_a_status(pend5_case):
@@ -153,9 +154,7 @@ def test_payload_raises_the_cycle_time_and_at_rest_infeasible_is_a_status(pend5_
     t_heavy = time_loop(upright, loop, qloop, heavier).duration
     assert t_heavy > t_light
     crushing = TimingOptions(torque_limits=True, effort=strong, payload=50.0)  # >> 200 N m
-    with pytest.raises(
-        rk.errors.TimingError, match=r"infeasible even at rest.*joint 'joint\d' at s ="
-    ):
+    with pytest.raises(rk.errors.TimingError, match=r"infeasible even at rest.*joint\d .* at s = "):
         time_loop(upright, loop, qloop, crushing)
     times = time_candidates(upright, loop, [qloop, qloop], crushing)
     assert times.loops == (None, None)
@@ -169,3 +168,76 @@ def test_dynamics_pickles_without_its_data(pend5):
     again = pickle.loads(pickle.dumps(dynamics))
     q = np.full(5, 0.3)
     assert np.array_equal(again.inverse(q, q, q), dynamics.inverse(q, q, q))
+
+
+# --- the binding limit against a Python oracle ------------------------------------------------
+
+#: The oracle's limit is active where its use is at least this fraction of the largest use.
+ORACLE_ACTIVE = 0.98
+ORACLE_SAMPLES = 2  # points per timing-grid segment
+KINDS = ("velocity", "acceleration", "torque")
+
+
+def oracle_binding(timed, dynamics=None) -> tuple[str, str, float]:
+    """Joint, kind and share of the limit active over the greatest length of the profile,
+    recomputed from the profile at ORACLE_SAMPLES points per grid segment (the torque by
+    ``Dynamics.torque_use``, a Python ``pin.rnea`` per point): the library's computation
+    before the native timing reported its active limits."""
+    spline, grid, limits, sd = timed.spline, timed.grid, timed.limits, timed.sd
+    h = np.diff(grid)
+    ts = (np.arange(ORACLE_SAMPLES) + 0.5) / ORACLE_SAMPLES
+    i = np.repeat(np.arange(len(grid) - 1), ORACLE_SAMPLES)
+    s = (grid[:-1, None] + ts[None, :] * h[:, None]).ravel()
+    u = (0.5 * np.diff(sd**2) / h)[i]
+    x = np.maximum(sd[i] ** 2 + 2.0 * u * (s - grid[i]), 0.0)
+    dp, ddp = spline(s, 1), spline(s, 2)
+    uses = np.zeros((len(s), 3, spline.dof))
+    uses[:, 0] = np.abs(dp) * np.sqrt(x)[:, None] / limits.velocity
+    uses[:, 1] = np.abs(ddp * x[:, None] + dp * u[:, None]) / limits.acceleration
+    if dynamics is not None:
+        uses[:, 2] = dynamics.torque_use(spline, s, x, u)[0]
+    active = uses >= ORACLE_ACTIVE * min(float(np.max(uses)), 1.0)
+    length = np.tensordot(np.repeat(h / ORACLE_SAMPLES, ORACLE_SAMPLES), active, axes=(0, 0))
+    kind, joint = np.unravel_index(int(np.argmax(length)), length.shape)
+    share = float(length[kind, joint] / (grid[-1] - grid[0]))
+    return limits.joint_names[joint], KINDS[kind], share
+
+
+@pytest.mark.parametrize(
+    ("case", "options"),
+    [
+        ("pend5_case", TimingOptions()),
+        ("ur5_case", TimingOptions()),
+        ("panda_case", TimingOptions()),
+        ("pend5_case", TimingOptions(torque_limits=True, effort=(("joint3", 0.5),))),
+    ],
+    ids=["pend5", "ur5", "panda", "pend5-torque"],
+)
+def test_the_native_binding_is_the_oracles(request, case, options, tmp_path):
+    arm, loop, qloop = request.getfixturevalue(case)
+    timed = time_loop(arm, loop, qloop, options)
+    binding = timed.binding
+    assert binding is not None and binding == timed.binding  # from timed.timed.active[0]
+    assert (binding.joint, binding.kind) == (
+        timed.timed.active[0].joint,
+        timed.timed.active[0].kind,
+    )
+    joint, kind, share = oracle_binding(timed.timed, timed.dynamics)
+    assert (binding.joint, binding.kind) == (joint, kind)
+    assert 0 < share <= 1 and 0 < binding.share <= 1  # measured differently: not compared
+    assert 0 <= binding.s_start <= binding.s_end <= loop.s_max
+    assert timed.timed.limits.joint_names[binding.index] == binding.joint
+    if options.torque_limits:
+        assert (binding.joint, binding.kind) == ("joint3", "torque")
+    # the JSON round trip, and an older record with its peak
+    assert BindingConstraint.from_dict(json.loads(json.dumps(binding.to_dict()))) == binding
+    assert BindingConstraint.from_dict({**binding.to_dict(), "peak": 1.0}) == binding
+
+
+def test_a_profile_without_active_limits_has_no_binding(pend5_case):
+    from dataclasses import replace
+
+    from rik_pin.timing.dynamics import binding_constraint
+
+    timed = time_loop(*pend5_case).timed
+    assert binding_constraint(replace(timed, active=())) is None
