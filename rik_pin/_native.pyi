@@ -98,4 +98,5 @@ def topp_batch(
     tau: np.ndarray | None,
     options: ToppOptions,
     threads: int = ...,
+    grid_parts: Sequence[int] | None = ...,
 ) -> list[tuple[Any, ...]]: ...

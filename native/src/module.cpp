@@ -252,10 +252,11 @@ namespace
   nb::list topp_batch(
     const rik::Arm * arm, const std::vector<In1> & breaks, const std::vector<InAny> & coefs,
     const std::vector<In1> & grids, const In1 & v_max, const In1 & a_max, std::optional<In1> tau,
-    const rik::ToppOptions & options, int threads)
+    const rik::ToppOptions & options, int threads, std::optional<std::vector<int>> grid_parts)
   {
     const std::size_t n = breaks.size();
-    require(coefs.size() == n && grids.size() == n, "breaks, coefs and grids must have one entry per path");
+    require(coefs.size() == n && (grid_parts ? grid_parts->size() == n : grids.size() == n),
+            "breaks, coefs and grids (or grid_parts) must have one entry per path");
     const Index nv = static_cast<Index>(v_max.shape(0));
     require(a_max.shape(0) == v_max.shape(0), "v_max and a_max must have the same length");
     Vector vmax = vector(v_max), amax = vector(a_max), tmax;
@@ -279,9 +280,24 @@ namespace
       require(coefs[k].ndim() == 3 && coefs[k].shape(0) == 4 && static_cast<int>(coefs[k].shape(1)) == K - 1
                 && static_cast<Index>(coefs[k].shape(2)) == nv,
               "coefs must have shape (4, K - 1, nv)");
-      require(grids[k].shape(0) >= 2, "a grid needs two points at least");
       views[k] = {breaks[k].data(), K, coefs[k].data(), static_cast<int>(nv)};
-      grid[k].assign(grids[k].data(), grids[k].data() + grids[k].shape(0));
+      if (grid_parts)
+      { // timing_grid: every spline segment cut into `parts` equal parts (numpy's linspace)
+        const int parts = (*grid_parts)[k];
+        require(parts >= 1, "grid_parts must be positive");
+        const double step = 1.0 / parts, * b = breaks[k].data();
+        grid[k].resize(static_cast<std::size_t>(K - 1) * static_cast<std::size_t>(parts) + 1);
+        std::size_t at = 0;
+        for (int seg = 0; seg + 1 < K; ++seg)
+          for (int j = 0; j < parts; ++j)
+            grid[k][at++] = b[seg] + (j * step) * (b[seg + 1] - b[seg]);
+        grid[k][at] = b[K - 1];
+      }
+      else
+      {
+        require(grids[k].shape(0) >= 2, "a grid needs two points at least");
+        grid[k].assign(grids[k].data(), grids[k].data() + grids[k].shape(0));
+      }
       for (std::size_t i = 1; i < grid[k].size(); ++i)
         require(grid[k][i] > grid[k][i - 1], "grid points must increase");
     }
@@ -442,8 +458,9 @@ NB_MODULE(_native, m)
     .def_rw("active_tolerance", &rik::ToppOptions::active_tolerance);
   m.def(
     "topp_batch", &topp_batch, "arm"_a.none(), "breaks"_a, "coefs"_a, "grids"_a, "v_max"_a, "a_max"_a,
-    "tau"_a.none(), "options"_a, "threads"_a = 1,
-    "TOPP-RA of each periodic cubic spline (breaks (K,), coefs (4, K-1, nv)) on its grid; one tuple per "
+    "tau"_a.none(), "options"_a, "threads"_a = 1, "grid_parts"_a.none() = nb::none(),
+    "TOPP-RA of each periodic cubic spline (breaks (K,), coefs (4, K-1, nv)) on its grid (or, given "
+    "grid_parts, on every spline segment cut into that many equal parts, grids then unused); one tuple per "
     "path: (status, grid, sd, duration, seam_speed, splits, tightenings, backward_passes, max_ratio, "
     "fail_kind, fail_joint, fail_s, fail_value, active [(kind, joint, s_first, s_last, length)]).");
 }

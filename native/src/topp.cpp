@@ -59,7 +59,13 @@ namespace rik
       , rows(2 * nv * (torque ? 2 : 1) + 1)
       {
         p.resize(nv);
+        ivmax = vmax.cwiseInverse();
+        iamax = amax.cwiseInverse();
+        if (torque)
+          itau = tau->cwiseInverse();
         dpv.resize(nv);
+        for (std::vector<double> * f : {&ft, &fv, &fa})
+          f->resize(static_cast<std::size_t>(std::max(opt.check_points, 1) + 1));
         ddpv.resize(nv);
         if (torque)
         {
@@ -141,6 +147,8 @@ namespace rik
 
       std::unique_ptr<pinocchio::Data> data;
       Vector neutral, q, g, zero, p, dpv, ddpv, vt, at;
+      Vector ivmax, iamax, itau; // reciprocal limits (the check multiplies)
+      std::vector<double> ft, fv, fa; // fast_check: t, velocity and acceleration ratio per point
 
       std::vector<double> s, gamma, next_s, next_gamma;
       Matrix dp, ddp, A, B, C;  // nv x (N + 1)
@@ -150,6 +158,16 @@ namespace rik
       std::vector<double> xl, xh; // x range of each stage without the reach constraint
       std::vector<double> klo, khi, x;
       std::vector<double> ratio, worst_s;
+      // The check's cache: the ratio of a segment depends only on its x ends, so a segment
+      // whose ends are unchanged since the last check keeps its ratio (bitwise the same).
+      std::vector<double> checked_x;
+      bool check_valid = false;
+      // The backward pass's cache: K_i depends on K_N and the stages i..N-1 only, so a pass
+      // to the same end after stages <= changed_top changed restarts at changed_top.
+      long changed_top = -1;
+      double k_end = kNaN;
+      bool k_valid = false;
+      double last_seam = 0.0; // continuous: the last seam_search result (0: none)
       std::vector<char> dirty;
       std::vector<double> active_len, active_first, active_last;
 
@@ -173,6 +191,9 @@ namespace rik
           B.resize(nv, N1);
           C.resize(nv, N1);
         }
+        check_valid = false;
+        k_valid = false;
+        last_seam = 0.0;
         int seg = 0;
         for (Index i = 0; i < N1; ++i)
         {
@@ -280,6 +301,7 @@ namespace rik
           if (!dirty[i])
             continue;
           dirty[i] = 0;
+          changed_top = std::max(changed_top, static_cast<long>(i));
           n_lower[i] = n_upper[i] = 0;
           xl[i] = 0.0;
           xh[i] = kInf;
@@ -305,9 +327,8 @@ namespace rik
           const Line * L = lower.data() + i * static_cast<std::size_t>(rows);
           const Line * U = upper.data() + i * static_cast<std::size_t>(rows);
           double lo = xl[i], hi = xh[i];
-          for (int a = 0; a < n_lower[i]; ++a)
-            for (int b = 0; b < n_upper[i]; ++b)
-              bound(L[a], U[b], lo, hi, empty);
+          if (!empty)
+            range(L, n_lower[i], U, n_upper[i], lo, hi, empty);
           if (empty)
             lo = kInf; // the stage is infeasible whatever the reach
           xl[i] = lo;
@@ -316,6 +337,76 @@ namespace rik
         klo.resize(n());
         khi.resize(n());
         x.resize(n());
+      }
+
+      /// The x range [lo, hi] (narrowed) where max_a L_a(x) <= min_b U_b(x). That gap is
+      /// concave in x, so Newton's steps on it from the right (from hi) and from the left
+      /// (from lo) reach its roots monotonically, each step the crossing of the lines active
+      /// at the point (the pair that binds in the pairwise projection); O(lines) per step
+      /// instead of O(lines^2). Pairwise where hi is unbounded.
+      static void range(const Line * L, int nl, const Line * U, int nu, double & lo, double & hi, bool & empty)
+      {
+        if (nl == 0 || nu == 0)
+          return;
+        if (!(hi < kInf))
+        {
+          for (int a = 0; a < nl; ++a)
+            for (int b = 0; b < nu; ++b)
+              bound(L[a], U[b], lo, hi, empty);
+          return;
+        }
+        // the lines active at x (largest lower, smallest upper) and their gap
+        auto active = [&](double x, int & a, int & b, double & gap) {
+          a = 0;
+          b = 0;
+          double la = L[0].slope * x + L[0].offset, ub = U[0].slope * x + U[0].offset;
+          for (int k = 1; k < nl; ++k)
+          {
+            const double v = L[k].slope * x + L[k].offset;
+            if (v > la)
+            {
+              la = v;
+              a = k;
+            }
+          }
+          for (int k = 1; k < nu; ++k)
+          {
+            const double v = U[k].slope * x + U[k].offset;
+            if (v < ub)
+            {
+              ub = v;
+              b = k;
+            }
+          }
+          gap = ub - la;
+          return gap >= -1e-12 * (std::abs(ub) + std::abs(la));
+        };
+        for (int side = 0; side < 2; ++side)
+        {
+          double x = side == 0 ? hi : lo;
+          for (int step = 0; step < 64; ++step)
+          {
+            int a, b;
+            double gap;
+            if (active(x, a, b, gap))
+              break;
+            const double c = L[a].slope - U[b].slope, r = U[b].offset - L[a].offset;
+            if (side == 0 ? !(c > 0) : !(c < 0))
+            { // the gap only falls towards the other side: no x at all
+              empty = true;
+              return;
+            }
+            const double next = r / c;
+            if (side == 0 ? !(next < x) : !(next > x))
+              break; // rounding: no progress
+            x = next;
+            if (side == 0 ? x < lo : x > hi)
+              break; // crossed the other bound: the stage is empty, project() says so
+          }
+          (side == 0 ? hi : lo) = x;
+          if (lo > hi)
+            return;
+        }
       }
 
       /// low(x) <= up(x) as a bound on x.
@@ -357,10 +448,19 @@ namespace rik
       {
         ++out.backward_passes;
         const std::size_t N = n() - 1;
+        std::size_t start = N; // project stages start - 1 down to 0
+        if (k_valid && end == k_end)
+          start = static_cast<std::size_t>(changed_top + 1);
         klo[N] = khi[N] = end;
-        for (std::size_t i = N; i-- > 0;)
+        for (std::size_t i = start; i-- > 0;)
           if (!project(i))
+          {
+            k_valid = false;
             return static_cast<long>(i);
+          }
+        k_valid = true;
+        k_end = end;
+        changed_top = -1;
         return -1;
       }
 
@@ -397,18 +497,7 @@ namespace rik
           if (top > 0 && top < kInf && backward(top, out) < 0 && contains0(top))
             seam = std::sqrt(top);
           else if (stop_ok && top > 0 && top < kInf)
-          {
-            double lo = 0.0, hi = std::sqrt(top);
-            while (hi - lo > opt.seam_tolerance * hi)
-            {
-              const double mid = 0.5 * (lo + hi);
-              if (backward(mid * mid, out) < 0 && contains0(mid * mid))
-                lo = mid;
-              else
-                hi = mid;
-            }
-            seam = lo;
-          }
+            seam = seam_search(std::sqrt(top), out);
           if (seam > 0)
             failed = backward(seam * seam, out);
           else
@@ -427,32 +516,84 @@ namespace rik
         return true;
       }
 
+      /// The largest seam speed v (x_0 = x_N = v^2, v in K_0 computed with K_N = [v^2, v^2])
+      /// within seam_tolerance (relative), below `top` (infeasible), above 0 (feasible).
+      /// A bracket [lo, hi] (lo feasible, hi not) shrunk at the fixed-point step v <- sqrt of
+      /// the top of K_0 (from the last pass, when it has one), kept a quarter tolerance
+      /// inside the bracket so that it closes, else at its middle. Between reruns the limits
+      /// only tighten, so the seam only falls: the last seam is tried first.
+      double seam_search(double top, ToppResult & out)
+      {
+        const double tol = opt.seam_tolerance;
+        double lo = 0.0, hi = top;
+        auto feasible = [&](double v, double & step) {
+          const bool passed = backward(v * v, out) < 0;
+          step = passed ? std::sqrt(std::max(khi[0], 0.0)) : kNaN;
+          return passed && contains0(v * v);
+        };
+        double step = kNaN;
+        if (last_seam > 0 && last_seam < hi)
+        {
+          if (feasible(last_seam, step))
+            return last_seam; // the last bracket's top is still infeasible
+          hi = last_seam;
+        }
+        for (int iteration = 0; iteration < 200 && hi - lo > tol * hi; ++iteration)
+        {
+          const double pad = 0.25 * tol * hi;
+          double c = 0.5 * (lo + hi);
+          if (std::isfinite(step) && lo + pad < hi - pad)
+            c = std::clamp(step, lo + pad, hi - pad);
+          if (feasible(c, step))
+            lo = c;
+          else
+            hi = c;
+        }
+        last_seam = lo;
+        return lo;
+      }
+
       /// Limit ratios on the check points of every segment (against the untightened limits).
       bool check(ToppResult & out)
       {
         const std::size_t N = n() - 1;
-        ratio.assign(N, 0.0);
-        worst_s.assign(N, 0.0);
+        if (!check_valid)
+        {
+          ratio.assign(N, 0.0);
+          worst_s.assign(N, 0.0);
+          checked_x.assign(N + 1, kNaN);
+        }
         const int parts = std::max(opt.check_points, 1);
         bool ok = true;
         int seg = 0;
         out.max_ratio = 0.0;
         for (std::size_t i = 0; i < N; ++i)
         {
+          if (check_valid && x[i] == checked_x[i] && x[i + 1] == checked_x[i + 1])
+          {
+            out.max_ratio = std::max(out.max_ratio, ratio[i]);
+            if (ratio[i] > 1.0 - opt.margin_check)
+              ok = false;
+            continue;
+          }
+          ratio[i] = 0.0;
+          worst_s[i] = 0.0;
           const double h = s[i + 1] - s[i];
           const double u = (x[i + 1] - x[i]) / (2.0 * h);
-          for (int k = 0; k <= parts; ++k)
+          const bool fast = !torque && fast_check(i, h, u, parts, seg);
+          for (int k = 0; !fast && k <= parts; ++k)
           {
             const double t = h * k / parts;
             const double xx = std::max(x[i] + 2.0 * u * t, 0.0), sd = std::sqrt(xx);
             const double ss = s[i] + t;
             sp.eval(ss, seg, torque ? p.data() : nullptr, dpv.data(), ddpv.data());
-            double r = 0.0;
+            double rv = 0.0, r = 0.0;
             for (int j = 0; j < nv; ++j)
             {
-              r = std::max(r, std::abs(dpv[j]) * sd / vmax[j]);
-              r = std::max(r, std::abs(ddpv[j] * xx + dpv[j] * u) / amax[j]);
+              rv = std::max(rv, std::abs(dpv[j]) * ivmax[j]);
+              r = std::max(r, std::abs(ddpv[j] * xx + dpv[j] * u) * iamax[j]);
             }
+            r = std::max(r, rv * sd);
             if (torque)
             {
               configuration(p.data());
@@ -460,7 +601,7 @@ namespace rik
               at.noalias() = ddpv * xx + dpv * u;
               const Vector & t_j = pinocchio::rnea(arm->model, *data, q, vt, at);
               for (int j = 0; j < nv; ++j)
-                r = std::max(r, std::abs(t_j[j]) / (*tau)[j]);
+                r = std::max(r, std::abs(t_j[j]) * itau[j]);
             }
             if (r > ratio[i])
             {
@@ -472,7 +613,66 @@ namespace rik
           if (ratio[i] > 1.0 - opt.margin_check)
             ok = false;
         }
+        checked_x.assign(x.begin(), x.end());
+        check_valid = true;
         return ok;
+      }
+
+      /// check() of segment i without torque: inside one spline segment, with t = s - s_i,
+      /// q'_j = P + D t + 3 a t^2, q''_j = D + 6 a t and x = x_i + 2 u t, the acceleration
+      /// q''_j x + q'_j u = (D x_i + P u) + (6 a x_i + 3 D u) t + 15 a u t^2 is a quadratic
+      /// in t: the same check points, a few multiply-adds each. False: the segment crosses a
+      /// spline break (the general loop then).
+      bool fast_check(std::size_t i, double h, double u, int parts, int & seg)
+      {
+        const double mid = s[i] + 0.5 * h;
+        int k = std::clamp(seg, 0, sp.K - 2);
+        if (!(mid >= sp.breaks[k] && mid <= sp.breaks[k + 1]))
+          k = std::clamp(static_cast<int>(std::upper_bound(sp.breaks, sp.breaks + sp.K, mid) - sp.breaks) - 1, 0, sp.K - 2);
+        seg = k;
+        const double b0 = sp.breaks[k], b1 = sp.breaks[k + 1], slack = 1e-12 * (std::abs(b0) + std::abs(b1) + 1.0);
+        if (s[i] < b0 - slack || s[i + 1] > b1 + slack)
+          return false;
+        const double H = s[i] - b0, xi = x[i];
+        const std::size_t stride = static_cast<std::size_t>(sp.K - 1) * static_cast<std::size_t>(nv);
+        const double * c0 = sp.coef + static_cast<std::size_t>(k) * static_cast<std::size_t>(nv);
+        const int M = parts + 1;
+        double * tm = ft.data();
+        double * rv = fv.data();
+        double * ra = fa.data();
+        for (int m = 0; m < M; ++m)
+        {
+          tm[m] = h * m / parts;
+          rv[m] = ra[m] = 0.0;
+        }
+        // joints outside, the points inside: independent lanes, no max chain across joints
+        for (int j = 0; j < nv; ++j)
+        {
+          const double a = c0[j], b = c0[stride + j], c = c0[2 * stride + j];
+          const double P = (3.0 * a * H + 2.0 * b) * H + c, D = 6.0 * a * H + 2.0 * b;
+          const double va = ivmax[j], aa = iamax[j];
+          const double v0 = P * va, v1 = D * va, v2 = 3.0 * a * va;
+          const double a0 = (D * xi + P * u) * aa, a1 = (6.0 * a * xi + 3.0 * D * u) * aa, a2 = 15.0 * a * u * aa;
+          for (int m = 0; m < M; ++m)
+          {
+            const double t = tm[m];
+            rv[m] = std::max(rv[m], std::abs((v2 * t + v1) * t + v0));
+            ra[m] = std::max(ra[m], std::abs((a2 * t + a1) * t + a0));
+          }
+        }
+        double best = 0.0, where = 0.0;
+        for (int m = 0; m < M; ++m)
+        {
+          const double r = std::max(ra[m], rv[m] * std::sqrt(std::max(xi + 2.0 * u * tm[m], 0.0)));
+          if (r > best)
+          {
+            best = r;
+            where = s[i] + tm[m];
+          }
+        }
+        ratio[i] = best;
+        worst_s[i] = where;
+        return true;
       }
 
       void split()

@@ -3,7 +3,8 @@
 //
 // Each stage i of the grid s_0 < ... < s_N is a two-variable LP over (u, x) in closed form:
 // every constraint row lo <= a u + b x <= hi is a bound on u linear in x, and the projection
-// of their intersection on x is found pairwise (lower bound against upper bound). The
+// of their intersection on x (max of the lower lines <= min of the upper lines, a concave gap)
+// is found by Newton steps from either end, each the crossing of the two active lines. The
 // constraints are taken in toppra's interpolation form: those of s_i at (u_i, x_i) and those
 // of s_i+1 at (u_i, x_i + 2 D_i u_i), with
 //   velocity      |p'_j| sd <= v_j               (x <= (v_j / |p'_j|)^2),
@@ -15,7 +16,12 @@
 // then checked at `check_points` points per segment: offending segments are split at their
 // worst point (up to `max_splits` passes), then the limits of the still offending stages are
 // tightened by the excess (up to `max_tightenings` passes); status kCheckCap if that is not
-// enough.
+// enough. A rerun redoes only what changed: the backward pass restarts at the highest
+// tightened stage (K_i depends on stages i..N-1 only) and the check skips the segments whose
+// x ends are unchanged; without torque the check evaluates, per segment, q' and the path
+// acceleration as quadratics in s. Continuous mode: the seam speed v (K_N = [v^2, v^2], v^2 in
+// K_0) by a bracket shrunk at the fixed-point step v <- sqrt(max K_0), the last seam tried
+// first on reruns.
 #pragma once
 
 #include "arm.hpp"

@@ -96,6 +96,12 @@ def spline_coefficients(spline: PeriodicSpline) -> tuple[np.ndarray, np.ndarray]
     return np.ascontiguousarray(spline.s, dtype=float), np.ascontiguousarray(c)
 
 
+def grid_parts(spline: PeriodicSpline, options: TimingOptions) -> int:
+    """Parts per spline segment of :func:`~.parametrize.timing_grid` (the core cuts them)."""
+    segments = len(spline.s) - 1
+    return max(options.grid_per_segment, -(-options.min_grid // segments))
+
+
 def _options(options: TimingOptions) -> Any:
     out = native_module().ToppOptions()
     out.continuous = options.mode is CycleMode.CONTINUOUS
@@ -134,7 +140,7 @@ def time_paths_native(
     ``torque`` (default ``limits.torque`` if the limits have one): tau_max per joint [N m],
     needs ``arm``.
     """
-    from .parametrize import TimedPath, timing_grid
+    from .parametrize import TimedPath
 
     tau = _torque_of(limits, torque)
     if tau is not None and arm is None:
@@ -145,13 +151,13 @@ def time_paths_native(
                 f"the path has {spline.dof} joints and the limits {len(limits.velocity)}"
             )
     coefficients = [spline_coefficients(spline) for spline in splines]
-    grids = [timing_grid(spline, options) for spline in splines]
     raw = native_module().topp_batch(
         None if arm is None else native_arm(arm),
-        [b for b, _ in coefficients], [c for _, c in coefficients], grids,
+        [b for b, _ in coefficients], [c for _, c in coefficients], [],
         np.ascontiguousarray(limits.velocity, dtype=float),
         np.ascontiguousarray(limits.acceleration, dtype=float), tau, _options(options),
-        default_threads(len(splines)),
+        1 if len(splines) == 1 else default_threads(len(splines)),
+        [grid_parts(spline, options) for spline in splines],
     )  # fmt: skip
     names = limits.joint_names
     out: list[Any] = []
