@@ -97,8 +97,10 @@ def run_case(arm: rk.Arm, loop: rk.XLoop, entries: int, repeats: int) -> dict[st
     return out
 
 
-def compare_native(arm: rk.Arm, loop: rk.XLoop, entries: int, repeats: int) -> dict[str, object]:
-    """Native TOPP-RA against toppra on the same splines (stop mode), interleaved per spline."""
+def compare_native(
+    arm: rk.Arm, loop: rk.XLoop, entries: int, repeats: int, mode: rk.CycleMode = rk.CycleMode.STOP
+) -> dict[str, object]:
+    """Native TOPP-RA against toppra on the same splines (one cycle mode), interleaved."""
     import time
 
     from rik_pin.timing.parametrize import time_path_toppra
@@ -108,7 +110,7 @@ def compare_native(arm: rk.Arm, loop: rk.XLoop, entries: int, repeats: int) -> d
     configurations = rk.sample_entry_configurations(arm, loop.start, entries, rng).configurations
     loops = [q for q in rk.solve_all(arm, loop, configurations) if q.converged]
     splines = [rk.timing.smooth_loop(arm, loop, q).spline for q in loops]
-    options = rk.TimingOptions()
+    options = rk.TimingOptions(mode=mode)
     limits = rk.TimingLimits.for_arm(arm, options)
     time_path_native(splines[0], limits, options), time_path_toppra(splines[0], limits, options)
     native, toppra, agreement, binds = [], [], [], []
@@ -149,19 +151,20 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--compare-only", action="store_true", help="only native vs toppra")
     args = parser.parse_args(argv)
     results: dict[str, object] = {}
-    comparison = {}
-    for name, spec, make_loop in cases():
-        if name.split()[0] not in ("pend5", "ur5", "panda"):
-            continue
-        arm = spec.build()
-        c = compare_native(arm, make_loop(arm), args.entries, args.repeats)
-        comparison[name] = c
-        print(
-            f"{name:<28} native {c['native_median_ms']:.3f} ms  toppra {c['toppra_median_ms']:.2f} "
-            f"ms  x{c['ratio_median']:.1f}  |T/T_toppra - 1| <= {c['T_rel_diff_max']:.2e}  "
-            f"binds {c['binding']}"
-        )
-    results["native_vs_toppra_stop"] = comparison
+    for mode in rk.CycleMode:
+        comparison = {}
+        for name, spec, make_loop in cases():
+            if name.split()[0] not in ("pend5", "ur5", "panda"):
+                continue
+            arm = spec.build()
+            c = compare_native(arm, make_loop(arm), args.entries, args.repeats, mode)
+            comparison[name] = c
+            print(
+                f"{name:<28} {mode.value:<10} native {c['native_median_ms']:.3f} ms  toppra "
+                f"{c['toppra_median_ms']:.2f} ms  x{c['ratio_median']:.1f}  "
+                f"|T/T_toppra - 1| <= {c['T_rel_diff_max']:.2e}  binds {c['binding']}"
+            )
+        results[f"native_vs_toppra_{mode.value}"] = comparison
     if args.compare_only:
         write_json_atomic(
             args.out,

@@ -518,33 +518,57 @@ namespace rik
 
       /// The largest seam speed v (x_0 = x_N = v^2, v in K_0 computed with K_N = [v^2, v^2])
       /// within seam_tolerance (relative), below `top` (infeasible), above 0 (feasible).
-      /// A bracket [lo, hi] (lo feasible, hi not) shrunk at the fixed-point step v <- sqrt of
-      /// the top of K_0 (from the last pass, when it has one), kept a quarter tolerance
-      /// inside the bracket so that it closes, else at its middle. Between reruns the limits
-      /// only tighten, so the seam only falls: the last seam is tried first.
+      /// A bracket [lo, hi] (lo feasible, hi not) shrunk at the secant (or fixed-point) step on
+      /// g (from the last passes, when they have one), kept a quarter tolerance inside the
+      /// bracket so that it closes, else (no step, or a step outside) at its middle. Between reruns the limits
+      /// only tighten, so the seam only falls: the last seam is tried first, then galloping down from it.
       double seam_search(double top, ToppResult & out)
       {
         const double tol = opt.seam_tolerance;
         double lo = 0.0, hi = top;
-        auto feasible = [&](double v, double & step) {
+        // g(v) = sqrt(max K_0(v^2)) - v (NaN where the pass fails or min K_0 > v^2): the seam
+        // is its root; the step is the secant of the last two g (else the fixed point v + g).
+        double v0 = kNaN, g0 = kNaN, v1 = kNaN, g1 = kNaN;
+        auto feasible = [&](double v) {
           const bool passed = backward(v * v, out) < 0;
-          step = passed ? std::sqrt(std::max(khi[0], 0.0)) : kNaN;
+          const bool below = passed && klo[0] <= v * v * (1.0 + 1e-9) + 1e-12;
+          v0 = v1;
+          g0 = g1;
+          v1 = v;
+          g1 = below ? std::sqrt(std::max(khi[0], 0.0)) - v : kNaN;
           return passed && contains0(v * v);
         };
-        double step = kNaN;
         if (last_seam > 0 && last_seam < hi)
         {
-          if (feasible(last_seam, step))
+          if (feasible(last_seam))
             return last_seam; // the last bracket's top is still infeasible
           hi = last_seam;
+          // the seam fell a little, as a rule: gallop down from the last one
+          for (double drop = 2.0 * tol; drop < 0.5; drop *= 4.0)
+          {
+            const double c = last_seam * (1.0 - drop);
+            if (feasible(c))
+            {
+              lo = c;
+              break;
+            }
+            hi = c;
+          }
         }
         for (int iteration = 0; iteration < 200 && hi - lo > tol * hi; ++iteration)
         {
           const double pad = 0.25 * tol * hi;
           double c = 0.5 * (lo + hi);
-          if (std::isfinite(step) && lo + pad < hi - pad)
-            c = std::clamp(step, lo + pad, hi - pad);
-          if (feasible(c, step))
+          if (std::isfinite(g1) && lo + pad < hi - pad)
+          {
+            double step = v1 + g1;
+            if (std::isfinite(g0) && g0 != g1)
+              step = v1 - g1 * (v1 - v0) / (g1 - g0);
+            // a step outside the bracket says K_0 does not bind (the end does): bisect
+            if (step > lo && step < hi)
+              c = std::clamp(step, lo + pad, hi - pad);
+          }
+          if (feasible(c))
             lo = c;
           else
             hi = c;

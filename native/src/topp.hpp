@@ -21,7 +21,7 @@
 // x ends are unchanged; without torque the check evaluates, per segment, q' and the path
 // acceleration as quadratics in s. Continuous mode: the seam speed v (K_N = [v^2, v^2], v^2 in
 // K_0) by a bracket shrunk at the fixed-point step v <- sqrt(max K_0), the last seam tried
-// first on reruns.
+// first on reruns (then galloping down from it).
 #pragma once
 
 #include "arm.hpp"
