@@ -50,7 +50,10 @@ def test_panda_in_the_work_cell_ranks_only_collision_free_loops(
     argv = ["--robot", "panda", "--check-collisions", "--obstacles", "examples/table.yaml"]
     assert main([*argv, "--samples", "40", "--quiet", "--out", str(out)]) == 0
     text = capsys.readouterr().out
-    header = r"^rank\s+cand\s+L \[deg\]\s+T \[s\]\s+max err \[m\]\s+nodes\s+clear \[m\]\s+status$"
+    header = (
+        r"^rank\s+cand\s+L \[deg\]\s+T \[s\]\s+binds\s+max err \[m\]\s+nodes\s+clear \[m\]"
+        r"\s+status$"
+    )
     assert re.search(header, text, re.M)
     pre = re.search(r"pre-check at q0 and q_m: (\d+) of 40 entries collide", text)
     assert pre is not None
