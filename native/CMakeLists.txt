@@ -42,11 +42,13 @@ nanobind_add_module(
   src/band.cpp
   src/scores.cpp
   src/topp.cpp
+  src/spline.cpp
   src/format.cpp
   src/module.cpp)
 target_include_directories(_native PRIVATE src)
 target_link_libraries(_native PRIVATE pinocchio::pinocchio_default)
 target_compile_options(_native PRIVATE -Wall -Wextra -Wno-unused-parameter)
+set_source_files_properties(src/spline.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 
 # Find Pinocchio's libraries at run time: next to the module in the build tree, and in the
 # wheel layout site-packages/<package>/_native*.so -> site-packages/cmeel.prefix/lib.

@@ -66,6 +66,32 @@ def newton_batch(
     options: NewtonOptions,
     threads: int = ...,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]: ...
+def smooth_loop_batch(
+    arm: Arm,
+    loop: Loop,
+    s: list[np.ndarray],
+    q: list[np.ndarray],
+    tolerance: float,
+    options: NewtonOptions,
+    points: int = ...,
+    max_inserted: int = ...,
+    threads: int = ...,
+) -> list[
+    tuple[
+        int,
+        np.ndarray,
+        np.ndarray,
+        np.ndarray,
+        np.ndarray,
+        float,
+        float,
+        int,
+        float,
+        float,
+        int,
+        float,
+    ]
+]: ...
 def scores(
     arm: Arm,
     Q: np.ndarray,

@@ -9,6 +9,7 @@
 #include "newton.hpp"
 #include "parallel.hpp"
 #include "scores.hpp"
+#include "spline.hpp"
 #include "topp.hpp"
 
 #include <pinocchio/config.hpp>
@@ -21,6 +22,7 @@
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <memory>
@@ -212,6 +214,66 @@ namespace
     return nb::make_tuple(
       to_numpy(std::move(Q), {n, nq}), nb::ndarray<nb::numpy, bool>(flags, {n}, owner),
       to_numpy(std::move(errors), {n}), to_numpy(std::move(iterations), {n}));
+  }
+
+  // --- smooth_loop_batch ------------------------------------------------------------------
+  nb::list smooth_loop_batch(
+    const rik::Arm & arm,
+    const rik::Loop & loop,
+    const std::vector<In1> & s_list,
+    const std::vector<In2> & q_list,
+    double tolerance,
+    const rik::NewtonOptions & newton_options,
+    int points,
+    int max_inserted,
+    int threads)
+  {
+    const rik::NewtonOptions options = newton_options;
+    options.validate();
+    require(points >= 2, "points must be at least 2");
+    require(s_list.size() == q_list.size(), "one s array per q array");
+    require(loop.dim() == arm.target_size, "the loop's points must be the arm's targets");
+    const std::size_t n = s_list.size(), nq = static_cast<std::size_t>(arm.nq);
+    std::vector<std::vector<double>> S(n), Q(n);
+    for (std::size_t i = 0; i < n; ++i)
+    {
+      check_configurations(arm, q_list[i], "q");
+      require(s_list[i].shape(0) == q_list[i].shape(0) && s_list[i].shape(0) >= 2, "s (K,) and q (K, nq), K >= 2");
+      S[i].assign(s_list[i].data(), s_list[i].data() + s_list[i].shape(0));
+      Q[i].assign(q_list[i].data(), q_list[i].data() + q_list[i].shape(0) * nq);
+    }
+    std::vector<rik::SplineResult> results(n);
+    {
+      nb::gil_scoped_release release;
+      struct Work
+      {
+        explicit Work(const rik::Arm & arm) : kin(arm), newton(arm) {}
+        rik::ArmWork kin;
+        rik::NewtonWork newton;
+      };
+      rik::parallel_for(
+        n, threads, [&] { return std::make_unique<Work>(arm); },
+        [&](Work & work, std::size_t i) {
+          const auto start = std::chrono::steady_clock::now();
+          results[i] = rik::smooth_loop(
+            arm, work.kin, work.newton, loop, S[i], Q[i], tolerance, options, points, max_inserted);
+          results[i].seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        });
+    }
+    nb::list out;
+    const std::size_t nv = static_cast<std::size_t>(arm.nv);
+    for (rik::SplineResult & r : results)
+    {
+      if (r.status != rik::SplineResult::OK)
+        r.p.clear(), r.coefs.clear();
+      const std::size_t K = r.s.size();
+      const std::size_t K1 = K > 0 ? K - 1 : 0;
+      out.append(nb::make_tuple(
+        r.status, to_numpy(std::move(r.s), {K}), to_numpy(std::move(r.q), {K, nq}),
+        to_numpy(std::move(r.p), {K == 0 ? 0 : r.p.size() / nv, nv}), to_numpy(std::move(r.coefs), {4, K1, nv}),
+        r.max_error, r.s_at_max, r.inserted, r.fail_s, r.fail_value, r.rounds, r.seconds));
+    }
+    return out;
   }
 
   // --- scores -----------------------------------------------------------------------------
@@ -442,6 +504,12 @@ NB_MODULE(_native, m)
   m.def(
     "newton_batch", &newton_batch, "arm"_a, "starts"_a, "targets"_a, "anchors"_a, "options"_a, "threads"_a = 1,
     "newton_solve from each start: (Q (N, nq), converged (N,), errors (N,), iterations (N,)).");
+  m.def(
+    "smooth_loop_batch", &smooth_loop_batch, "arm"_a, "loop"_a, "s"_a, "q"_a, "tolerance"_a, "options"_a,
+    "points"_a = 16, "max_inserted"_a = 200, "threads"_a = 1,
+    "The periodic spline refinement of each Q-loop (s[i] (K,), q[i] (K, nq)); one tuple per loop: (status "
+    "0 ok / 1 Newton failed / 2 max_inserted reached, s (K',), q (K', nq), p (K', nv), coefs (4, K'-1, nv) of "
+    "p - ramp, max_error, s_at_max, inserted, fail_s, fail_value, rounds, seconds).");
   m.def(
     "scores", &scores, "arm"_a, "Q"_a, "directions"_a, "dweights"_a, "tangents"_a, "qweights"_a, "s_max"_a,
     "threads"_a = 1, "Scores (N, 5): e1, e2, e3, e4, L_hat at each configuration; NaN rows for non-finite q.");

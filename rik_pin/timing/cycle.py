@@ -17,7 +17,7 @@ from ..solver import BandOptions, QLoop
 from .dynamics import BindingConstraint, Dynamics, binding_constraint
 from .limits import TimingLimits, TimingOptions
 from .parametrize import TimedPath
-from .spline import SmoothLoop, smooth_loop
+from .spline import SmoothLoop, smooth_loop, smooth_loops
 from .topp import time_paths_native
 from .trajectory import DEFAULT_RATE, TimedTrajectory, sample_trajectory
 
@@ -191,16 +191,14 @@ def time_candidates(
     smooths: list[SmoothLoop] = []
     seconds: list[float] = []
     where: list[int] = []
-    for k, candidate in enumerate(candidates):
-        if not candidate.converged:
+    converged = [k for k, candidate in enumerate(candidates) if candidate.converged]
+    refined = smooth_loops(arm, loop, [candidates[k] for k in converged], band)
+    for k, (smooth, secs) in zip(converged, refined, strict=True):
+        if isinstance(smooth, RikError):
+            messages[k] = str(smooth)
             continue
-        start = time.perf_counter()
-        try:
-            smooths.append(smooth_loop(arm, loop, candidate, band))
-        except RikError as exc:
-            messages[k] = str(exc)
-            continue
-        seconds.append(time.perf_counter() - start)
+        smooths.append(smooth)
+        seconds.append(secs)
         where.append(k)
     for k, timed in zip(
         where, _time_smooth(smooths, seconds, limits, options, dynamics), strict=True

@@ -16,6 +16,7 @@ step) where the spline strays from the X-loop by more than the solver's toleranc
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -352,6 +353,97 @@ def smooth_loop(
     max_inserted: int = 200,
 ) -> SmoothLoop:
     """The C²-periodic spline of a converged Q-loop, tracking the X-loop within tolerance.
+
+    The refinement of :func:`smooth_loop_reference` run in the native core (the same
+    arithmetic: scipy's slope solve and numpy's evaluation operation by operation, so the
+    same nodes), or that Python reference without the extension.
+
+    Raises:
+        SplineTrackingError: as :func:`smooth_loop_reference`.
+    """
+    result = smooth_loops(arm, loop, [qloop], options, points, max_inserted, threads=1)[0][0]
+    if isinstance(result, SplineTrackingError):
+        raise result
+    return result
+
+
+def smooth_loops(
+    arm: Arm,
+    loop: XLoop,
+    qloops: list[QLoop] | tuple[QLoop, ...],
+    options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
+    points: int = CHECK_POINTS,
+    max_inserted: int = 200,
+    threads: int = 0,
+) -> list[tuple[SmoothLoop | SplineTrackingError, float]]:
+    """:func:`smooth_loop` of every Q-loop in one native call over ``threads`` (0: all cores).
+
+    Returns, per Q-loop, its :class:`SmoothLoop` (or the :class:`SplineTrackingError` it
+    would raise) and the seconds its refinement took.
+    """
+    qloops = list(qloops)
+    try:
+        module, twin_arm, twin_loop = native_module(), native_arm(arm), native_loop(loop)
+    except NativeUnavailableError:
+        module = None
+    if module is None or not hasattr(module, "smooth_loop_batch"):  # an older build
+        out: list[tuple[SmoothLoop | SplineTrackingError, float]] = []
+        for qloop in qloops:
+            start = time.perf_counter()
+            try:
+                item: SmoothLoop | SplineTrackingError = smooth_loop_reference(
+                    arm, loop, qloop, options, points, max_inserted
+                )
+            except SplineTrackingError as exc:
+                item = exc
+            out.append((item, time.perf_counter() - start))
+        return out
+    results = module.smooth_loop_batch(
+        twin_arm, twin_loop,
+        [np.ascontiguousarray(q.s, dtype=float) for q in qloops],
+        [np.ascontiguousarray(q.q, dtype=float) for q in qloops],
+        float(options.tolerance), native_newton_options(options.newton), int(points),
+        int(max_inserted), int(threads),
+    )  # fmt: skip
+    names = tuple(arm.joint_names)
+    out = []
+    for status, s, q, p, coefs, max_error, s_at, inserted, fail_s, fail_value, _, secs in results:
+        if status == 1:
+            out.append((SplineTrackingError(
+                f"Newton did not reach x(s={fail_s:.6g}) while refining the periodic "
+                f"spline (error {fail_value:.3g} m)"
+            ), secs))  # fmt: skip
+            continue
+        if status == 2:
+            out.append((SplineTrackingError(
+                f"the periodic spline strays {fail_value:.3g} m from the X-loop at "
+                f"s = {fail_s:.6g} after {inserted} inserted nodes "
+                f"(tolerance {options.tolerance:g} m)"
+            ), secs))  # fmt: skip
+            continue
+        start = time.perf_counter()
+        s, p = np.asarray(s), np.asarray(p)
+        spline = PeriodicSpline(s=s, p=p, winding=p[-1] - p[0], joint_names=names)
+        spline.__dict__["_spline"] = PeriodicCubic(s, np.asarray(coefs))  # the cubic checked
+        smooth = SmoothLoop(
+            spline, np.asarray(q), float(max_error), float(s_at), int(inserted),
+            limit_excess(arm, spline, points),
+        )  # fmt: skip
+        out.append((smooth, secs + time.perf_counter() - start))
+    return out
+
+
+def smooth_loop_reference(
+    arm: Arm,
+    loop: XLoop,
+    qloop: QLoop,
+    options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
+    points: int = CHECK_POINTS,
+    max_inserted: int = 200,
+) -> SmoothLoop:
+    """The C²-periodic spline of a converged Q-loop, tracking the X-loop within tolerance.
+
+    The Python reference of the native refinement (:func:`smooth_loop`).
 
     While the largest error on the fine grid (``points`` per segment) exceeds
     ``options.tolerance`` [m], every segment whose error does gets a node at its worst s:

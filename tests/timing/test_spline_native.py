@@ -113,3 +113,46 @@ def test_vectorised_log3_matches_pinocchio():
     assert np.max(np.abs(back - R)) <= 1e-12
     ordinary = angles < np.pi - 1e-2
     assert np.max(np.abs(ours[ordinary] - theirs[ordinary])) <= 1e-13
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_native_refinement_gives_the_python_reference_nodes_exactly(case, request):
+    """The native core repeats scipy's slope solve (LAPACK gtsv's elimination) and numpy's
+    evaluation operation by operation: the same nodes, bit for bit, so no tie can flip
+    (pend5's out-and-back line ties segments 0 and 15 at the seam to rounding)."""
+    from rik_pin.timing.spline import smooth_loop_reference
+
+    arm, loop, qloop = request.getfixturevalue(case)
+    native = smooth_loop(arm, loop, qloop)
+    python = smooth_loop_reference(arm, loop, qloop)
+    assert native.inserted == python.inserted
+    assert np.array_equal(native.spline.s, python.spline.s)
+    assert np.max(np.abs(native.q - python.q)) <= 1e-12
+    assert np.max(np.abs(native.spline.p - python.spline.p)) <= 1e-12
+    scale = max(1.0, float(np.abs(python.spline._spline.c).max()))
+    assert np.max(np.abs(native.spline._spline.c - python.spline._spline.c)) <= 1e-12 * scale
+    assert native.max_error == pytest.approx(python.max_error, rel=1e-9, abs=1e-15)
+    assert native.limit_excess == pytest.approx(python.limit_excess, abs=1e-12)
+
+
+def test_batched_refinement_over_threads_is_the_single_one(pend5, pend5_candidates):
+    from rik_pin.timing.spline import smooth_loops
+
+    loop, candidates = pend5_candidates
+    converged = [c for c in candidates if c.converged]
+    assert len(converged) >= 2
+    batched = smooth_loops(pend5, loop, converged, threads=4)
+    for qloop, (smooth, seconds) in zip(converged, batched, strict=True):
+        single = smooth_loop(pend5, loop, qloop)
+        assert seconds > 0
+        assert np.array_equal(smooth.spline.s, single.spline.s)
+        assert np.array_equal(smooth.q, single.q)
+        assert np.array_equal(smooth.spline._spline.c, single.spline._spline.c)
+
+
+def test_native_refinement_reports_exhaustion_as_the_python_one(pend5_case):
+    from rik_pin.errors import SplineTrackingError
+
+    arm, loop, qloop = pend5_case
+    with pytest.raises(SplineTrackingError, match="inserted nodes"):
+        smooth_loop(arm, loop, qloop, max_inserted=1)
