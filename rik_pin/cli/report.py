@@ -11,9 +11,6 @@ import sys
 
 from ..job import JobResult, JobSetup
 
-#: The job's note on the pre-check, which :func:`~.collisions.print_precheck` prints in full.
-_PRECHECK_NOTE = "pre-check at q0 and q_m:"
-
 
 def print_setup(setup: JobSetup) -> None:
     """The arm, the loop, the reach check and the entries, before the long work."""
@@ -56,14 +53,12 @@ def print_choice(result: JobResult) -> None:
 def print_notes(result: JobResult, setup: JobSetup) -> None:
     """The notes the job added while running (``note:`` lines), and an interruption.
 
-    The setup's own notes were printed before the solve; the pre-check's is printed whole by
-    :func:`~.collisions.print_precheck`. On Ctrl-C, how many loops were solved of those the
-    job was to solve (the entries that passed the pre-check, or the chosen ones) goes to
-    stderr.
+    The setup's own notes were printed before the solve. On Ctrl-C, how many loops were
+    solved of those the job was to solve (the entries that passed the pre-check, or the
+    chosen ones) goes to stderr.
     """
     for note in result.notes[len(setup.notes) :]:
-        if not (result.precheck is not None and note.startswith(_PRECHECK_NOTE)):
-            print(f"note: {note}")
+        print(f"note: {note}")
     if not result.interrupted:
         return
     choice = result.job.choice

@@ -26,7 +26,6 @@ Policies (each once, for the command line, the study and any Python or Dask call
 from __future__ import annotations
 
 import time
-from collections import Counter
 from dataclasses import replace
 
 import numpy as np
@@ -82,13 +81,7 @@ def run_job(job: SolveJob | JobSetup, progress: bool = False) -> JobResult:
     free = np.ones(count, bool)
     if model is not None and spec is not None:
         precheck = precheck_entries(model, entries, q_m, spec.options)
-        free = ~precheck.colliding
-        if precheck.rejected:
-            where = Counter(w for w in precheck.where if w)
-            notes.append(
-                f"pre-check at q0 and q_m: {precheck.rejected} of {count} entries collide "
-                f"({', '.join(f'{n} at {w}' for w, n in sorted(where.items()))}); not solved"
-            )
+        free = ~precheck.colliding  # the rejections are in the result's precheck, not a note
     checked = time.perf_counter()
 
     # --- choice ----------------------------------------------------------------------------
