@@ -16,10 +16,7 @@ from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
-from ..errors import InvalidOptionError, JointValueError, OutputPathError
-from ..kinematics import Arm
+from ..errors import InvalidOptionError, OutputPathError
 
 
 @dataclass(frozen=True)
@@ -221,21 +218,3 @@ def _probe_file(option: str, text: str, folder: Path) -> None:
         raise OutputPathError(
             f"{option} {text}: cannot write in {folder} ({exc.strerror or exc})"
         ) from None
-
-
-def joint_values(arm: Arm, option: str, values: list[float], limits: bool) -> np.ndarray:
-    """A configuration from one value per joint, checked for count, finiteness and limits.
-
-    Raises:
-        DimensionError: not one value per joint.
-        JointValueError: a value lies outside its joint's limits (with ``limits`` on).
-    """
-    q = arm.configuration_from_angles(values)
-    if limits:
-        outside = arm.limits.outside(q)
-        if outside:
-            raise JointValueError(
-                f"{option}: {'; '.join(outside)}; give values inside the limits or pass "
-                "--ignore-limits"
-            )
-    return q
