@@ -60,13 +60,19 @@ class JobSetup:
     notes: tuple[str, ...] = field(default=())
 
 
-def configuration(arm: Arm, values: np.ndarray, name: str, limits: bool) -> np.ndarray:
+def configuration(
+    arm: Arm,
+    values: np.ndarray,
+    name: str,
+    limits: bool,
+    ignore_limits: str = INPUT_NAMES["ignore_limits"],
+) -> np.ndarray:
     """A configuration from nq coordinates, or from nv joint values when nq != nv.
 
     Raises:
         DimensionError: neither nq nor nv values.
         JointValueError: outside the joint limits (with ``limits`` on); the message names
-            ``name`` and each joint with its range.
+            ``name``, each joint with its range, and ``ignore_limits`` (how to lift them).
     """
     values = np.asarray(values, dtype=float)
     if arm.nq != arm.nv and values.shape == (arm.nv,):
@@ -81,7 +87,7 @@ def configuration(arm: Arm, values: np.ndarray, name: str, limits: bool) -> np.n
         if outside:
             raise JointValueError(
                 f"{name}: {'; '.join(outside)}; give values inside the limits or pass "
-                f"{INPUT_NAMES['ignore_limits']}"
+                f"{ignore_limits}"
             )
     return q
 
@@ -108,7 +114,9 @@ def prepare_job(
     notes = list(arm.notes)
     q_start = None
     if job.q_start is not None:
-        q_start = _named(arm, np.asarray(job.q_start), name["q_start"], limits, name)
+        q_start = configuration(
+            arm, np.asarray(job.q_start), name["q_start"], limits, name["ignore_limits"]
+        )
     if job.loop is None:
         loop, reach, halvings = default_loop_checked(arm, q_start, joint_limits=limits)
         Problem(arm, loop, job.band)
@@ -147,16 +155,6 @@ def prepare_job(
     return JobSetup(job, arm, loop, reach, halvings, entries, timing_limits, tuple(notes))
 
 
-def _named(
-    arm: Arm, values: np.ndarray, label: str, limits: bool, name: Mapping[str, str]
-) -> np.ndarray:
-    try:
-        return configuration(arm, values, label, limits)
-    except JointValueError as exc:
-        message = str(exc).replace(INPUT_NAMES["ignore_limits"], name["ignore_limits"])
-        raise JointValueError(message) from None
-
-
 def _entries(
     job: SolveJob, arm: Arm, loop: XLoop, progress: bool, name: Mapping[str, str]
 ) -> np.ndarray:
@@ -175,6 +173,6 @@ def _entries(
     out = []
     for i, row in enumerate(rows):
         label = name["entries"] if len(rows) == 1 else f"{name['entries']} row {i}"
-        q = _named(arm, row, label, limits, name)
+        q = configuration(arm, row, label, limits, name["ignore_limits"])
         out.append(problem.entry(q))  # on the loop start within entry_tolerance, polished
     return np.array(out)
