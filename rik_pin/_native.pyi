@@ -90,6 +90,7 @@ def smooth_loop_batch(
         float,
         int,
         float,
+        float,
     ]
 ]: ...
 def scores(

@@ -70,7 +70,7 @@ def test_import_rik_pin_leaves_heavy_module_out(module, loaded):
 
 def test_lazy_paths_work_after_a_plain_import():
     """After ``import rik_pin`` alone, timing (toppra, scipy.interpolate), sampling
-    (scipy.spatial past the k-d tree's first rebuild, tqdm) and a collision model with an
+    (scipy.spatial for a thousand distinct entries) and a collision model with an
     obstacle (coal's shapes) all work, and load their modules only then."""
     value = run_python(
         f"""
@@ -81,7 +81,7 @@ def test_lazy_paths_work_after_a_plain_import():
         before = [m for m in {HEAVY!r} if m in sys.modules]
         pend5 = rk.load_robot("pend5")
         loop = rk.line(start=[3.5, 0.1], delta=[0.0, 1.0])
-        entries = rk.sample_entry_configurations(pend5, loop.start, 300, np.random.default_rng(0))
+        entries = rk.sample_entry_configurations(pend5, loop.start, 1000, np.random.default_rng(0))
         qloop = rk.solve(pend5, loop, entries.configurations[0])
         timed = rk.time_loop(pend5, loop, qloop)
 
@@ -103,10 +103,10 @@ def test_lazy_paths_work_after_a_plain_import():
         """
     )
     assert isinstance(value, dict)
-    lazy = {"toppra", "scipy.interpolate", "scipy.spatial", "tqdm"}
+    lazy = {"toppra", "scipy.interpolate", "scipy.spatial", "tqdm"}  # tqdm: only for a bar
     assert not lazy & set(value["before"])
-    assert {"toppra", "scipy.interpolate", "scipy.spatial", "tqdm", "coal"} <= set(value["after"])
-    assert value["entries"] == 300
+    assert {"toppra", "scipy.interpolate", "scipy.spatial", "coal"} <= set(value["after"])
+    assert value["entries"] == 1000
     assert 0.0 < value["duration"] < float("inf")
     assert value["spline_path"]
     assert value["obstacle_pairs"] > 0 and value["self_pairs"] > 0

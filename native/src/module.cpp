@@ -271,7 +271,7 @@ namespace
       out.append(nb::make_tuple(
         r.status, to_numpy(std::move(r.s), {K}), to_numpy(std::move(r.q), {K, nq}),
         to_numpy(std::move(r.p), {K == 0 ? 0 : r.p.size() / nv, nv}), to_numpy(std::move(r.coefs), {4, K1, nv}),
-        r.max_error, r.s_at_max, r.inserted, r.fail_s, r.fail_value, r.rounds, r.seconds));
+        r.max_error, r.s_at_max, r.inserted, r.fail_s, r.fail_value, r.rounds, r.seconds, r.limit_excess));
     }
     return out;
   }
@@ -509,7 +509,7 @@ NB_MODULE(_native, m)
     "points"_a = 16, "max_inserted"_a = 200, "threads"_a = 1,
     "The periodic spline refinement of each Q-loop (s[i] (K,), q[i] (K, nq)); one tuple per loop: (status "
     "0 ok / 1 Newton failed / 2 max_inserted reached, s (K',), q (K', nq), p (K', nv), coefs (4, K'-1, nv) of "
-    "p - ramp, max_error, s_at_max, inserted, fail_s, fail_value, rounds, seconds).");
+    "p - ramp, max_error, s_at_max, inserted, fail_s, fail_value, rounds, seconds, limit_excess).");
   m.def(
     "scores", &scores, "arm"_a, "Q"_a, "directions"_a, "dweights"_a, "tangents"_a, "qweights"_a, "s_max"_a,
     "threads"_a = 1, "Scores (N, 5): e1, e2, e3, e4, L_hat at each configuration; NaN rows for non-finite q.");

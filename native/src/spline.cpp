@@ -3,6 +3,7 @@
 // so the errors (and the nodes picked on a rounding-level tie) are the Python path's.
 #include "spline.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 
@@ -148,6 +149,41 @@ namespace rik
       }
   }
 
+  double limit_excess(
+    const Arm & arm, const std::vector<double> & s, const std::vector<double> & c,
+    const std::vector<double> & winding, int points)
+  {
+    const auto & limits = arm.limits;
+    if (limits.q_index.empty())
+      return 0.0;
+    const std::size_t nv = static_cast<std::size_t>(arm.nv), K1 = s.size() - 1, plane = K1 * nv;
+    const double s_max = s[K1];
+    const Vector neutral = pinocchio::neutral(arm.model);
+    Vector pv(arm.nv), qc(arm.nq);
+    double excess = 0.0;
+    for (std::size_t k = 0; k < K1; ++k)
+    {
+      const double width = s[k + 1] - s[k];
+      for (int i = 0; i < points; ++i)
+      {
+        const double h = (static_cast<double>(i) / points) * width, g = s[k] + h;
+        for (std::size_t j = 0; j < nv; ++j)
+        {
+          const std::size_t at = k * nv + j;
+          pv[static_cast<Index>(j)] =
+            ((c[at] * h + c[plane + at]) * h + c[2 * plane + at]) * h + c[3 * plane + at] + (g / s_max) * winding[j];
+        }
+        if (arm.is_vector_space)
+          qc = pv;
+        else
+          integrate(arm, neutral, pv, qc);
+        for (const Index j : limits.q_index)
+          excess = std::max({excess, limits.lower[j] - qc[j], qc[j] - limits.upper[j]});
+      }
+    }
+    return excess;
+  }
+
   SplineResult smooth_loop(
     const Arm & arm,
     ArmWork & kin,
@@ -261,6 +297,7 @@ namespace rik
         out.coefs = c;
         out.max_error = errors[worst];
         out.s_at_max = s_at[worst];
+        out.limit_excess = limit_excess(arm, s, c, winding, points);
         return out;
       }
       if (out.inserted >= max_inserted)

@@ -32,6 +32,7 @@ namespace rik
     std::vector<double> p;     // (K, nv)
     std::vector<double> coefs; // (4, K-1, nv), highest power first
     double max_error = kNaN, s_at_max = kNaN, fail_s = kNaN, fail_value = kNaN;
+    double limit_excess = 0.0; // largest excess [rad or m] of a bounded joint beyond its limits
     int inserted = 0, rounds = 0;
     double seconds = 0.0; // wall time of this refinement
   };
@@ -39,6 +40,13 @@ namespace rik
   /// Coefficients (4, K-1, d) of scipy's periodic CubicSpline through x (K,) and y (K, d)
   /// row-major; y's last row is used as given (scipy requires it equal to the first).
   void periodic_cubic(const std::vector<double> & x, const std::vector<double> & y, int d, std::vector<double> & c);
+
+  /// Largest excess [rad or m] of a bounded joint beyond its position limits along the cubic
+  /// c of p - ramp (periodic_cubic's layout) at `points` samples per segment (the nodes and
+  /// the points between them, as rik_pin.timing.spline.limit_excess); 0 inside the limits.
+  double limit_excess(
+    const Arm & arm, const std::vector<double> & s, const std::vector<double> & c,
+    const std::vector<double> & winding, int points);
 
   SplineResult smooth_loop(
     const Arm & arm,

@@ -463,18 +463,33 @@ class Arm:
 
         Joints with infinite limits take [-pi, pi]; continuous joints (nq = 2) a uniform angle.
         """
-        q = np.empty(self.nq)
+        return self.random_configurations(rng, 1)[0]
+
+    def random_configurations(self, rng: np.random.Generator, count: int) -> np.ndarray:
+        """``count`` configurations (count, nq), each as :meth:`random_configuration` draws it.
+
+        The draws are those of ``count`` calls of :meth:`random_configuration` in turn (per
+        configuration: the bounded joints' values, then one angle per continuous joint, each
+        ``low + (high - low) u``), taken from the generator in one call.
+        """
         low, high = self.limits.sampling_box()
-        q[self.limits.q_index] = rng.uniform(low, high)
+        bounded = self.limits.q_index
+        continuous, other = [], []
         for joint in self.model.joints[1:]:
-            i = joint.idx_q
-            if joint.nq == 1 and joint.nv == 1:
-                continue
             if joint.nq == 2 and joint.nv == 1:
-                angle = rng.uniform(-np.pi, np.pi)
-                q[i : i + 2] = np.cos(angle), np.sin(angle)
-            else:  # other joint types: Pinocchio's own sampler within the limits
-                q[i : i + joint.nq] = pin.randomConfiguration(self.model)[i : i + joint.nq]
+                continuous.append(joint.idx_q)
+            elif not (joint.nq == 1 and joint.nv == 1):
+                other.append(joint)
+        u = rng.random((count, len(bounded) + len(continuous)))
+        q = np.empty((count, self.nq))
+        q[:, bounded] = low + (high - low) * u[:, : len(bounded)]
+        angles = -np.pi + (2 * np.pi) * u[:, len(bounded) :]
+        for k, i in enumerate(continuous):
+            q[:, i], q[:, i + 1] = np.cos(angles[:, k]), np.sin(angles[:, k])
+        for joint in other:  # other joint types: Pinocchio's own sampler within the limits
+            i, n = joint.idx_q, joint.nq
+            for row in q:
+                row[i : i + n] = pin.randomConfiguration(self.model)[i : i + n]
         return q
 
     def chart(self, q_ref: np.ndarray, bounded: bool = True) -> Chart:
@@ -495,15 +510,18 @@ class Arm:
         return Chart(np.zeros(self.nv), lower, upper, functools.partial(self.integrate, q_ref))
 
     def wrap(self, q: np.ndarray) -> np.ndarray:
-        """Revolute angles shifted by multiples of 2 pi into [-pi, pi) where the limits allow."""
+        """Revolute angles shifted by multiples of 2 pi into [-pi, pi) where the limits allow.
+
+        ``q`` is one configuration (nq,) or stacked ones (N, nq).
+        """
         out = np.array(q, dtype=float)
         for joint in self.model.joints[1:]:
             if joint.nq != 1 or not joint.shortname().startswith("JointModelR"):
                 continue
             i = joint.idx_q
-            wrapped = (out[i] + np.pi) % (2 * np.pi) - np.pi
-            if self.limits.lower[i] <= wrapped <= self.limits.upper[i]:
-                out[i] = wrapped
+            wrapped = (out[..., i] + np.pi) % (2 * np.pi) - np.pi
+            inside = (self.limits.lower[i] <= wrapped) & (wrapped <= self.limits.upper[i])
+            out[..., i] = np.where(inside, wrapped, out[..., i])
         return out
 
     def __repr__(self) -> str:

@@ -65,6 +65,14 @@ class JointLimits(ArrayValue):
             np.all(values >= self.lower[i] + margin) & np.all(values <= self.upper[i] - margin)
         )
 
+    def contain(self, Q: np.ndarray, margin: float = 0.0) -> np.ndarray:
+        """(N,) :meth:`contains` of each row of stacked configurations ``Q`` (N, nq)."""
+        values = np.asarray(Q)[:, self.q_index]
+        i = self.q_index
+        return np.all(values >= self.lower[i] + margin, axis=1) & np.all(
+            values <= self.upper[i] - margin, axis=1
+        )
+
     def outside(self, q: np.ndarray) -> list[str]:
         """``name = value outside [lower, upper]`` for every bounded joint beyond its limits."""
         values = np.asarray(q, dtype=float)[self.q_index]

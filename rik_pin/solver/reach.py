@@ -29,7 +29,8 @@ from .._values import ArrayValue
 from ..errors import InvalidOptionError
 from ..kinematics import Arm, start_posture
 from ..loops import LoopSpec, XLoop
-from .newton import NewtonOptions, newton_solve
+from .native import newton_batch
+from .newton import NewtonOptions
 
 #: Default IK residual [m] below which a loop point counts as reached. Far above what
 #: Newton reaches on a reachable point (~1e-12 m), far below the band's default tracking
@@ -103,8 +104,8 @@ class _IK:
         return self.arm.limits.clamp(q) if self.joint_limits else np.array(q, dtype=float)
 
     def newton_only(self, q: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, float]:
-        result = newton_solve(self.arm, self.clamp(q), target, self.newton)
-        return result.q, result.error
+        found, _, error = newton_batch(self.arm, self.clamp(q), target, self.newton, threads=1)
+        return found[0], float(error[0])  # newton_solve's run, in C++
 
     def solve(
         self, q: np.ndarray, target: np.ndarray, tolerance: float

@@ -13,18 +13,15 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .._progress import Progress
 from .._values import ArrayValue
 from ..errors import InvalidOptionError, RikError, UnreachableTargetError
 from ..kinematics import Arm, TaskMapKind
 from .native import newton_batch
 from .newton import NewtonOptions, newton_solve
-
-if TYPE_CHECKING:
-    from scipy.spatial import cKDTree
 
 
 @dataclass(frozen=True)
@@ -63,42 +60,72 @@ def _wrap(angles: np.ndarray) -> np.ndarray:
 
 
 class _Distinct:
-    """The configurations kept so far, and whether a new one lies within ``min_distance``.
+    """The configurations kept so far, and which new ones lie within ``min_distance``.
 
     The distance is Pinocchio's, ||difference(q1, q2)||. For an arm whose configuration space
-    is a vector space that is the Euclidean distance, and the kept configurations live in a
-    k-d tree (scipy's ``cKDTree``, rebuilt every ``REBUILD`` insertions; the newest ones are
-    scanned directly), so drawing N entries costs O(N log N) instead of O(N^2) distance
-    evaluations. Other arms (continuous joints) compare with every kept configuration.
+    is a vector space that is the Euclidean distance: a batch of candidates is tested at once
+    against the kept configurations and against each other, by every distance while that is
+    at most :data:`DIRECT_PAIRS` of them, else by k-d trees (scipy's ``cKDTree`` of the kept
+    ones, built once per batch, and the candidates' pairs within the distance), so drawing N
+    entries costs O(N log N) and no per-entry Python. Other arms (continuous joints) compare each
+    candidate with every kept configuration.
     """
-
-    REBUILD = 256
 
     def __init__(self, arm: Arm, min_distance: float) -> None:
         self.arm, self.min_distance = arm, min_distance
         self.kept: list[np.ndarray] = []
-        self.tree: cKDTree | None = None
-        self.in_tree = 0
 
-    def near(self, q: np.ndarray) -> bool:
-        """Whether a kept configuration lies closer to ``q`` than ``min_distance``."""
+    def select(self, candidates: np.ndarray, wanted: int) -> tuple[int, np.ndarray]:
+        """Keep candidates in order, each unless it is near a kept one, up to ``wanted``.
+
+        Returns how many candidates were examined (all, or up to the one that made
+        ``wanted``) and, per candidate examined, whether it was a near-duplicate; the others
+        were kept, exactly as testing and keeping them one at a time.
+        """
         if not self.arm.is_vector_space:
-            return any(self.arm.distance(q, other) < self.min_distance for other in self.kept)
-        if self.tree is not None and self.tree.query(q)[0] < self.min_distance:
-            return True
-        recent = self.kept[self.in_tree :]
-        return bool(recent) and bool(
-            np.min(np.linalg.norm(np.asarray(recent) - q, axis=1)) < self.min_distance
-        )
+            return self._select_one_by_one(candidates, wanted)
+        n, r = len(candidates), self.min_distance
+        near = np.zeros(n, dtype=bool)
+        if n == 0:
+            return 0, near
+        earlier: dict[int, list[int]] = {}  # candidate -> earlier candidates within r
+        if n * (n + len(self.kept)) <= DIRECT_PAIRS:  # small: every distance, no scipy
+            if self.kept:
+                old = np.asarray(self.kept)
+                near = np.min(np.linalg.norm(candidates[:, None] - old[None], axis=2), axis=1) < r
+            close = np.linalg.norm(candidates[:, None] - candidates[None], axis=2) < r
+            for i, j in zip(*np.nonzero(np.triu(close, 1)), strict=True):
+                earlier.setdefault(int(j), []).append(int(i))
+        else:
+            from scipy.spatial import cKDTree  # scipy.spatial only for many entries
 
-    def add(self, q: np.ndarray) -> None:
-        """Keep ``q``."""
-        self.kept.append(q)
-        if self.arm.is_vector_space and len(self.kept) - self.in_tree >= self.REBUILD:
-            from scipy.spatial import cKDTree  # scipy.spatial only when sampling
+            if self.kept:
+                near = cKDTree(np.asarray(self.kept)).query(candidates)[0] < r
+            for i, j in cKDTree(candidates).query_pairs(r, output_type="ndarray"):
+                i, j = (int(i), int(j)) if i < j else (int(j), int(i))
+                if np.linalg.norm(candidates[i] - candidates[j]) < r:
+                    earlier.setdefault(j, []).append(i)
+        for j in sorted(earlier):  # a candidate is a duplicate only of an earlier kept one
+            if not near[j] and any(not near[i] for i in earlier[j]):
+                near[j] = True
+        kept_at = np.cumsum(~near)
+        examined = n if kept_at[-1] < wanted else int(np.searchsorted(kept_at, wanted)) + 1
+        near = near[:examined]
+        self.kept.extend(candidates[:examined][~near])
+        return examined, near
 
-            self.tree = cKDTree(np.asarray(self.kept))
-            self.in_tree = len(self.kept)
+    def _select_one_by_one(self, candidates: np.ndarray, wanted: int) -> tuple[int, np.ndarray]:
+        near: list[bool] = []
+        kept = 0
+        for q in candidates:
+            if kept == wanted:
+                break
+            close = any(self.arm.distance(q, other) < self.min_distance for other in self.kept)
+            near.append(close)
+            if not close:
+                self.kept.append(q)
+                kept += 1
+        return len(near), np.array(near, dtype=bool)
 
 
 def sample_entry_configurations(
@@ -111,9 +138,9 @@ def sample_entry_configurations(
 ) -> EntrySet:
     """Draw ``count`` entry configurations with k(q) = x0.
 
-    Random starts are drawn in batches and projected by Newton together (in C++); they are
-    then taken in the order drawn, exactly as one at a time, so the batch size does not
-    change which configurations a seed gives.
+    Random starts are drawn in batches, projected by Newton together (in C++), filtered by
+    the limits and the minimum distance together; they are taken in the order drawn, exactly
+    as one at a time, so the batch size does not change which configurations a seed gives.
 
     Args:
         arm: the arm.
@@ -142,25 +169,25 @@ def sample_entry_configurations(
     kept = distinct.kept
     failed = duplicates = attempts = 0
     max_attempts = max(count * options.max_attempts_factor, 50)
-    from tqdm.auto import tqdm  # tqdm only when sampling
-
-    bar = tqdm(total=count, desc="sampling entries", unit="entry", disable=not progress)
+    bar = Progress(count, "sampling entries", "entry", enabled=progress)
     while len(kept) < count and attempts < max_attempts:
         size = min(max(count - len(kept), 8), max_attempts - attempts, BATCH)
-        starts = np.array([arm.random_configuration(rng) for _ in range(size)])
+        starts = arm.random_configurations(rng, size)
         projected, converged, _ = newton_batch(arm, starts, x0, options.newton)
-        for q, ok in zip(projected, converged, strict=True):
-            if len(kept) == count:
-                break
-            attempts += 1
-            q = arm.wrap(q) if ok else q
-            if not ok or (options.within_limits and not arm.limits.contains(q)):
-                failed += 1
-            elif distinct.near(q):
-                duplicates += 1
-            else:
-                distinct.add(q)
-                bar.update(1)
+        projected = np.where(converged[:, None], arm.wrap(projected), projected)
+        good = converged.copy()
+        if options.within_limits:
+            good &= arm.limits.contain(projected)
+        # failures count as attempts up to the candidate that completes the count
+        order = np.flatnonzero(good)
+        before = len(kept)
+        examined, near = distinct.select(projected[order], count - before)
+        new = len(kept) - before
+        last = int(order[examined - 1]) + 1 if new == count - before and examined else size
+        attempts += last
+        failed += int(np.count_nonzero(~good[:last]))
+        duplicates += int(np.count_nonzero(near))
+        bar.update(new)
     bar.close()
     if not kept:
         raise UnreachableTargetError(
@@ -191,6 +218,9 @@ def planar_pendulum_lengths(arm: Arm) -> np.ndarray:
         lengths.append(t[0])
     return np.array(lengths)
 
+
+#: Distances a batch of candidates may be tested by directly (numpy) rather than by k-d trees.
+DIRECT_PAIRS = 250_000
 
 #: Random starts projected by Newton together, at most.
 BATCH = 4096

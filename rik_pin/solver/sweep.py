@@ -7,6 +7,7 @@ from collections.abc import Iterable, Iterator
 
 import numpy as np
 
+from .._progress import Progress
 from ..errors import RikError
 from ..kinematics import Arm
 from ..loops import XLoop
@@ -50,8 +51,6 @@ def solve_all(
     kinematics raise) is recorded as a ``rejected`` loop with the reason, and the sweep goes
     on. The native core solves ``threads`` entries at once (default: one per core).
     """
-    from tqdm.auto import tqdm  # tqdm only when solving
-
     Problem(arm, loop, options)  # dimension and reach, once
     results: list[QLoop | None] = []
     valid: list[np.ndarray] = []
@@ -63,7 +62,7 @@ def solve_all(
         except RikError as exc:
             results.append(QLoop.rejected(loop, q, str(exc)))
     solved: list[QLoop] = []
-    with tqdm(total=len(valid), desc="solving loops", unit="loop", disable=not progress) as bar:
+    with Progress(len(valid), "solving loops", "loop", enabled=progress) as bar:
         try:
             for start in range(0, len(valid), CHUNK):
                 chunk = np.array(valid[start : start + CHUNK])

@@ -407,7 +407,21 @@ def smooth_loops(
     )  # fmt: skip
     names = tuple(arm.joint_names)
     out = []
-    for status, s, q, p, coefs, max_error, s_at, inserted, fail_s, fail_value, _, secs in results:
+    for (
+        status,
+        s,
+        q,
+        p,
+        coefs,
+        max_error,
+        s_at,
+        inserted,
+        fail_s,
+        fail_value,
+        _,
+        secs,
+        excess,
+    ) in results:
         if status == 1:
             out.append((SplineTrackingError(
                 f"Newton did not reach x(s={fail_s:.6g}) while refining the periodic "
@@ -426,8 +440,7 @@ def smooth_loops(
         spline = PeriodicSpline(s=s, p=p, winding=p[-1] - p[0], joint_names=names)
         spline.__dict__["_spline"] = PeriodicCubic(s, np.asarray(coefs))  # the cubic checked
         smooth = SmoothLoop(
-            spline, np.asarray(q), float(max_error), float(s_at), int(inserted),
-            limit_excess(arm, spline, points),
+            spline, np.asarray(q), float(max_error), float(s_at), int(inserted), float(excess),
         )  # fmt: skip
         out.append((smooth, secs + time.perf_counter() - start))
     return out

@@ -155,6 +155,21 @@ def test_random_configurations_are_reproducible_and_on_the_manifold(name, reques
 
 
 @pytest.mark.parametrize("name", ARMS)
+def test_drawing_many_configurations_at_once_draws_the_same_ones(name, request):
+    # the sampler draws a batch in one call; a seed must give what one call per entry gives
+    arm = request.getfixturevalue(name)
+    rng = np.random.default_rng(11)
+    one_by_one = np.array([arm.random_configuration(rng) for _ in range(25)])
+    np.testing.assert_array_equal(
+        arm.random_configurations(np.random.default_rng(11), 25), one_by_one
+    )
+    stacked = arm.wrap(one_by_one * 3.0)  # stacked rows wrap as each one does
+    np.testing.assert_array_equal(stacked, np.array([arm.wrap(q) for q in one_by_one * 3.0]))
+    inside = arm.limits.contain(stacked)
+    assert inside.tolist() == [arm.limits.contains(q) for q in stacked]
+
+
+@pytest.mark.parametrize("name", ARMS)
 def test_reach_bounds_the_tip_distance(name, request):
     arm = request.getfixturevalue(name)
     rng = np.random.default_rng(8)

@@ -125,20 +125,36 @@ def test_pendulum_grid_refuses_other_arms(arm22):
         pendulum_grid(arm22, [1.0, 0.0, 0.5])
 
 
-def test_the_distinct_set_agrees_with_a_pairwise_scan():
-    # the k-d tree (rebuilt every 256 insertions) and the direct scan of the newest ones
-    # must keep exactly what comparing with every kept configuration keeps
+@pytest.mark.parametrize("sizes", [[1500], [1, 7, 300, 2, 1190], [64] * 24])
+def test_the_distinct_set_agrees_with_a_pairwise_scan(sizes):
+    # testing a batch at once (tree of the kept ones, pairs within the batch) must keep
+    # exactly what comparing each candidate in turn with every kept configuration keeps,
+    # whatever the batches; the last batch stops at the count
     from rik_pin.solver.sampling import _Distinct
 
     arm = load_robot("pend5")
     rng = np.random.default_rng(7)
-    points = rng.uniform(-1.0, 1.0, size=(1500, arm.nv)) * 0.35  # dense: many near pairs
-    distinct = _Distinct(arm, min_distance=0.1)
+    points = rng.uniform(-1.0, 1.0, size=(sum(sizes), arm.nv)) * 0.35  # dense: many near pairs
     kept: list[np.ndarray] = []
+    brute_near = []
     for q in points:
         brute = any(np.linalg.norm(q - other) < 0.1 for other in kept)
-        assert distinct.near(q) == brute
+        brute_near.append(brute)
         if not brute:
             kept.append(q)
-            distinct.add(q)
-    assert 300 < len(kept) < 1500  # both branches were taken, past several rebuilds
+    assert 300 < len(kept) < 1500  # both outcomes are common
+    wanted = len(kept) - 5  # the count is reached inside the last batch
+    distinct = _Distinct(arm, min_distance=0.1)
+    near: list[bool] = []
+    start = 0
+    for size in sizes:
+        batch = points[start : start + size]
+        examined, batch_near = distinct.select(batch, wanted - len(distinct.kept))
+        near += batch_near.tolist()
+        start += examined
+        if len(distinct.kept) == wanted:
+            break
+    assert len(distinct.kept) == wanted
+    np.testing.assert_array_equal(np.array(distinct.kept), np.array(kept[:wanted]))
+    assert near == brute_near[: len(near)]
+    assert not brute_near[len(near) - 1]  # it stopped at the candidate that made the count
