@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -65,15 +66,17 @@ class _Distinct:
     The distance is Pinocchio's, ||difference(q1, q2)||. For an arm whose configuration space
     is a vector space that is the Euclidean distance: a batch of candidates is tested at once
     against the kept configurations and against each other, by every distance while that is
-    at most :data:`DIRECT_PAIRS` of them, else by k-d trees (scipy's ``cKDTree`` of the kept
-    ones, built once per batch, and the candidates' pairs within the distance), so drawing N
-    entries costs O(N log N) and no per-entry Python. Other arms (continuous joints) compare each
-    candidate with every kept configuration.
+    at most :data:`DIRECT_PAIRS` of them, else by k-d trees (scipy's ``cKDTree``: the kept
+    ones in blocks of doubling size, each block's tree built once, and the candidates' pairs
+    within the distance), so drawing N entries costs O(N log^2 N) and no per-entry Python.
+    Other arms (continuous joints) compare each candidate with every kept configuration.
     """
 
     def __init__(self, arm: Arm, min_distance: float) -> None:
         self.arm, self.min_distance = arm, min_distance
         self.kept: list[np.ndarray] = []
+        self.blocks: list[np.ndarray] = []  # the kept ones, sizes decreasing (vector spaces)
+        self.trees: list[Any] = []  # each block's k-d tree, built when first queried
 
     def select(self, candidates: np.ndarray, wanted: int) -> tuple[int, np.ndarray]:
         """Keep candidates in order, each unless it is near a kept one, up to ``wanted``.
@@ -91,7 +94,7 @@ class _Distinct:
         earlier: dict[int, list[int]] = {}  # candidate -> earlier candidates within r
         if n * (n + len(self.kept)) <= DIRECT_PAIRS:  # small: every distance, no scipy
             if self.kept:
-                old = np.asarray(self.kept)
+                old = np.concatenate(self.blocks)
                 near = np.min(np.linalg.norm(candidates[:, None] - old[None], axis=2), axis=1) < r
             close = np.linalg.norm(candidates[:, None] - candidates[None], axis=2) < r
             for i, j in zip(*np.nonzero(np.triu(close, 1)), strict=True):
@@ -99,8 +102,10 @@ class _Distinct:
         else:
             from scipy.spatial import cKDTree  # scipy.spatial only for many entries
 
-            if self.kept:
-                near = cKDTree(np.asarray(self.kept)).query(candidates)[0] < r
+            for k, block in enumerate(self.blocks):
+                if self.trees[k] is None:
+                    self.trees[k] = cKDTree(block)
+                near |= self.trees[k].query(candidates, distance_upper_bound=2 * r)[0] < r
             for i, j in cKDTree(candidates).query_pairs(r, output_type="ndarray"):
                 i, j = (int(i), int(j)) if i < j else (int(j), int(i))
                 if np.linalg.norm(candidates[i] - candidates[j]) < r:
@@ -111,7 +116,13 @@ class _Distinct:
         kept_at = np.cumsum(~near)
         examined = n if kept_at[-1] < wanted else int(np.searchsorted(kept_at, wanted)) + 1
         near = near[:examined]
-        self.kept.extend(candidates[:examined][~near])
+        new = candidates[:examined][~near]
+        self.kept.extend(new)
+        self.blocks.append(new)
+        self.trees.append(None)
+        while len(self.blocks) > 1 and len(self.blocks[-1]) >= len(self.blocks[-2]):
+            self.blocks[-2:] = [np.concatenate(self.blocks[-2:])]  # merged, tree built anew
+            self.trees[-2:] = [None]
         return examined, near
 
     def _select_one_by_one(self, candidates: np.ndarray, wanted: int) -> tuple[int, np.ndarray]:
