@@ -17,6 +17,7 @@ class Arm:
     m: int
     target_size: int
     is_vector_space: bool
+    error_weights: np.ndarray
     def __init__(
         self, serialized_model: str, frame_id: int, task_kind: int, orientation_weight: float = ...
     ) -> None: ...
@@ -91,6 +92,7 @@ def smooth_loop_batch(
         int,
         float,
         float,
+        int,
     ]
 ]: ...
 def scores(

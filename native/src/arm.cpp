@@ -6,6 +6,7 @@
 #include <pinocchio/serialization.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 namespace rik
@@ -94,6 +95,24 @@ namespace rik
         limits.q_index.push_back(joint.idx_q());
         limits.names.push_back(model.names[j]);
       }
+    }
+    // error_weights: walk from the tip frame's joint to the root, accumulating the reach
+    const auto & tip = model.frames[frame_id];
+    error_weights = Vector::Zero(nv);
+    double reach = tip.placement.translation().norm();
+    for (pinocchio::JointIndex j = tip.parentJoint; j > 0; j = model.parents[j])
+    {
+      const auto & joint = model.joints[j];
+      const std::string name = joint.shortname();
+      const bool revolute = joint.nv() == 1 && name.rfind("JointModelR", 0) == 0;
+      const bool prismatic = joint.nv() == 1 && name.rfind("JointModelP", 0) == 0;
+      const double rotation = kind == TaskKind::POSE && !prismatic ? orientation_weight : 0.0;
+      const double w = revolute ? reach : prismatic ? 1.0 : 1.0 + reach;
+      error_weights.segment(joint.idx_v(), joint.nv()).setConstant(w + rotation);
+      // the joints above see this joint's offset and, if prismatic, its largest travel
+      reach += model.jointPlacements[j].translation().norm();
+      if (prismatic)
+        reach += std::max(std::abs(model.lowerPositionLimit[joint.idx_q()]), std::abs(model.upperPositionLimit[joint.idx_q()]));
     }
   }
 

@@ -53,6 +53,13 @@ namespace rik
     int nq, nv, m, target_size;
     bool is_vector_space;
     JointLimits limits;
+    /// Per tangent coordinate i, a bound w_i on how far the tracking error moves per unit of
+    /// that coordinate: |e(q + dq) - e(q)| <= sum_i w_i |dq_i| for any target, with w_i the
+    /// tip's reach beyond a revolute joint i (link offsets and prismatic travel from joint i
+    /// to the tip frame [m/rad]), 1 for a prismatic joint [m/m], 1 + reach on each coordinate
+    /// of other joints, 0 off the tip's chain; plus orientation_weight on rotational
+    /// coordinates for the pose map (|angle change| <= sum of joint rotations).
+    Vector error_weights;
   };
 
   /// Per-thread kinematics workspace: its own pinocchio::Data and frame-Jacobian buffer.

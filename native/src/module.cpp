@@ -271,7 +271,8 @@ namespace
       out.append(nb::make_tuple(
         r.status, to_numpy(std::move(r.s), {K}), to_numpy(std::move(r.q), {K, nq}),
         to_numpy(std::move(r.p), {K == 0 ? 0 : r.p.size() / nv, nv}), to_numpy(std::move(r.coefs), {4, K1, nv}),
-        r.max_error, r.s_at_max, r.inserted, r.fail_s, r.fail_value, r.rounds, r.seconds, r.limit_excess));
+        r.max_error, r.s_at_max, r.inserted, r.fail_s, r.fail_value, r.rounds, r.seconds, r.limit_excess,
+        r.certified));
     }
     return out;
   }
@@ -428,6 +429,9 @@ NB_MODULE(_native, m)
     .def_prop_ro("task_kind", [](const rik::Arm & a) { return static_cast<int>(a.kind); })
     .def_prop_ro("orientation_weight", [](const rik::Arm & a) { return a.orientation_weight; })
     .def_prop_ro("is_vector_space", [](const rik::Arm & a) { return a.is_vector_space; })
+    .def_prop_ro(
+      "error_weights", [](const rik::Arm & a) { return to_numpy(std::vector<double>(a.error_weights.data(), a.error_weights.data() + a.nv), {static_cast<std::size_t>(a.nv)}); },
+      nb::rv_policy::move, "(nv,) w with |e(q + dq) - e(q)| <= sum_i w_i |dq_i| for any target (arm.hpp).")
     .def_prop_ro("bounded_joints", [](const rik::Arm & a) { return a.limits.names; });
 
   nb::class_<rik::Loop>(m, "Loop", "An X-loop by arc length: polygon or circle, optionally with orientation.")
@@ -509,7 +513,8 @@ NB_MODULE(_native, m)
     "points"_a = 16, "max_inserted"_a = 200, "threads"_a = 1,
     "The periodic spline refinement of each Q-loop (s[i] (K,), q[i] (K, nq)); one tuple per loop: (status "
     "0 ok / 1 Newton failed / 2 max_inserted reached, s (K',), q (K', nq), p (K', nv), coefs (4, K'-1, nv) of "
-    "p - ramp, max_error, s_at_max, inserted, fail_s, fail_value, rounds, seconds, limit_excess).");
+    "p - ramp, max_error, s_at_max, inserted, fail_s, fail_value, rounds, seconds, limit_excess, certified: "
+    "segment checks settled by the error bound without kinematics).");
   m.def(
     "scores", &scores, "arm"_a, "Q"_a, "directions"_a, "dweights"_a, "tangents"_a, "qweights"_a, "s_max"_a,
     "threads"_a = 1, "Scores (N, 5): e1, e2, e3, e4, L_hat at each configuration; NaN rows for non-finite q.");

@@ -206,8 +206,13 @@ namespace rik
     Vector qa(arm.nq), qb(arm.nq), v(arm.nv), start(arm.nv), cum(arm.nv), pv(arm.nv), qc(arm.nq);
     Target target;
     TaskVector e;
-    std::vector<double> errors, s_at, p_at, winding(nv);
-    std::vector<int> bad;
+    std::vector<double> errors, s_at, p_at, winding(nv), bound, old_bound, old_c, old_winding(nv);
+    std::vector<int> bad, origin;
+    std::vector<char> exact;
+    std::size_t old_K1 = 0;
+    const std::size_t inner = ts.size();
+    // a bound this far below the tolerance certifies a segment whatever the rounding
+    const double certified = tolerance * (1.0 - 1e-9);
     while (true)
     {
       const std::size_t K = s.size(), K1 = K - 1, plane = K1 * nv;
@@ -249,32 +254,41 @@ namespace rik
         for (std::size_t j = 0; j < nv; ++j)
           y[k * nv + j] = p[k * nv + j] - (s[k] / s_max) * winding[j];
       periodic_cubic(s, y, arm.nv, c);
-      // the check grid: per segment the worst error, its s and p(s)
+      // the check grid: per segment the worst error, its s and p(s); a segment that was not
+      // split keeps its grid points, and if every point's bound (its error bound on the
+      // previous spline plus sum_j w_j |p_new,j(g) - p_old,j(g)|) is within tolerance it is
+      // certified without kinematics: it can neither be split nor change a neighbour's
+      // peak test. The final spline's errors are all evaluated (exact_segment).
       errors.assign(K1, -kInf);
       s_at.assign(K1, kNaN);
       p_at.assign(K1 * nv, kNaN);
-      for (std::size_t k = 0; k < K1; ++k)
-      {
+      bound.assign(K1 * inner, kInf);
+      exact.assign(K1, 0);
+      const auto value_at = [&](const std::vector<double> & coefs, const std::vector<double> & ramp,
+                                std::size_t planes, std::size_t seg, std::size_t j, double h, double hh,
+                                double hhh, double g) {
+        const std::size_t at = seg * nv + j;
+        double value = coefs[3 * planes + at];
+        value = value + coefs[2 * planes + at] * h;
+        value = value + coefs[planes + at] * hh;
+        value = value + coefs[at] * hhh;
+        return value + (g / s_max) * ramp[j];
+      };
+      const auto exact_segment = [&](std::size_t k) {
         const double width = s[k + 1] - s[k];
         bool first = true;
-        for (double t : ts)
+        for (std::size_t i = 0; i < inner; ++i)
         {
-          const double g = s[k] + t * width, h = g - s[k], hh = h * h, hhh = hh * h;
+          const double g = s[k] + ts[i] * width, h = g - s[k], hh = h * h, hhh = hh * h;
           for (std::size_t j = 0; j < nv; ++j)
-          {
-            const std::size_t at = k * nv + j;
-            double value = c[3 * plane + at];
-            value = value + c[2 * plane + at] * h;
-            value = value + c[plane + at] * hh;
-            value = value + c[at] * hhh;
-            pv[static_cast<Index>(j)] = value + (g / s_max) * winding[j];
-          }
+            pv[static_cast<Index>(j)] = value_at(c, winding, plane, k, j, h, hh, hhh, g);
           if (arm.is_vector_space)
             qc = pv;
           else
             integrate(arm, neutral, pv, qc);
           loop.point(g, target);
           const double error = tracking_error(arm, kin, qc, target, e);
+          bound[k * inner + i] = error;
           // np.argmax: the first maximum (the first NaN if any)
           if (first || (!std::isnan(errors[k]) && (error > errors[k] || std::isnan(error))))
           {
@@ -285,6 +299,38 @@ namespace rik
           }
           first = false;
         }
+        exact[k] = 1;
+      };
+      const std::size_t old_plane = old_K1 * nv;
+      for (std::size_t k = 0; k < K1; ++k)
+      {
+        const int o = origin.empty() ? -1 : origin[k];
+        if (o >= 0)
+        {
+          const std::size_t ok = static_cast<std::size_t>(o);
+          const double width = s[k + 1] - s[k];
+          double worst_bound = -kInf;
+          for (std::size_t i = 0; i < inner && worst_bound <= certified; ++i)
+          {
+            const double g = s[k] + ts[i] * width, h = g - s[k], hh = h * h, hhh = hh * h;
+            double moved = 0.0;
+            for (std::size_t j = 0; j < nv; ++j)
+              moved += arm.error_weights[static_cast<Index>(j)]
+                       * std::abs(
+                           value_at(c, winding, plane, k, j, h, hh, hhh, g)
+                           - value_at(old_c, old_winding, old_plane, ok, j, h, hh, hhh, g));
+            const double b = old_bound[ok * inner + i] + moved;
+            bound[k * inner + i] = b;
+            worst_bound = std::max(worst_bound, std::isnan(b) ? kInf : b);
+          }
+          if (worst_bound <= certified)
+          {
+            errors[k] = worst_bound; // an upper bound, below the tolerance
+            ++out.certified;
+            continue;
+          }
+        }
+        exact_segment(k);
       }
       std::size_t worst = 0;
       for (std::size_t k = 1; k < K1; ++k)
@@ -292,6 +338,27 @@ namespace rik
           worst = k;
       if (errors[worst] <= tolerance)
       {
+        // the largest error and its s, as the reference reports them: a certified segment
+        // whose bound is below an evaluated error cannot hold the (first) maximum
+        for (bool again = true; again;)
+        {
+          again = false;
+          double largest = -kInf;
+          for (std::size_t k = 0; k < K1; ++k)
+            if (exact[k])
+              largest = std::max(largest, errors[k]);
+          for (std::size_t k = 0; k < K1; ++k)
+            if (!exact[k] && errors[k] >= largest)
+            {
+              errors[k] = -kInf;
+              exact_segment(k);
+              again = true;
+            }
+        }
+        worst = 0;
+        for (std::size_t k = 1; k < K1; ++k)
+          if (errors[k] > errors[worst])
+            worst = k;
         out.s = s;
         out.q = q;
         out.coefs = c;
@@ -339,6 +406,7 @@ namespace rik
       std::vector<double> s_new, q_new;
       s_new.reserve(K + bad.size());
       q_new.reserve((K + bad.size()) * nq);
+      origin.clear(); // per new segment: the old segment it is, or -1 where a node went in
       std::size_t b = 0;
       for (std::size_t k = 0; k < K; ++k)
       {
@@ -350,8 +418,16 @@ namespace rik
           q_new.insert(q_new.end(), found.begin() + static_cast<std::ptrdiff_t>(b * nq), found.begin() + static_cast<std::ptrdiff_t>((b + 1) * nq));
           ++b;
           ++out.inserted;
+          origin.push_back(-1);
+          origin.push_back(-1);
         }
+        else if (k + 1 < K)
+          origin.push_back(static_cast<int>(k));
       }
+      old_c.swap(c);
+      old_bound.swap(bound);
+      old_winding = winding;
+      old_K1 = K1;
       s.swap(s_new);
       q.swap(q_new);
     }

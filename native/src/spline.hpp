@@ -34,6 +34,7 @@ namespace rik
     double max_error = kNaN, s_at_max = kNaN, fail_s = kNaN, fail_value = kNaN;
     double limit_excess = 0.0; // largest excess [rad or m] of a bounded joint beyond its limits
     int inserted = 0, rounds = 0;
+    int certified = 0;       // segment checks settled by the bound, without kinematics
     double seconds = 0.0; // wall time of this refinement
   };
 

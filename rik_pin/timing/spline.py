@@ -421,6 +421,7 @@ def smooth_loops(
         _,
         secs,
         excess,
+        _,
     ) in results:
         if status == 1:
             out.append((SplineTrackingError(

@@ -156,3 +156,55 @@ def test_native_refinement_reports_exhaustion_as_the_python_one(pend5_case):
     arm, loop, qloop = pend5_case
     with pytest.raises(SplineTrackingError, match="inserted nodes"):
         smooth_loop(arm, loop, qloop, max_inserted=1)
+
+
+@pytest.mark.parametrize(
+    ("name", "task_map"),
+    [("pend5", None), ("arm22", None), ("ur5", None), ("panda", None), ("kinova", None),
+     ("panda", "pose")],
+)  # fmt: skip
+def test_error_weights_bound_how_far_the_tracking_error_moves(name, task_map):
+    """|e(q + dq) - e(q)| <= sum_i w_i |dq_i| for any target: what lets the refinement skip
+    the kinematics of a segment the last insertion barely moved."""
+    from rik_pin.solver.native import native_arm
+
+    arm = rk.load_robot(name, task_map=task_map)
+    w = np.asarray(native_arm(arm).error_weights)
+    assert w.shape == (arm.nv,) and np.all(w >= 0) and np.all(np.isfinite(w))
+    rng = np.random.default_rng(12)
+    tightest = 0.0
+    for scale in (1e-4, 1e-2, 0.3):
+        for _ in range(200):
+            q = arm.random_configuration(rng)
+            dq = rng.normal(size=arm.nv) * scale
+            target = arm.fk(arm.random_configuration(rng))
+            moved = abs(
+                np.linalg.norm(arm.residual(arm.integrate(q, dq), target))
+                - np.linalg.norm(arm.residual(q, target))
+            )
+            bound = float(w @ np.abs(dq))
+            assert moved <= bound * (1 + 1e-9) + 1e-15
+            tightest = max(tightest, moved / bound)
+    assert tightest > 0.05  # the bound is not vacuous: some motions come near it
+
+
+def test_certified_segments_leave_the_reference_nodes_on_many_loops(pend5, pend5_candidates):
+    """Segments settled by the bound (no kinematics) give the nodes, spline and largest
+    error of the reference, which evaluates every segment on every round."""
+    from rik_pin.solver.native import native_arm, native_loop, native_module, native_newton_options
+    from rik_pin.timing.spline import smooth_loop_reference
+
+    loop, candidates = pend5_candidates
+    converged = [c for c in candidates if c.converged][:12]
+    options = rk.BandOptions()
+    results = native_module().smooth_loop_batch(
+        native_arm(pend5), native_loop(loop), [c.s for c in converged], [c.q for c in converged],
+        options.tolerance, native_newton_options(options.newton), 16, 200, 1,
+    )  # fmt: skip
+    assert sum(r[13] for r in results) > 0  # the bound settled some segment checks
+    for qloop, result in zip(converged, results, strict=True):
+        python = smooth_loop_reference(pend5, loop, qloop)
+        assert np.array_equal(np.asarray(result[1]), python.spline.s)
+        assert np.max(np.abs(np.asarray(result[2]) - python.q)) <= 1e-12
+        assert result[5] == pytest.approx(python.max_error, rel=1e-9, abs=1e-15)
+        assert result[6] == pytest.approx(python.s_at_max, rel=1e-12, abs=1e-15)
