@@ -28,11 +28,18 @@ def time_column(times: np.ndarray) -> Column:
 
 
 def binding_column(result: JobResult) -> Column:
-    """The limit that binds each candidate's cycle: ``j3 torque`` (``-`` where untimed)."""
+    """The limit that binds each candidate's cycle (``j3 torque``).
+
+    ``not timed`` where a converged loop has no cycle (a warning above the table gives the
+    reason), else ``-``.
+    """
 
     def cell(i: int) -> str:
         binding = result.bindings[i] if i < len(result.bindings) else None
-        return "-" if binding is None else binding.label
+        if binding is not None:
+            return binding.label
+        messages = result.timing_messages
+        return "not timed" if i < len(messages) and messages[i] else "-"
 
     return Column("binds", 16, cell)
 

@@ -136,3 +136,17 @@ def test_torque_limits_bind_in_the_table_the_results_and_the_csv(tmp_path, capsy
     trajectory = rk.read_trajectory(traj)
     assert trajectory.binding == result.bindings[result.fastest]
     assert np.max(np.abs(trajectory.effort[:, 2])) <= 0.5 * (1 + 1e-6)
+
+
+def test_a_loop_the_payload_makes_infeasible_reads_not_timed_with_its_reason(capsys, root):
+    # panda's wrist (12 N m) cannot hold 8 kg at the tool frame everywhere on most loops:
+    # the table says so in the binds column, a warning names the joint, the torque and the s
+    argv = ["--robot", "panda", "--samples", "8", "--quiet", "--torque-limits", "--payload", "8"]
+    assert main(argv) == 0
+    captured = capsys.readouterr()
+    rows = [line for line in captured.out.splitlines() if " converged" in line]
+    untimed = [line for line in rows if " not timed " in line]
+    assert untimed and all(line.split()[3] == "-" for line in untimed)  # T is '-' there
+    warnings = [line for line in captured.err.splitlines() if "infeasible even at rest" in line]
+    assert len(warnings) == len(untimed)
+    assert all(re.search(r"panda_joint\d is [\d.]+ N m at s = ", line) for line in warnings)
