@@ -21,8 +21,8 @@ from .._progress import Progress
 from .._values import ArrayValue
 from ..errors import InvalidOptionError, RikError, UnreachableTargetError
 from ..kinematics import Arm, TaskMapKind
-from .native import newton_batch
-from .newton import NewtonOptions, newton_solve
+from .native import native_arm, native_module, newton_batch
+from .newton import NewtonOptions
 
 
 @dataclass(frozen=True)
@@ -276,29 +276,31 @@ def pendulum_grid(
             f"{smallest:.3g} deg"
         )
     grid = np.radians(np.arange(-180.0, 180.0, step_deg))
-    elbow_joint = arm.model.njoints - 2  # Pinocchio index of joint n-1
-    out: list[np.ndarray] = []
-    for head in itertools.product(grid, repeat=n - 2):
-        q = np.concatenate([head, [0.0, 0.0]])
-        placement = arm.joint_placements(q)[elbow_joint]
-        p = placement.translation[:2]
-        phi = np.arctan2(placement.rotation[1, 0], placement.rotation[0, 0])
-        d = x0 - p
-        r2 = float(d @ d)
-        cos_elbow = (r2 - a * a - b * b) / (2 * a * b)
-        if abs(cos_elbow) > 1.0:
-            continue
-        for sign in (1.0, -1.0):
-            qn = sign * np.arccos(cos_elbow)
-            qn1 = np.arctan2(d[1], d[0]) - np.arctan2(b * np.sin(qn), a + b * np.cos(qn)) - phi
-            candidate = _wrap(np.concatenate([head, [qn1, qn]]))
-            polished = newton_solve(arm, candidate, x0, newton)
-            if not polished.converged or np.linalg.norm(polished.q - candidate) > 1e-6:
-                continue
-            candidate = _wrap(polished.q)
-            if sign < 0 and out and arm.distance(candidate, out[-1]) < 1e-9:
-                continue  # the two branches coincide at a stretched elbow
-            out.append(candidate)
+    heads = np.array(list(itertools.product(grid, repeat=n - 2))).reshape(-1, n - 2)
+    # joint n-1's position p and heading phi: with the last two joints at 0 the tip lies
+    # a + b beyond it along the heading (one native FK batch for every grid point)
+    straight = np.hstack([heads, np.zeros((len(heads), 2))])
+    translations, rotations = native_module().fk_batch(native_arm(arm), straight, 0)
+    phi = np.arctan2(np.asarray(rotations)[:, 1, 0], np.asarray(rotations)[:, 0, 0])
+    heading = np.stack([np.cos(phi), np.sin(phi)], axis=1)
+    d = x0 - (np.asarray(translations)[:, :2] - (a + b) * heading)
+    cos_elbow = (np.einsum("ij,ij->i", d, d) - a * a - b * b) / (2 * a * b)
+    reached = np.abs(cos_elbow) <= 1.0
+    heads, d, phi, cos_elbow = heads[reached], d[reached], phi[reached], cos_elbow[reached]
+    branches = []
+    for sign in (1.0, -1.0):  # both elbows of every head, plus first
+        qn = sign * np.arccos(cos_elbow)
+        qn1 = np.arctan2(d[:, 1], d[:, 0]) - np.arctan2(b * np.sin(qn), a + b * np.cos(qn)) - phi
+        branches.append(_wrap(np.hstack([heads, qn1[:, None], qn[:, None]])))
+    candidates = np.stack(branches, axis=1).reshape(-1, n)  # head 0 +, head 0 -, head 1 +, ...
+    polished, converged, _ = newton_batch(arm, candidates, x0, newton)
+    keep = converged & (np.linalg.norm(polished - candidates, axis=1) <= 1e-6)
+    found = _wrap(polished).reshape(-1, 2, n)
+    keep = keep.reshape(-1, 2)
+    # the two branches coincide at a stretched elbow: keep the first
+    same = np.linalg.norm(found[:, 1] - found[:, 0], axis=1) < 1e-9
+    keep[:, 1] &= ~(keep[:, 0] & same)
+    out = list(found[keep])
     if not out:
         raise UnreachableTargetError(
             f"no grid configuration of the pendulum reaches x(0) = {np.round(x0, 6).tolist()} "
