@@ -385,11 +385,11 @@ class Arm:
         joints = [self._data.oMi[j].translation for j in range(1, self.model.njoints)]
         return np.array([*joints, tip])
 
-    @property
+    @functools.cached_property
     def reach(self) -> float:
         """Upper bound [m] on the tip's distance from the first joint: the sum of link offsets.
 
-        Prismatic joints count with their largest travel.
+        Prismatic joints count with their largest travel. Computed once (the model is fixed).
         """
         model = self.model
         total = sum(
