@@ -16,7 +16,11 @@ class Arm:
     nv: int
     m: int
     target_size: int
+    frame_id: int
+    task_kind: int
+    orientation_weight: float
     is_vector_space: bool
+    bounded_joints: list[str]
     error_weights: np.ndarray
     def __init__(
         self, serialized_model: str, frame_id: int, task_kind: int, orientation_weight: float = ...
@@ -25,6 +29,7 @@ class Arm:
 class Loop:
     s_max: float
     dim: int
+    is_pose: bool
     @staticmethod
     def polygon(vertices: np.ndarray) -> Loop: ...
     @staticmethod
@@ -42,6 +47,7 @@ class NewtonOptions:
     max_step: float | None
     damping: float
     joint_limits: bool
+    def validate(self) -> None: ...
 
 class BandOptions:
     tolerance: float
@@ -54,6 +60,7 @@ class BandOptions:
     entry_tolerance: float
     continuation: int
     continuation_max: int
+    def validate(self) -> None: ...
 
 def fk_batch(arm: Arm, Q: np.ndarray, threads: int = ...) -> tuple[np.ndarray, np.ndarray]: ...
 def solve_band(
