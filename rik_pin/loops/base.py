@@ -64,14 +64,18 @@ class XLoop(ABC):
     def parameters(self) -> dict[str, Any]:
         """JSON-ready parameters that rebuild this loop (:func:`~.records.loop_from_record`)."""
 
-    @property
+    @cached_property
     def dim(self) -> int:
         """Size of a point (task-space dimension m; 12 for a pose loop)."""
-        return len(self.start)
+        return len(self._cached_start)
 
     @property
     def start(self) -> np.ndarray:
-        """x(0) = x(s_max) [m]."""
+        """x(0) = x(s_max) [m] (a copy: the loop is immutable)."""
+        return self._cached_start.copy()
+
+    @cached_property
+    def _cached_start(self) -> np.ndarray:
         return self.point(np.array([0.0]))[0]
 
     @property

@@ -82,12 +82,12 @@ def check_reach(arm: Arm, loop: XLoop) -> None:
     Raises:
         UnreachableTargetError: the loop leaves the workspace (names the point and the reach).
     """
-    s = np.linspace(0.0, loop.s_max, len(loop.even_samples))
     base = arm.base_position[: min(3, arm.target_size)]
     positions = loop.even_samples[:, : len(base)]
-    distance = np.linalg.norm(positions - base, axis=1)
-    k = int(np.argmax(distance))
+    distance = np.sqrt(np.einsum("ij,ij->i", positions - base, positions - base))
+    k = int(distance.argmax())
     if distance[k] > arm.reach + 1e-9:
+        s = np.linspace(0.0, loop.s_max, len(loop.even_samples))
         raise UnreachableTargetError(
             f"the loop leaves the workspace: x(s={s[k]:.4g}) = "
             f"{np.round(positions[k], 4).tolist()} is {distance[k]:.4g} m from the base, "
