@@ -1,7 +1,7 @@
 """The package's layering, read from the source with ``ast``, and its public names.
 
 Layers, lowest first: the private base modules (``errors``, then ``_enums``, ``_io``,
-``_values``, ``_version``, which may import ``errors`` only), then ``kinematics``,
+``_progress``, ``_values``, ``_version``, which may import ``errors`` only), then ``kinematics``,
 ``loops``, ``solver``, ``collision``, ``timing``, ``scores``, ``reference``, ``job``,
 ``study``, ``viz``, ``cli``. A module may import its own layer and the layers below it,
 except that ``viz`` may not use ``scores`` or ``study``, and no layer uses ``reference``.
@@ -28,6 +28,7 @@ BASE = (
     "errors",
     "_enums",
     "_io",
+    "_progress",
     "_ranking",
     "_values",
     "_version",
