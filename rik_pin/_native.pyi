@@ -17,13 +17,16 @@ class Arm:
     m: int
     target_size: int
     is_vector_space: bool
+    has_acceleration_bound: bool
     def __init__(
         self, serialized_model: str, frame_id: int, task_kind: int, orientation_weight: float = ...
     ) -> None: ...
+    def acceleration_bound(self, q_a: np.ndarray, q_b: np.ndarray) -> float: ...
 
 class Loop:
     s_max: float
     dim: int
+    curvature_bound: float
     @staticmethod
     def polygon(vertices: np.ndarray) -> Loop: ...
     @staticmethod
@@ -53,6 +56,9 @@ class BandOptions:
     entry_tolerance: float
     continuation: int
     continuation_max: int
+    tracking: int
+    bound_points: int
+    bound_samples: int
 
 def fk_batch(arm: Arm, Q: np.ndarray, threads: int = ...) -> tuple[np.ndarray, np.ndarray]: ...
 def solve_band(

@@ -95,6 +95,50 @@ namespace rik
         limits.names.push_back(model.names[j]);
       }
     }
+    const pinocchio::JointIndex parent = model.frames[frame_id].parentJoint;
+    frame_offset = model.frames[frame_id].placement.translation().norm();
+    bool simple = true;
+    for (const pinocchio::JointIndex j : model.supports[parent])
+    {
+      if (j == 0)
+        continue;
+      const auto & joint = model.joints[j];
+      const std::string name = joint.shortname();
+      const bool revolute = joint.nv() == 1 && name.rfind("JointModelR", 0) == 0;
+      const bool prismatic = joint.nv() == 1 && name.rfind("JointModelP", 0) == 0;
+      if (!revolute && !prismatic)
+        simple = false;
+      chain.push_back({static_cast<Index>(joint.idx_v()), static_cast<Index>(joint.idx_q()), revolute,
+                       model.jointPlacements[j].translation().norm()});
+    }
+    if (!simple)
+      chain.clear();
+    has_acceleration_bound = simple && kind != TaskKind::POSE;
+  }
+
+  double acceleration_bound(const Arm & arm, const Vector & v, const Vector & q_a, const Vector & q_b)
+  {
+    const auto & chain = arm.chain;
+    const std::size_t n = chain.size();
+    // walk tip to root: reach = w_j of the current joint, after = sum_{k after j} |v_k| w_k
+    double reach = arm.frame_offset, after = 0.0, bound = 0.0;
+    for (std::size_t back = 0; back < n; ++back)
+    {
+      const ChainJoint & joint = chain[n - 1 - back];
+      const double speed = std::abs(v[joint.v]);
+      if (joint.revolute)
+      {
+        bound += speed * (speed * reach + 2.0 * after);
+        after += speed * reach;
+        reach += joint.offset;
+      }
+      else
+      {
+        after += speed; // w = 1
+        reach += joint.offset + std::max(std::abs(q_a[joint.q]), std::abs(q_b[joint.q]));
+      }
+    }
+    return bound;
   }
 
   ArmWork::ArmWork(const Arm & arm)

@@ -40,6 +40,15 @@ namespace rik
     void blocked(const Vector & q, const Vector & dq, std::vector<Index> & out) const;
   };
 
+  /// One joint of the chain that carries the tip frame, root first (Arm::chain).
+  struct ChainJoint
+  {
+    Index v;        // tangent index
+    Index q;        // configuration index (prismatic travel)
+    bool revolute;  // else prismatic
+    double offset;  // |jointPlacement.translation| [m]: joint origin from the parent's frame
+  };
+
   class Arm
   {
   public:
@@ -53,6 +62,12 @@ namespace rik
     int nq, nv, m, target_size;
     bool is_vector_space;
     JointLimits limits;
+    /// The joints supporting the tip frame, root first; empty when one of them is not a
+    /// one-dof revolute (continuous included) or prismatic joint (then no bound exists).
+    std::vector<ChainJoint> chain;
+    double frame_offset = 0.; // |frame placement translation| [m] from its parent joint
+    /// Whether acceleration_bound() applies: a position task map (xy, xyz) on such a chain.
+    bool has_acceleration_bound = false;
   };
 
   /// Per-thread kinematics workspace: its own pinocchio::Data and frame-Jacobian buffer.
@@ -86,6 +101,23 @@ namespace rik
 
   /// ||target - k(q)|| in the summation order of arm.tracking_errors.
   double tracking_error(const Arm & arm, ArmWork & work, const Vector & q, const Target & target, TaskVector & e);
+
+  /// Upper bound C_k [m] on ||d^2 p / dt^2|| of the tip position along the segment
+  /// q(t) = interpolate(q_a, q_b, t), t in [0, 1], with v = difference(q_a, q_b) [rad, m]:
+  ///
+  ///   C_k = sum_{i revolute} |v_i| (|v_i| w_i + 2 sum_{j after i} |v_j| w_j),
+  ///
+  /// w_j = 1 for a prismatic joint and, for a revolute one, the reach beyond it,
+  /// w_j = sum_{k after j} (|offset_k| + travel_k) + |frame offset| >= |p - o_j|, travel_k =
+  /// max(|q_a[k]|, |q_b[k]|) for a prismatic joint k (its displacement along the segment), 0
+  /// otherwise. Derivation: every joint coordinate moves linearly in t (pin.interpolate on
+  /// revolute, continuous and prismatic joints), so p'' = sum_i sum_j v_i v_j H_ij with the
+  /// Hessian H_ij = d^2 p / dtheta_i dtheta_j; for i <= j along the chain, H_ij = a_i x (a_j x
+  /// (p - o_j)) when both are revolute, a_i x a_j when i is revolute and j prismatic, and 0
+  /// when i is prismatic (a translation moves a_j and p - o_j rigidly); so |H_ij| <= w_j for
+  /// i revolute and 0 otherwise (a_i unit axes, o_j joint origins), and the double sum gives
+  /// C_k. Requires has_acceleration_bound.
+  double acceleration_bound(const Arm & arm, const Vector & v, const Vector & q_a, const Vector & q_b);
 
   // Configuration space, always through Pinocchio (continuous joints have nq != nv).
   void integrate(const Arm & arm, const Vector & q, const Vector & v, Vector & out);

@@ -12,6 +12,10 @@ namespace rik
   constexpr double kTie = 1e-9;
   /// Absolute gap [m] under which two segment errors count as equal.
   constexpr double kTieAbs = 1e-14;
+  /// BOUND: a sample closer than this (in t) to another is not added (a corner on a step).
+  constexpr double kSameT = 1e-12;
+  /// BOUND: refinement aims the chord term C h^2 / 8 at this fraction of the margin.
+  constexpr double kAim = 0.5;
 
   const char * const kStatusNames[6] = {"converged", "joint_limits", "newton_failed",
                                         "node_cap",  "rejected",     "stalled"};
@@ -29,6 +33,17 @@ namespace rik
         "max_nodes must be at least 3, points_per_segment and resolution at least 2");
     if (continuation < 0 || continuation_max < continuation)
       throw std::invalid_argument("continuation must be >= 0 and continuation_max >= continuation");
+    if (tracking != static_cast<int>(Tracking::BOUND) && tracking != static_cast<int>(Tracking::GRID))
+      throw std::invalid_argument("tracking must be 0 (bound) or 1 (grid)");
+    if (bound_points < 2 || bound_samples < bound_points + 1)
+      throw std::invalid_argument("bound_points must be at least 2 and bound_samples at least bound_points + 1");
+  }
+
+  bool uses_bound(const Arm & arm, const Loop & loop, const BandOptions & options)
+  {
+    return options.tracking == static_cast<int>(Tracking::BOUND)
+           && options.criterion == static_cast<int>(Criterion::MAX) && arm.has_acceleration_bound
+           && !loop.is_pose();
   }
 
   BandWork::BandWork(const Arm & arm, const BandOptions & options)
@@ -89,6 +104,117 @@ namespace rik
       const double sum = 0.5 * (errors.tail(points) + errors.head(points)).sum();
       const double t_best = best * step;
       return {work.errors[best], s_a + t_best * ds, sum * ds / points};
+    }
+
+    /// ||x(s) - k(q(t))|| at fraction t of the segment, counted.
+    double sample(
+      const Arm & arm, const Loop & loop, double s_a, double ds, const Vector & q_a, const Vector & q_b, double t,
+      BandWork & work, long & fk_calls)
+    {
+      if (arm.is_vector_space)
+        work.grid_q = q_a + t * (q_b - q_a);
+      else
+        interpolate(arm, q_a, q_b, t, work.grid_q);
+      loop.point(s_a + t * ds, work.point);
+      ++fk_calls;
+      return tracking_error(arm, work.kin, work.grid_q, work.point, work.e);
+    }
+
+    /// The BOUND rule on one segment (reference/band.py: segment_bound), node errors e_a, e_b
+    /// given. With r(t) = x(s_a + t ds) - k(q(t)) and C >= sup ||r''|| (C = ds^2 kappa +
+    /// acceleration_bound; corners are samples, so r is smooth between samples), a
+    /// sub-interval of width h between samples r_1, r_2 has ||r(t)|| <= max(||r_1||, ||r_2||)
+    /// + C h^2 / 8 (the chord is convex in t, and it deviates from r by at most
+    /// C (t - t_1)(t_2 - t) / 2). Samples: bound_points equal steps and the corners; if they
+    /// are all within tolerance, each sub-interval whose bound exceeds it is cut into
+    /// ceil(h sqrt(C / (8 kAim margin))) (at least 2) equal pieces, margin = tolerance minus
+    /// its larger end error, and checked again, until every bound is within tolerance, or a
+    /// sample exceeds it, or the samples would pass bound_samples (or a piece min_segment in
+    /// s): the segment then stays above tolerance and the band splits it. Returns the largest
+    /// sub-interval bound, s of the worst inner sample and the trapezoid integral.
+    Segment segment_bound(
+      const Arm & arm,
+      const Loop & loop,
+      const BandOptions & options,
+      double s_a,
+      const Vector & q_a,
+      double e_a,
+      double s_b,
+      const Vector & q_b,
+      double e_b,
+      BandWork & work,
+      long & fk_calls)
+    {
+      const double ds = s_b - s_a, tol = options.tolerance;
+      difference(arm, q_a, q_b, work.scratch_v);
+      const double C =
+        ds * ds * loop.curvature_bound() + acceleration_bound(arm, work.scratch_v, q_a, q_b);
+      std::vector<double> & ts = work.ts;
+      std::vector<double> & es = work.errors;
+      const int n = options.bound_points;
+      ts.resize(static_cast<std::size_t>(n) + 1);
+      for (int k = 0; k <= n; ++k)
+        ts[k] = k == n ? 1.0 : static_cast<double>(k) / n;
+      work.corners.clear();
+      loop.corners(s_a, s_b, work.corners);
+      for (const double corner : work.corners)
+      {
+        const double t = (corner - s_a) / ds;
+        const auto at = std::upper_bound(ts.begin(), ts.end(), t);
+        if (at != ts.end() && t - *(at - 1) > kSameT && *at - t > kSameT)
+          ts.insert(at, t);
+      }
+      const std::size_t last = ts.size() - 1;
+      es.assign(ts.size(), 0.0);
+      es[0] = e_a;
+      es[last] = e_b;
+      bool failed = !(e_a <= tol && e_b <= tol);
+      for (std::size_t k = 1; k < last; ++k)
+      {
+        es[k] = sample(arm, loop, s_a, ds, q_a, q_b, ts[k], work, fk_calls);
+        failed = failed || !(es[k] <= tol);
+      }
+      std::size_t i = 0;
+      while (!failed && i + 1 < ts.size())
+      {
+        const double h = ts[i + 1] - ts[i], top = std::max(es[i], es[i + 1]);
+        if (top + C * h * h / 8 <= tol)
+        {
+          ++i;
+          continue;
+        }
+        const double want = h * std::sqrt(C / (8 * kAim * (tol - top)));
+        if (!(want < options.bound_samples))
+          break;
+        const int pieces = std::max(2, static_cast<int>(std::ceil(want)));
+        if (static_cast<int>(ts.size()) + pieces - 1 > options.bound_samples || h / pieces * ds < options.min_segment)
+          break;
+        const double t_1 = ts[i];
+        for (int j = 1; j < pieces && !failed; ++j)
+        {
+          const double t = t_1 + (static_cast<double>(j) / pieces) * h;
+          const double e = sample(arm, loop, s_a, ds, q_a, q_b, t, work, fk_calls);
+          ts.insert(ts.begin() + static_cast<std::ptrdiff_t>(i) + j, t);
+          es.insert(es.begin() + static_cast<std::ptrdiff_t>(i) + j, e);
+          failed = !(e <= tol);
+        }
+      }
+      double bound = 0.0, integral = 0.0;
+      for (std::size_t k = 0; k + 1 < ts.size(); ++k)
+      {
+        const double h = ts[k + 1] - ts[k];
+        const double b = std::max(es[k], es[k + 1]) + C * h * h / 8;
+        if (std::isnan(es[k]) || std::isnan(es[k + 1]))
+          bound = kNaN;
+        else if (b > bound)
+          bound = b;
+        integral += 0.5 * (es[k] + es[k + 1]) * h;
+      }
+      std::size_t best = 1; // the first largest inner sample, or the first NaN
+      for (std::size_t k = 2; k + 1 < ts.size() && !std::isnan(es[best]); ++k)
+        if (std::isnan(es[k]) || es[k] > es[best])
+          best = k;
+      return {bound, s_a + ts[best] * ds, integral * ds};
     }
 
     BandResult rejected(const Arm & arm, const Loop & loop, const Vector & q0, std::string reason)
@@ -223,8 +349,26 @@ namespace rik
       result.q_m = Vector::Constant(arm.nq, kNaN);
       std::vector<double> & s_nodes = result.s;
       std::vector<Vector> & q_nodes = result.q;
-      std::vector<Segment> segments = {
-        segment_error(arm, loop, 0.0, q0, s_max, q0, points_for(options, s_max, s_max), work)};
+      const bool bound = uses_bound(arm, loop, options);
+      std::vector<double> node_errors; // BOUND: ||x(s_k) - k(q_k)|| of each node
+      // one segment's evaluation by the band's rule (node errors only under BOUND)
+      auto evaluate = [&](double s_a, const Vector & q_a, double e_a, double s_b, const Vector & q_b, double e_b) {
+        if (bound)
+          return segment_bound(arm, loop, options, s_a, q_a, e_a, s_b, q_b, e_b, work, result.fk_calls);
+        const int points = points_for(options, s_b - s_a, s_max);
+        result.fk_calls += points + 1;
+        return segment_error(arm, loop, s_a, q_a, s_b, q_b, points, work);
+      };
+      auto node_error = [&](double s, const Vector & q) {
+        if (!bound)
+          return 0.0;
+        loop.point(s, work.point);
+        result.fk_calls += 1;
+        return tracking_error(arm, work.kin, q, work.point, work.e);
+      };
+      node_errors.push_back(node_error(0.0, q0));
+      node_errors.push_back(node_errors[0]);
+      std::vector<Segment> segments = {evaluate(0.0, q0, node_errors[0], s_max, q0, node_errors[1])};
       const bool use_max = options.criterion == static_cast<int>(Criterion::MAX);
       while (true)
       {
@@ -298,10 +442,10 @@ namespace rik
         if (result.band_steps == 1)
           result.q_m = *solved;
         Vector q_star = *solved;
-        const Segment left =
-          segment_error(arm, loop, s_a, q_a, s_star, q_star, points_for(options, s_star - s_a, s_max), work);
-        const Segment right =
-          segment_error(arm, loop, s_star, q_star, s_b, q_b, points_for(options, s_b - s_star, s_max), work);
+        const double e_star = node_error(s_star, q_star);
+        const Segment left = evaluate(s_a, q_a, node_errors[worst], s_star, q_star, e_star);
+        const Segment right = evaluate(s_star, q_star, e_star, s_b, q_b, node_errors[worst + 1]);
+        node_errors.insert(node_errors.begin() + static_cast<std::ptrdiff_t>(worst) + 1, e_star);
         s_nodes.insert(s_nodes.begin() + worst + 1, s_star);
         q_nodes.insert(q_nodes.begin() + worst + 1, std::move(q_star));
         segments[worst] = left;

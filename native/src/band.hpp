@@ -6,6 +6,13 @@
 // too short to split (stalled). A failed Newton run is first retried by continuation: from
 // the nearer neighbouring node (s_n, q_n) through the targets x(s_n + (i / k) (s* - s_n)),
 // i = 1..k, each run from the last, k = continuation doubled up to continuation_max.
+//
+// Tracking rules (BandOptions::tracking): GRID evaluates each segment on points_for() equal
+// steps (the paper's dense grid); BOUND samples it coarsely and refines only where the
+// second-order bound ||r(t)|| <= max(||r_1||, ||r_2||) + C h^2 / 8 could exceed the tolerance
+// (segment_bound() in band.cpp), so that a converged loop is certified pointwise. BOUND
+// applies to the MAX criterion on arms with Arm::has_acceleration_bound; otherwise the band
+// uses GRID.
 #pragma once
 
 #include "arm.hpp"
@@ -35,6 +42,12 @@ namespace rik
     INTEGRAL = 1
   };
 
+  enum class Tracking : int
+  {
+    BOUND = 0,
+    GRID = 1
+  };
+
   /// The fields of rik_pin.solver.BandOptions, Newton's nested.
   struct BandOptions
   {
@@ -48,6 +61,9 @@ namespace rik
     double entry_tolerance = 1e-3;
     int continuation = 4;      // 0: off
     int continuation_max = 32; // >= continuation
+    int tracking = static_cast<int>(Tracking::BOUND);
+    int bound_points = 4;   // BOUND: initial equal steps of a segment (>= 2)
+    int bound_samples = 64; // BOUND: most samples of a segment (>= bound_points + 1)
 
     void validate() const;
   };
@@ -64,6 +80,7 @@ namespace rik
     int newton_iterations = 0;
     int band_steps = 0;
     int recovered_steps = 0; // band steps continuation recovered
+    long fk_calls = 0;       // tip placements evaluated by the tracking check (not Newton's)
     Vector q_m; // NaN if no band step was taken
   };
 
@@ -78,7 +95,11 @@ namespace rik
     Target point;
     TaskVector e;
     std::vector<double> errors;
+    std::vector<double> ts, corners; // BOUND: a segment's samples t (errors in `errors`)
   };
+
+  /// Whether the band runs the BOUND rule with these options on this arm and loop.
+  bool uses_bound(const Arm & arm, const Loop & loop, const BandOptions & options);
 
   /// Solve the band from entry q0 (nq,); a rejected entry comes back with Status::REJECTED.
   BandResult solve_band(

@@ -64,6 +64,9 @@ namespace rik
     loop.u_ = u;
     loop.v_ = v;
     loop.radius_ = radius;
+    const double uu = u.squaredNorm(), vv = v.squaredNorm(), uv = u.dot(v);
+    const double largest = 0.5 * (uu + vv) + std::sqrt(0.25 * (uu - vv) * (uu - vv) + uv * uv);
+    loop.curvature_ = std::sqrt(largest) / radius;
     loop.s_max_ = 2 * M_PI * radius;
     return loop;
   }
@@ -123,6 +126,15 @@ namespace rik
     const double c = std::cos(theta), sn = std::sin(theta);
     for (Index i = 0; i < d; ++i)
       out[i] = center_[i] + radius_ * (c * u_[i] + sn * v_[i]);
+  }
+
+  void Loop::corners(double s_a, double s_b, std::vector<double> & out) const
+  {
+    if (kind_ != Kind::POLYGON)
+      return;
+    for (std::size_t k = 1; k + 1 < cumulative_.size(); ++k)
+      if (cumulative_[k] > s_a && cumulative_[k] < s_b)
+        out.push_back(cumulative_[k]);
   }
 
   void Loop::rotation(double s, Eigen::Matrix3d & out) const

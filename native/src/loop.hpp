@@ -49,6 +49,16 @@ namespace rik
     /// x(s) into out (resized to dim()).
     void point(double s, Target & out) const;
 
+    /// Upper bound [1/m] on ||x''(s)|| of the position between corners: 0 on a polygon,
+    /// sqrt(lambda_max([u v]^T [u v])) / r on a circle (1/r for orthonormal u, v).
+    double curvature_bound() const
+    {
+      return curvature_;
+    }
+    /// The polygon's vertex parameters s strictly inside (s_a, s_b), appended in order
+    /// (where x is not smooth); none on a circle.
+    void corners(double s_a, double s_b, std::vector<double> & out) const;
+
   private:
     struct Keyframes
     {
@@ -71,6 +81,7 @@ namespace rik
     // circle
     Vector center_, u_, v_;
     double radius_ = 0.;
+    double curvature_ = 0.;
     // pose
     std::shared_ptr<const Keyframes> pose_;
   };

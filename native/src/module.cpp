@@ -152,7 +152,8 @@ namespace
         static_cast<int>(r.status), r.message, to_numpy(std::move(r.s), {K}), to_numpy(std::move(q), {K, nq}),
         r.length_rad, r.max_error, r.integral_error, r.newton_iterations, r.band_steps,
         to_numpy(std::move(q_m), {nq}),
-        to_numpy(std::move(out.x), {K, static_cast<std::size_t>(arm.target_size)}), r.recovered_steps));
+        to_numpy(std::move(out.x), {K, static_cast<std::size_t>(arm.target_size)}), r.recovered_steps,
+        r.fk_calls));
     }
     return results;
   }
@@ -428,7 +429,22 @@ NB_MODULE(_native, m)
     .def_prop_ro("task_kind", [](const rik::Arm & a) { return static_cast<int>(a.kind); })
     .def_prop_ro("orientation_weight", [](const rik::Arm & a) { return a.orientation_weight; })
     .def_prop_ro("is_vector_space", [](const rik::Arm & a) { return a.is_vector_space; })
-    .def_prop_ro("bounded_joints", [](const rik::Arm & a) { return a.limits.names; });
+    .def_prop_ro("bounded_joints", [](const rik::Arm & a) { return a.limits.names; })
+    .def_prop_ro("has_acceleration_bound", [](const rik::Arm & a) { return a.has_acceleration_bound; })
+    .def(
+      "acceleration_bound",
+      [](const rik::Arm & a, const In1 & q_a, const In1 & q_b) {
+        require(a.has_acceleration_bound, "this arm has no acceleration bound (pose task or a multi-dof joint)");
+        require(
+          static_cast<int>(q_a.shape(0)) == a.nq && static_cast<int>(q_b.shape(0)) == a.nq,
+          "q_a and q_b must have nq = " + std::to_string(a.nq) + " values");
+        const Vector qa = vector(q_a), qb = vector(q_b);
+        Vector v(a.nv);
+        rik::difference(a, qa, qb, v);
+        return rik::acceleration_bound(a, v, qa, qb);
+      },
+      "q_a"_a, "q_b"_a,
+      "Upper bound [m] on ||d^2 p / dt^2|| of the tip along interpolate(q_a, q_b, t), t in [0, 1].");
 
   nb::class_<rik::Loop>(m, "Loop", "An X-loop by arc length: polygon or circle, optionally with orientation.")
     .def_static(
@@ -450,6 +466,7 @@ NB_MODULE(_native, m)
     .def_prop_ro("s_max", &rik::Loop::s_max)
     .def_prop_ro("dim", &rik::Loop::dim)
     .def_prop_ro("is_pose", &rik::Loop::is_pose)
+    .def_prop_ro("curvature_bound", &rik::Loop::curvature_bound)
     .def(
       "point",
       [](const rik::Loop & loop, const In1 & s) {
@@ -479,7 +496,8 @@ NB_MODULE(_native, m)
     .def("validate", &rik::NewtonOptions::validate);
 
   nb::class_<rik::BandOptions>(
-    m, "BandOptions", "The fields of rik_pin.solver.BandOptions (criterion: 0 max, 1 integral).")
+    m, "BandOptions",
+    "The fields of rik_pin.solver.BandOptions (criterion: 0 max, 1 integral; tracking: 0 bound, 1 grid).")
     .def(nb::init<>())
     .def_rw("tolerance", &rik::BandOptions::tolerance)
     .def_rw("criterion", &rik::BandOptions::criterion)
@@ -491,6 +509,9 @@ NB_MODULE(_native, m)
     .def_rw("entry_tolerance", &rik::BandOptions::entry_tolerance)
     .def_rw("continuation", &rik::BandOptions::continuation)
     .def_rw("continuation_max", &rik::BandOptions::continuation_max)
+    .def_rw("tracking", &rik::BandOptions::tracking)
+    .def_rw("bound_points", &rik::BandOptions::bound_points)
+    .def_rw("bound_samples", &rik::BandOptions::bound_samples)
     .def("validate", &rik::BandOptions::validate);
 
   m.def(
@@ -500,7 +521,7 @@ NB_MODULE(_native, m)
     "solve_band", &solve_band, "arm"_a, "loop"_a, "Q0"_a, "options"_a, "threads"_a = 1,
     "Solve the band from each entry Q0[i]; one tuple per entry: (status code, message, s (K,), "
     "q (K, nq), length_rad, max_error, integral_error, newton_iterations, band_steps, q_m (nq,), "
-    "x (K, target_size), recovered_steps).");
+    "x (K, target_size), recovered_steps, fk_calls (tip placements of the tracking check)).");
   m.def(
     "newton_batch", &newton_batch, "arm"_a, "starts"_a, "targets"_a, "anchors"_a, "options"_a, "threads"_a = 1,
     "newton_solve from each start: (Q (N, nq), converged (N,), errors (N,), iterations (N,)).");

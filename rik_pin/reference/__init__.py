@@ -3,13 +3,15 @@
 The library always solves, projects and scores in C++ (``rik_pin._native``, bridged by
 :mod:`rik_pin.solver.native`). This layer keeps the same algorithms as readable numpy and
 Pinocchio code, step for step, for the tests that compare the two (``tests/solver/
-test_native.py``) and for reading: the band of Algorithms 1 and 2 (:mod:`.band`), batched
+test_native.py``) and for reading: the band of Algorithms 1 and 2 (:mod:`.band`) with its certified
+tracking check (:mod:`.bound`), batched
 Newton (:mod:`.newton`) and the scores at stacked configurations (:mod:`.scores`). It
 holds only what the native core reimplements; what both sides share (``Problem``, the
 options, the single Newton run and its step formula, the tracking error, the score
 formulas of :mod:`rik_pin.scores.jacobian`) it imports. No other layer imports it.
 """
 
+from . import bound
 from .band import TIE, TIE_ABS, decision_margin, solve, solve_all, solve_problem
 from .newton import newton_solve_batch, pseudo_inverse_batch
 from .scores import scores_at
@@ -17,6 +19,7 @@ from .scores import scores_at
 __all__ = [
     "TIE",
     "TIE_ABS",
+    "bound",
     "decision_margin",
     "newton_solve_batch",
     "pseudo_inverse_batch",

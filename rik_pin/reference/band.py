@@ -10,7 +10,10 @@ writes the weights the other way round), minimises f(q) = ||q - q_j|| + ||q - q_
 the null space, and inserts (s*, q) between its neighbours. When that Newton run fails,
 continuation (:func:`continuation`) walks to x(s*) from the nearer neighbour before the band
 gives up. It stops once the tracking error is within tolerance. The result is closed by
-construction: the first and last nodes are both q0.
+construction: the first and last nodes are both q0. The tracking error of a segment is
+checked by ``options.tracking``: on the dense grid (:func:`~rik_pin.solver.segment_error`)
+or by the certified bound (:func:`.bound.segment_bound`, the node errors computed once per
+node).
 
 Each band step takes three decisions by comparing floats: which segment is worst
 (:func:`_worst`), which grid point of it is worst (an argmax), and whether the error is
@@ -29,6 +32,7 @@ from ..kinematics import Arm
 from ..loops import XLoop
 from ..solver import BandOptions, Criterion, Problem, QLoop, StopReason, newton_solve
 from ..solver.tracking import TrackingError, segment_error
+from .bound import segment_bound, uses_bound
 
 #: Relative and absolute [m] gaps under which two segment errors count as equal.
 TIE, TIE_ABS = 1e-9, 1e-14
@@ -75,9 +79,26 @@ def solve_problem(problem: Problem, q0: np.ndarray, margins: list[float] | None 
     s_max = loop.s_max
     s_nodes = [0.0, s_max]
     q_nodes = [q0, q0.copy()]
-    segments: list[TrackingError] = [
-        segment_error(arm, loop, 0.0, q0, s_max, q0, _points_for(options, s_max, s_max))
-    ]
+    bound = uses_bound(arm, loop, options)
+    # BOUND: each node's error and each segment's own decision margin (segment_bound)
+    node_errors: list[float] = []
+    own: list[float] = []
+
+    def evaluate(k: int, s_a: float, q_a: np.ndarray, s_b: float, q_b: np.ndarray) -> TrackingError:
+        """Segment between nodes k and k + 1 by the band's rule."""
+        if not bound:
+            return segment_error(
+                arm, loop, s_a, q_a, s_b, q_b, _points_for(options, s_b - s_a, s_max)
+            )
+        error, _, margin = segment_bound(
+            arm, loop, options, s_a, q_a, node_errors[k], s_b, q_b, node_errors[k + 1]
+        )
+        own.append(margin)
+        return error
+
+    if bound:
+        node_errors = [_node_error(arm, loop, 0.0, q0)] * 2
+    segments: list[TrackingError] = [evaluate(0, 0.0, q0, s_max, q0)]
     iterations = steps = recovered = 0
     q_m = np.full(arm.nq, np.nan)
     status, message = StopReason.CONVERGED, ""
@@ -86,7 +107,8 @@ def solve_problem(problem: Problem, q0: np.ndarray, margins: list[float] | None 
         worst = _worst(segments)
         measure = segments[worst].max_error if use_max else sum(e.integral_error for e in segments)
         if margins is not None:
-            margins.append(decision_margin(problem, s_nodes, q_nodes, segments, measure))
+            margin = decision_margin(problem, s_nodes, q_nodes, segments, measure, bound)
+            margins.append(min([margin, *own]))
         if measure <= options.tolerance:
             message = f"tracking error {measure:.3g} within tolerance {options.tolerance:g}"
             if recovered:
@@ -125,15 +147,13 @@ def solve_problem(problem: Problem, q0: np.ndarray, margins: list[float] | None 
             recovered += 1
         if steps == 1:
             q_m = q_star.copy()
+        if bound:
+            node_errors.insert(worst + 1, _node_error(arm, loop, s_star, q_star))
         s_nodes.insert(worst + 1, s_star)
         q_nodes.insert(worst + 1, q_star)
         segments[worst : worst + 1] = [
-            segment_error(
-                arm, loop, s_a, q_a, s_star, q_star, _points_for(options, s_star - s_a, s_max)
-            ),
-            segment_error(
-                arm, loop, s_star, q_star, s_b, q_b, _points_for(options, s_b - s_star, s_max)
-            ),
+            evaluate(worst, s_a, q_a, s_star, q_star),
+            evaluate(worst + 1, s_star, q_star, s_b, q_b),
         ]
     s_arr, q_arr = np.array(s_nodes), np.array(q_nodes)
     return QLoop(
@@ -150,6 +170,11 @@ def solve_problem(problem: Problem, q0: np.ndarray, margins: list[float] | None 
         q_m=q_m,
         recovered_steps=recovered,
     )
+
+
+def _node_error(arm: Arm, loop: XLoop, s: float, q: np.ndarray) -> float:
+    """||x(s) - k(q)|| [m] of one node."""
+    return float(arm.tracking_errors(q[None], loop.point(np.array([s])))[0])
 
 
 def continuation(
@@ -194,12 +219,16 @@ def decision_margin(
     q_nodes: list[np.ndarray],
     segments: list[TrackingError],
     measure: float,
+    bound: bool = False,
 ) -> float:
     """How close one band step came to deciding otherwise, relative (0: an exact tie).
 
     The smallest of three gaps, each over the values compared:
 
-    * the argmax of the worst segment: its largest inner grid error minus the next largest;
+    * the argmax of the worst segment: its largest inner grid error minus the next largest
+      (not with ``bound``: under ``Tracking.BOUND`` :func:`~rik_pin.reference.bound.
+      segment_bound` measures its samples' argmax and its own decisions, and
+      :func:`solve_problem` adds those);
     * the tie rule of :func:`_worst`: how far below the floor each earlier segment lies (the
       chosen segment is within :data:`TIE` of the largest by the rule, which is what makes
       mirror-image halves robust; a segment just under the floor is not);
@@ -210,6 +239,8 @@ def decision_margin(
     largest, floor = max(e.max_error for e in segments), _floor(segments)
     gaps = [(floor - e.max_error) / largest for e in segments[:worst]]
     gaps.append(abs(measure - options.tolerance) / options.tolerance)
+    if bound:
+        return float(min(gaps))
     s_a, s_b = s_nodes[worst], s_nodes[worst + 1]
     ts = np.linspace(0.0, 1.0, _points_for(options, s_b - s_a, loop.s_max) + 1)
     grid = arm.interpolate_batch(q_nodes[worst], q_nodes[worst + 1], ts)

@@ -17,7 +17,7 @@ from .newton import (
     null_space_step,
     pseudo_inverse,
 )
-from .options import BandOptions, Criterion
+from .options import BandOptions, Criterion, Tracking
 from .problem import Problem, check_entry, check_reach
 from .qloop import QLoop, StopReason
 from .reach import REACH_TOLERANCE, ReachReport, check_loop_reach, shrink_until_reachable
@@ -50,6 +50,7 @@ __all__ = [
     "SolveRun",
     "StopReason",
     "SweepInterrupted",
+    "Tracking",
     "TrackingError",
     "anchor_gradient",
     "check_entry",

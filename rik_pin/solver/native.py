@@ -27,7 +27,7 @@ from ..errors import RikError
 from ..kinematics import Arm, TaskMapKind
 from ..loops import CircleLoop, PolygonLoop, PoseLoop, XLoop
 from .newton import NewtonOptions
-from .options import BandOptions, Criterion
+from .options import BandOptions, Criterion, Tracking
 from .qloop import QLoop, StopReason
 
 
@@ -142,8 +142,12 @@ def native_options(options: BandOptions) -> Any:
     out = native_module().BandOptions()
     out.tolerance = options.tolerance
     out.criterion = 0 if options.criterion is Criterion.MAX else 1
+    out.tracking = 0 if options.tracking is Tracking.BOUND else 1
     out.newton = native_newton_options(options.newton)
-    counts = ("max_nodes", "points_per_segment", "resolution", "continuation", "continuation_max")
+    counts = (
+        "max_nodes", "points_per_segment", "resolution", "continuation", "continuation_max",
+        "bound_points", "bound_samples",
+    )  # fmt: skip
     for name in counts:
         setattr(out, name, int(getattr(options, name)))
     out.min_segment = options.min_segment
@@ -153,7 +157,7 @@ def native_options(options: BandOptions) -> Any:
 
 def _qloop(record: tuple[Any, ...]) -> QLoop:
     status, message, s, q, length, max_error, integral, iterations, steps, q_m, x, recovered = (
-        record
+        record[:12]
     )
     return QLoop(
         s=s, q=q, x=x, length_rad=float(length), max_error=float(max_error),
@@ -169,16 +173,21 @@ def solve_native(
     entries: np.ndarray,
     options: BandOptions,
     threads: int | None = None,
+    fk_calls: list[int] | None = None,
 ) -> list[QLoop]:
     """The band from every entry in C++ (the problem already checked), ``threads`` at once.
 
     A rejected entry comes back as a ``rejected`` loop with the reason, as in Python.
+    ``fk_calls``, if given, receives per loop the tip placements its tracking check
+    evaluated (Newton's not counted; for benchmarks).
     """
     Q0 = np.atleast_2d(np.asarray(entries, dtype=float))
     count = default_threads(len(Q0)) if threads is None else threads
     records = native_module().solve_band(
         native_arm(arm), native_loop(loop), Q0, native_options(options), count
     )
+    if fk_calls is not None:
+        fk_calls.extend(int(r[12]) for r in records)
     return [_qloop(r) for r in records]
 
 

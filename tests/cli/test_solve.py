@@ -254,7 +254,8 @@ def test_every_converged_loop_closes_and_tracks_the_loop_in_raw_pinocchio(result
                 target = polygon_point(vertices, s[k] + t * (s[k + 1] - s[k]))[0]
                 worst = max(worst, float(np.linalg.norm(tip(qt) - target)))
         assert worst <= tolerance, f"tracking error {worst:.3g} m > {tolerance} m"
-        assert worst == pytest.approx(candidate["max_error"], rel=0.05)
+        # max_error is the band's certified bound (the default tracking check)
+        assert 0.5 * candidate["max_error"] <= worst <= candidate["max_error"] * (1 + 1e-12)
         length = sum(
             np.linalg.norm(pin.difference(model, q[k], q[k + 1])) for k in range(len(q) - 1)
         )

@@ -96,12 +96,12 @@ def test_converged_loops_close_and_track_within_tolerance(arm5, plain):
         assert np.all(np.diff(loop.s) > 0)
         np.testing.assert_allclose(loop.x, plain.loop.point(loop.s), atol=1e-12)
         on_grid = band_errors(arm5, plain.loop, PEND5_JOB.band, loop)
-        # the band's tolerance holds on its own grid, and its max_error is that grid's max
-        assert on_grid.max() <= tolerance * (1 + 1e-9)
-        assert on_grid.max() == pytest.approx(loop.max_error, rel=1e-9, abs=1e-13)
-        # between the grid points the error stays close to it (smooth between nodes)
+        # max_error is the certified bound (Tracking.BOUND, the default): within the
+        # tolerance, and above the error on the grid rule's grid and on one 4 times finer
+        assert loop.max_error <= tolerance
         finer = band_errors(arm5, plain.loop, PEND5_JOB.band, loop, finer=4)
-        assert finer.max() <= 1.05 * tolerance
+        assert max(on_grid.max(), finer.max()) <= loop.max_error * (1 + 1e-12)
+        assert finer.max() >= 0.5 * loop.max_error  # a bound, not a vacuous one
         # L is the path length of the nodes
         steps = zip(loop.q[:-1], loop.q[1:], strict=True)
         length = sum(np.linalg.norm(pin.difference(arm5.model, a, b)) for a, b in steps)

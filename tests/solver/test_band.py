@@ -132,10 +132,16 @@ def test_converged_loops_are_closed_and_track(case, solved):
         assert max(node_errors) < PAPER.newton.tolerance
         # L_cont tracks the loop between nodes too
         worst, integral = independent_tracking(arm, loop, result)
-        assert worst <= SLACK * PAPER.tolerance
         assert integral <= PAPER.tolerance * loop.s_max
         assert result.max_error <= PAPER.tolerance
-        assert result.integral_error == pytest.approx(integral, rel=0.05)
+        if reference.bound.uses_bound(arm, loop, PAPER):
+            # certified (Tracking.BOUND, the default): max_error bounds every s, no slack
+            assert worst <= result.max_error
+            # the integral is the trapezoid over the bound's few samples per segment
+            assert result.integral_error == pytest.approx(integral, rel=0.15)
+        else:
+            assert worst <= SLACK * PAPER.tolerance
+            assert result.integral_error == pytest.approx(integral, rel=0.05)
         # L = sum ||difference(q_k, q_k+1)||
         assert result.length_rad == pytest.approx(pin_length(arm, result.q), rel=1e-12)
         assert result.length_deg == pytest.approx(np.degrees(result.length_rad))

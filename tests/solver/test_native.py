@@ -30,7 +30,7 @@ import pytest
 from rik_pin import _native, loops, reference, solver
 from rik_pin.kinematics import load_robot
 from rik_pin.scores import scores_at
-from rik_pin.solver import BandOptions, NewtonOptions, StopReason, newton_solve
+from rik_pin.solver import BandOptions, NewtonOptions, StopReason, Tracking, newton_solve
 from rik_pin.solver import native as backend
 
 S_TOL, Q_TOL, LENGTH_RTOL, FK_TOL, SCORE_RTOL = 1e-12, 1e-8, 1e-9, 1e-12, 1e-10
@@ -72,10 +72,14 @@ ASYMMETRIC = {
     "panda-circle": lambda arm: loops.tool_loop(arm, "circle", radius=0.05),
 }
 
+#: The default tracking check is the certified bound (Tracking.BOUND; pose tasks use the
+#: grid); the grid-* options keep the paper's dense grid (Tracking.GRID) covered.
 OPTIONS = {
     "limits": BandOptions(),
     "no-limits": BandOptions().without_limits(),
     "no-continuation": BandOptions(continuation=0),
+    "grid-limits": BandOptions(tracking=Tracking.GRID),
+    "grid-no-limits": BandOptions(tracking=Tracking.GRID).without_limits(),
 }
 
 
@@ -181,7 +185,12 @@ STOPS = {
     "continued-off": BandOptions(newton=NewtonOptions(max_iterations=8), continuation=0),
     "integral": BandOptions(criterion="integral", tolerance=1e-7),
     "faithful": BandOptions.faithful(),
-    "coarse": BandOptions(tolerance=1e-5, points_per_segment=8, resolution=64),
+    "coarse": BandOptions(
+        tolerance=1e-5, points_per_segment=8, resolution=64, tracking=Tracking.GRID
+    ),
+    "grid-node_cap": BandOptions(max_nodes=6, tolerance=1e-5, tracking=Tracking.GRID),
+    # the bound's refinement cut short: segments given up at the sample cap and split
+    "bound-capped": BandOptions(tolerance=1e-5, bound_points=2, bound_samples=6),
 }
 
 
@@ -213,7 +222,7 @@ def test_an_exact_tie_is_detected():
     even) has its peak on a grid point and no such tie.
     """
     arm, loop, entries = problem("pend5")
-    options = BandOptions(points_per_segment=17, resolution=17)
+    options = BandOptions(points_per_segment=17, resolution=17, tracking=Tracking.GRID)
     ref = reference_loops(arm, loop, entries[:3], options)
     assert max(ref[1]) < 1e-12
     nat = native_all(arm, loop, entries[:3], options)
@@ -221,7 +230,7 @@ def test_an_exact_tie_is_detected():
     middle = {round(8 / 17 * loop.s_max, 9), round(9 / 17 * loop.s_max, 9)}
     for result in (*ref[0], *nat):  # s* of the first step: one of the two, on both sides
         assert middle & {round(float(s), 9) for s in result.s}
-    even = reference_loops(arm, loop, entries[:3], BandOptions())
+    even = reference_loops(arm, loop, entries[:3], BandOptions(tracking=Tracking.GRID))
     assert min(even[1]) > TIE_MARGIN
 
 
@@ -330,6 +339,9 @@ def test_options_cross_the_boundary():
     assert native.criterion == 1 and native.tolerance == 2e-4 and native.max_nodes == 77
     assert native.continuation == 3 and native.continuation_max == 12
     assert backend.native_options(BandOptions.faithful()).continuation == 0
+    assert backend.native_options(BandOptions.faithful()).tracking == 1  # the grid
+    bound = backend.native_options(BandOptions(bound_points=3, bound_samples=9))
+    assert (bound.tracking, bound.bound_points, bound.bound_samples) == (0, 3, 9)
     assert native.newton.joint_limits is False and native.newton.max_step is None
     native.newton.eta = 0.3  # nested options are edited in place
     assert native.newton.eta == 0.3
