@@ -113,7 +113,19 @@ namespace rik
     }
     if (!simple)
       chain.clear();
-    has_acceleration_bound = simple && kind != TaskKind::POSE;
+    has_acceleration_bound = simple;
+  }
+
+  void rotation_bound(const Arm & arm, const Vector & v, double & V, double & W)
+  {
+    V = W = 0.0;
+    for (const ChainJoint & joint : arm.chain) // root first: V is the sum before this joint
+      if (joint.revolute)
+      {
+        const double speed = std::abs(v[joint.v]);
+        W += speed * V;
+        V += speed;
+      }
   }
 
   double acceleration_bound(const Arm & arm, const Vector & v, const Vector & q_a, const Vector & q_b)

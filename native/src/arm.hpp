@@ -66,7 +66,7 @@ namespace rik
     /// one-dof revolute (continuous included) or prismatic joint (then no bound exists).
     std::vector<ChainJoint> chain;
     double frame_offset = 0.; // |frame placement translation| [m] from its parent joint
-    /// Whether acceleration_bound() applies: a position task map (xy, xyz) on such a chain.
+    /// Whether acceleration_bound() and rotation_bound() apply: a chain as above.
     bool has_acceleration_bound = false;
   };
 
@@ -118,6 +118,12 @@ namespace rik
   /// i revolute and 0 otherwise (a_i unit axes, o_j joint origins), and the double sum gives
   /// C_k. Requires has_acceleration_bound.
   double acceleration_bound(const Arm & arm, const Vector & v, const Vector & q_a, const Vector & q_b);
+
+  /// Upper bound [rad] on ||d^2 R / dt^2||_F / sqrt(2) - |omega|^2 of the tip rotation along
+  /// the same segment, returned as (V, W): V = sum_{i rev} |v_i| >= |omega| (the tip's angular
+  /// velocity omega = sum_{i rev} a_i v_i) and W = sum_{i rev} |v_i| sum_{j rev before i}
+  /// |v_j| >= |omega'| (a_i turns with the joints before it: a_i' = omega_{<i} x a_i).
+  void rotation_bound(const Arm & arm, const Vector & v, double & V, double & W);
 
   // Configuration space, always through Pinocchio (continuous joints have nq != nv).
   void integrate(const Arm & arm, const Vector & q, const Vector & v, Vector & out);

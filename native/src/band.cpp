@@ -42,8 +42,7 @@ namespace rik
   bool uses_bound(const Arm & arm, const Loop & loop, const BandOptions & options)
   {
     return options.tracking == static_cast<int>(Tracking::BOUND)
-           && options.criterion == static_cast<int>(Criterion::MAX) && arm.has_acceleration_bound
-           && !loop.is_pose();
+           && options.criterion == static_cast<int>(Criterion::MAX) && arm.has_acceleration_bound;
   }
 
   BandWork::BandWork(const Arm & arm, const BandOptions & options)
@@ -106,8 +105,32 @@ namespace rik
       return {work.errors[best], s_a + t_best * ds, sum * ds / points};
     }
 
-    /// ||x(s) - k(q(t))|| at fraction t of the segment, counted.
-    double sample(
+    /// Residual norms at (s, q): e = ||x(s) - k(q)||, its position part p = ||p* - p|| and,
+    /// for a pose, the chordal distance c = ||R*^T R - I||_F = 2 sqrt(2) sin(phi / 2) of the
+    /// rotation error (phi = |log3(R* R^T)|, 0 otherwise), counted.
+    Sample residuals(const Arm & arm, const Loop & loop, double s, const Vector & q, BandWork & work, long & fk_calls)
+    {
+      loop.point(s, work.point);
+      ++fk_calls;
+      const SE3 & tip = placement(arm, work.kin, q);
+      residual(arm, tip, work.point, work.e);
+      Sample out{work.e.norm(), 0.0, 0.0};
+      if (arm.kind != TaskKind::POSE)
+      {
+        out.p = out.e;
+        return out;
+      }
+      out.p = work.e.head<3>().norm();
+      Eigen::Matrix3d wanted;
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c)
+          wanted(r, c) = work.point[3 + 3 * r + c];
+      out.c = (wanted.transpose() * tip.rotation() - Eigen::Matrix3d::Identity()).norm();
+      return out;
+    }
+
+    /// residuals() at fraction t of the segment.
+    Sample sample(
       const Arm & arm, const Loop & loop, double s_a, double ds, const Vector & q_a, const Vector & q_b, double t,
       BandWork & work, long & fk_calls)
     {
@@ -115,22 +138,45 @@ namespace rik
         work.grid_q = q_a + t * (q_b - q_a);
       else
         interpolate(arm, q_a, q_b, t, work.grid_q);
-      loop.point(s_a + t * ds, work.point);
-      ++fk_calls;
-      return tracking_error(arm, work.kin, work.grid_q, work.point, work.e);
+      return residuals(arm, loop, s_a + t * ds, work.grid_q, work, fk_calls);
     }
 
-    /// The BOUND rule on one segment (reference/band.py: segment_bound), node errors e_a, e_b
-    /// given. With r(t) = x(s_a + t ds) - k(q(t)) and C >= sup ||r''|| (C = ds^2 kappa +
-    /// acceleration_bound; corners are samples, so r is smooth between samples), a
-    /// sub-interval of width h between samples r_1, r_2 has ||r(t)|| <= max(||r_1||, ||r_2||)
-    /// + C h^2 / 8 (the chord is convex in t, and it deviates from r by at most
-    /// C (t - t_1)(t_2 - t) / 2). Samples: bound_points equal steps and the corners; if they
-    /// are all within tolerance, each sub-interval whose bound exceeds it is cut into
-    /// ceil(h sqrt(C / (8 kAim margin))) (at least 2) equal pieces, margin = tolerance minus
-    /// its larger end error, and checked again, until every bound is within tolerance, or a
-    /// sample exceeds it, or the samples would pass bound_samples (or a piece min_segment in
-    /// s): the segment then stays above tolerance and the band splits it. Returns the largest
+    /// The curvature constants of one segment: C_p >= sup ||d^2 (p* - p) / dt^2|| and, for a
+    /// pose, C_R >= sup ||d^2 (R*^T R) / dt^2||_F (0 otherwise).
+    struct Curvature
+    {
+      double position, rotation;
+      bool pose;
+      double weight; // w [m/rad]
+    };
+
+    /// Bound [m] on the error inside a sub-interval of width h between samples a and b:
+    /// position bp = max(p_a, p_b) + C_p h^2 / 8 and, for a pose, chordal cb = max(c_a, c_b) +
+    /// C_R h^2 / 8, phi_b = 2 asin(min(1, cb / (2 sqrt 2))), bound sqrt(bp^2 + w^2 phi_b^2).
+    double interval_bound(const Sample & a, const Sample & b, double h, const Curvature & C)
+    {
+      const double bp = std::max(a.p, b.p) + C.position * h * h / 8;
+      if (!C.pose)
+        return bp;
+      const double cb = std::max(a.c, b.c) + C.rotation * h * h / 8;
+      const double phi = 2 * std::asin(std::min(1.0, cb / (2 * std::sqrt(2.0))));
+      return std::sqrt(bp * bp + C.weight * C.weight * phi * phi);
+    }
+
+    /// The BOUND rule on one segment (reference/bound.py: segment_bound), the node samples a,
+    /// b given. With r(t) = x(s_a + t ds) - k(q(t)) and C >= sup ||r''|| (corners are
+    /// samples, so r is smooth between samples), a sub-interval of width h between samples
+    /// r_1, r_2 has ||r(t)|| <= max(||r_1||, ||r_2||) + C h^2 / 8 (the chord is convex in t,
+    /// and it deviates from r by at most C (t - t_1)(t_2 - t) / 2): for the position,
+    /// C_p = ds^2 kappa + acceleration_bound; for a pose also for R*^T R - I in the Frobenius
+    /// norm, C_R = sqrt(2) ((ds Omega + V)^2 + W) (rotation_bound, Omega the loop's angular
+    /// rate), and the angle follows from the chordal distance (interval_bound). Samples:
+    /// bound_points equal steps and the corners; if all are within tolerance, each
+    /// sub-interval whose bound exceeds it is cut into ceil(h sqrt(C / (8 kAim margin))) (at
+    /// least 2) equal pieces, C = C_p + w C_R / sqrt(2) and margin = tolerance minus its larger
+    /// end error, and checked again, until every bound is within tolerance, or a sample
+    /// exceeds it, or the samples would pass bound_samples (or a piece min_segment in s): the
+    /// segment then stays above tolerance and the band splits it. Returns the largest
     /// sub-interval bound, s of the worst inner sample and the trapezoid integral.
     Segment segment_bound(
       const Arm & arm,
@@ -138,19 +184,28 @@ namespace rik
       const BandOptions & options,
       double s_a,
       const Vector & q_a,
-      double e_a,
+      const Sample & node_a,
       double s_b,
       const Vector & q_b,
-      double e_b,
+      const Sample & node_b,
       BandWork & work,
       long & fk_calls)
     {
       const double ds = s_b - s_a, tol = options.tolerance;
       difference(arm, q_a, q_b, work.scratch_v);
-      const double C =
-        ds * ds * loop.curvature_bound() + acceleration_bound(arm, work.scratch_v, q_a, q_b);
+      Curvature C{ds * ds * loop.curvature_bound() + acceleration_bound(arm, work.scratch_v, q_a, q_b), 0.0,
+                  arm.kind == TaskKind::POSE, arm.orientation_weight};
+      double step = C.position;
+      if (C.pose)
+      {
+        double V, W;
+        rotation_bound(arm, work.scratch_v, V, W);
+        const double turn = ds * loop.angular_rate_bound() + V;
+        C.rotation = std::sqrt(2.0) * (turn * turn + W);
+        step += C.weight * C.rotation / std::sqrt(2.0);
+      }
       std::vector<double> & ts = work.ts;
-      std::vector<double> & es = work.errors;
+      std::vector<Sample> & samples = work.samples;
       const int n = options.bound_points;
       ts.resize(static_cast<std::size_t>(n) + 1);
       for (int k = 0; k <= n; ++k)
@@ -165,25 +220,25 @@ namespace rik
           ts.insert(at, t);
       }
       const std::size_t last = ts.size() - 1;
-      es.assign(ts.size(), 0.0);
-      es[0] = e_a;
-      es[last] = e_b;
-      bool failed = !(e_a <= tol && e_b <= tol);
+      samples.assign(ts.size(), Sample{});
+      samples[0] = node_a;
+      samples[last] = node_b;
+      bool failed = !(node_a.e <= tol && node_b.e <= tol);
       for (std::size_t k = 1; k < last; ++k)
       {
-        es[k] = sample(arm, loop, s_a, ds, q_a, q_b, ts[k], work, fk_calls);
-        failed = failed || !(es[k] <= tol);
+        samples[k] = sample(arm, loop, s_a, ds, q_a, q_b, ts[k], work, fk_calls);
+        failed = failed || !(samples[k].e <= tol);
       }
       std::size_t i = 0;
       while (!failed && i + 1 < ts.size())
       {
-        const double h = ts[i + 1] - ts[i], top = std::max(es[i], es[i + 1]);
-        if (top + C * h * h / 8 <= tol)
+        const double h = ts[i + 1] - ts[i], top = std::max(samples[i].e, samples[i + 1].e);
+        if (interval_bound(samples[i], samples[i + 1], h, C) <= tol)
         {
           ++i;
           continue;
         }
-        const double want = h * std::sqrt(C / (8 * kAim * (tol - top)));
+        const double want = h * std::sqrt(step / (8 * kAim * (tol - top)));
         if (!(want < options.bound_samples))
           break;
         const int pieces = std::max(2, static_cast<int>(std::ceil(want)));
@@ -193,26 +248,26 @@ namespace rik
         for (int j = 1; j < pieces && !failed; ++j)
         {
           const double t = t_1 + (static_cast<double>(j) / pieces) * h;
-          const double e = sample(arm, loop, s_a, ds, q_a, q_b, t, work, fk_calls);
+          const Sample e = sample(arm, loop, s_a, ds, q_a, q_b, t, work, fk_calls);
           ts.insert(ts.begin() + static_cast<std::ptrdiff_t>(i) + j, t);
-          es.insert(es.begin() + static_cast<std::ptrdiff_t>(i) + j, e);
-          failed = !(e <= tol);
+          samples.insert(samples.begin() + static_cast<std::ptrdiff_t>(i) + j, e);
+          failed = !(e.e <= tol);
         }
       }
       double bound = 0.0, integral = 0.0;
       for (std::size_t k = 0; k + 1 < ts.size(); ++k)
       {
         const double h = ts[k + 1] - ts[k];
-        const double b = std::max(es[k], es[k + 1]) + C * h * h / 8;
-        if (std::isnan(es[k]) || std::isnan(es[k + 1]))
+        const double b = interval_bound(samples[k], samples[k + 1], h, C);
+        if (std::isnan(samples[k].e) || std::isnan(samples[k + 1].e))
           bound = kNaN;
         else if (b > bound)
           bound = b;
-        integral += 0.5 * (es[k] + es[k + 1]) * h;
+        integral += 0.5 * (samples[k].e + samples[k + 1].e) * h;
       }
       std::size_t best = 1; // the first largest inner sample, or the first NaN
-      for (std::size_t k = 2; k + 1 < ts.size() && !std::isnan(es[best]); ++k)
-        if (std::isnan(es[k]) || es[k] > es[best])
+      for (std::size_t k = 2; k + 1 < ts.size() && !std::isnan(samples[best].e); ++k)
+        if (std::isnan(samples[k].e) || samples[k].e > samples[best].e)
           best = k;
       return {bound, s_a + ts[best] * ds, integral * ds};
     }
@@ -350,9 +405,10 @@ namespace rik
       std::vector<double> & s_nodes = result.s;
       std::vector<Vector> & q_nodes = result.q;
       const bool bound = uses_bound(arm, loop, options);
-      std::vector<double> node_errors; // BOUND: ||x(s_k) - k(q_k)|| of each node
+      std::vector<Sample> node_errors; // BOUND: the residual norms of each node
       // one segment's evaluation by the band's rule (node errors only under BOUND)
-      auto evaluate = [&](double s_a, const Vector & q_a, double e_a, double s_b, const Vector & q_b, double e_b) {
+      auto evaluate = [&](double s_a, const Vector & q_a, const Sample & e_a, double s_b, const Vector & q_b,
+                          const Sample & e_b) {
         if (bound)
           return segment_bound(arm, loop, options, s_a, q_a, e_a, s_b, q_b, e_b, work, result.fk_calls);
         const int points = points_for(options, s_b - s_a, s_max);
@@ -361,10 +417,8 @@ namespace rik
       };
       auto node_error = [&](double s, const Vector & q) {
         if (!bound)
-          return 0.0;
-        loop.point(s, work.point);
-        result.fk_calls += 1;
-        return tracking_error(arm, work.kin, q, work.point, work.e);
+          return Sample{};
+        return residuals(arm, loop, s, q, work, result.fk_calls);
       };
       node_errors.push_back(node_error(0.0, q0));
       node_errors.push_back(node_errors[0]);
@@ -442,7 +496,7 @@ namespace rik
         if (result.band_steps == 1)
           result.q_m = *solved;
         Vector q_star = *solved;
-        const double e_star = node_error(s_star, q_star);
+        const Sample e_star = node_error(s_star, q_star);
         const Segment left = evaluate(s_a, q_a, node_errors[worst], s_star, q_star, e_star);
         const Segment right = evaluate(s_star, q_star, e_star, s_b, q_b, node_errors[worst + 1]);
         node_errors.insert(node_errors.begin() + static_cast<std::ptrdiff_t>(worst) + 1, e_star);

@@ -11,8 +11,8 @@
 // steps (the paper's dense grid); BOUND samples it coarsely and refines only where the
 // second-order bound ||r(t)|| <= max(||r_1||, ||r_2||) + C h^2 / 8 could exceed the tolerance
 // (segment_bound() in band.cpp), so that a converged loop is certified pointwise. BOUND
-// applies to the MAX criterion on arms with Arm::has_acceleration_bound; otherwise the band
-// uses GRID.
+// applies to the MAX criterion on arms with Arm::has_acceleration_bound (any task map, the
+// pose's rotation through its chordal distance); otherwise the band uses GRID.
 #pragma once
 
 #include "arm.hpp"
@@ -84,6 +84,13 @@ namespace rik
     Vector q_m; // NaN if no band step was taken
   };
 
+  /// BOUND: residual norms at one sample: e = ||x(s) - k(q)|| [m], its position part p [m]
+  /// and, for a pose, the chordal distance c = ||R*^T R - I||_F of the rotation error.
+  struct Sample
+  {
+    double e = 0., p = 0., c = 0.;
+  };
+
   /// Per-thread band workspace.
   struct BandWork
   {
@@ -95,7 +102,8 @@ namespace rik
     Target point;
     TaskVector e;
     std::vector<double> errors;
-    std::vector<double> ts, corners; // BOUND: a segment's samples t (errors in `errors`)
+    std::vector<double> ts, corners; // BOUND: a segment's samples t
+    std::vector<Sample> samples;     // BOUND: their residual norms
   };
 
   /// Whether the band runs the BOUND rule with these options on this arm and loop.

@@ -101,6 +101,8 @@ namespace rik
       keys->log.push_back(pinocchio::log3(relative));
     }
     Loop loop = position;
+    for (Index k = 0; k < K; ++k)
+      loop.angular_rate_ = std::max(loop.angular_rate_, keys->log[k].norm() / (keys->s[k + 1] - keys->s[k]));
     loop.pose_ = std::move(keys);
     return loop;
   }
@@ -130,11 +132,14 @@ namespace rik
 
   void Loop::corners(double s_a, double s_b, std::vector<double> & out) const
   {
-    if (kind_ != Kind::POLYGON)
-      return;
-    for (std::size_t k = 1; k + 1 < cumulative_.size(); ++k)
-      if (cumulative_[k] > s_a && cumulative_[k] < s_b)
-        out.push_back(cumulative_[k]);
+    if (kind_ == Kind::POLYGON)
+      for (std::size_t k = 1; k + 1 < cumulative_.size(); ++k)
+        if (cumulative_[k] > s_a && cumulative_[k] < s_b)
+          out.push_back(cumulative_[k]);
+    if (pose_)
+      for (std::size_t k = 1; k + 1 < pose_->s.size(); ++k)
+        if (pose_->s[k] > s_a && pose_->s[k] < s_b)
+          out.push_back(pose_->s[k]);
   }
 
   void Loop::rotation(double s, Eigen::Matrix3d & out) const

@@ -55,9 +55,15 @@ namespace rik
     {
       return curvature_;
     }
-    /// The polygon's vertex parameters s strictly inside (s_a, s_b), appended in order
-    /// (where x is not smooth); none on a circle.
+    /// The polygon's vertex parameters s strictly inside (s_a, s_b), appended in order,
+    /// then a pose loop's keyframe s inside it (where x is not smooth); none on a circle.
     void corners(double s_a, double s_b, std::vector<double> & out) const;
+    /// A pose loop's largest angular rate [rad/m]: max_k |log3(R_k^T R_k+1)| / (s_k+1 - s_k)
+    /// (the target turns at a constant world rate between keyframes); 0 otherwise.
+    double angular_rate_bound() const
+    {
+      return angular_rate_;
+    }
 
   private:
     struct Keyframes
@@ -82,6 +88,7 @@ namespace rik
     Vector center_, u_, v_;
     double radius_ = 0.;
     double curvature_ = 0.;
+    double angular_rate_ = 0.;
     // pose
     std::shared_ptr<const Keyframes> pose_;
   };

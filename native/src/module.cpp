@@ -434,7 +434,7 @@ NB_MODULE(_native, m)
     .def(
       "acceleration_bound",
       [](const rik::Arm & a, const In1 & q_a, const In1 & q_b) {
-        require(a.has_acceleration_bound, "this arm has no acceleration bound (pose task or a multi-dof joint)");
+        require(a.has_acceleration_bound, "this arm has no acceleration bound (a joint is not revolute or prismatic)");
         require(
           static_cast<int>(q_a.shape(0)) == a.nq && static_cast<int>(q_b.shape(0)) == a.nq,
           "q_a and q_b must have nq = " + std::to_string(a.nq) + " values");
@@ -444,7 +444,22 @@ NB_MODULE(_native, m)
         return rik::acceleration_bound(a, v, qa, qb);
       },
       "q_a"_a, "q_b"_a,
-      "Upper bound [m] on ||d^2 p / dt^2|| of the tip along interpolate(q_a, q_b, t), t in [0, 1].");
+      "Upper bound [m] on ||d^2 p / dt^2|| of the tip along interpolate(q_a, q_b, t), t in [0, 1].")
+    .def(
+      "rotation_bound",
+      [](const rik::Arm & a, const In1 & q_a, const In1 & q_b) {
+        require(a.has_acceleration_bound, "this arm has no rotation bound (a joint is not revolute or prismatic)");
+        require(
+          static_cast<int>(q_a.shape(0)) == a.nq && static_cast<int>(q_b.shape(0)) == a.nq,
+          "q_a and q_b must have nq = " + std::to_string(a.nq) + " values");
+        Vector v(a.nv);
+        rik::difference(a, vector(q_a), vector(q_b), v);
+        double V, W;
+        rik::rotation_bound(a, v, V, W);
+        return std::sqrt(2.0) * (V * V + W);
+      },
+      "q_a"_a, "q_b"_a,
+      "Upper bound on ||d^2 R / dt^2||_F of the tip rotation along interpolate(q_a, q_b, t): sqrt(2) (V^2 + W).");
 
   nb::class_<rik::Loop>(m, "Loop", "An X-loop by arc length: polygon or circle, optionally with orientation.")
     .def_static(
@@ -467,6 +482,7 @@ NB_MODULE(_native, m)
     .def_prop_ro("dim", &rik::Loop::dim)
     .def_prop_ro("is_pose", &rik::Loop::is_pose)
     .def_prop_ro("curvature_bound", &rik::Loop::curvature_bound)
+    .def_prop_ro("angular_rate_bound", &rik::Loop::angular_rate_bound)
     .def(
       "point",
       [](const rik::Loop & loop, const In1 & s) {

@@ -32,7 +32,7 @@ from ..kinematics import Arm
 from ..loops import XLoop
 from ..solver import BandOptions, Criterion, Problem, QLoop, StopReason, newton_solve
 from ..solver.tracking import TrackingError, segment_error
-from .bound import segment_bound, uses_bound
+from .bound import Sample, samples, segment_bound, uses_bound
 
 #: Relative and absolute [m] gaps under which two segment errors count as equal.
 TIE, TIE_ABS = 1e-9, 1e-14
@@ -81,7 +81,7 @@ def solve_problem(problem: Problem, q0: np.ndarray, margins: list[float] | None 
     q_nodes = [q0, q0.copy()]
     bound = uses_bound(arm, loop, options)
     # BOUND: each node's error and each segment's own decision margin (segment_bound)
-    node_errors: list[float] = []
+    node_errors: list[Sample] = []
     own: list[float] = []
 
     def evaluate(k: int, s_a: float, q_a: np.ndarray, s_b: float, q_b: np.ndarray) -> TrackingError:
@@ -172,9 +172,9 @@ def solve_problem(problem: Problem, q0: np.ndarray, margins: list[float] | None 
     )
 
 
-def _node_error(arm: Arm, loop: XLoop, s: float, q: np.ndarray) -> float:
-    """||x(s) - k(q)|| [m] of one node."""
-    return float(arm.tracking_errors(q[None], loop.point(np.array([s])))[0])
+def _node_error(arm: Arm, loop: XLoop, s: float, q: np.ndarray) -> Sample:
+    """The residual norms of one node (:class:`~rik_pin.reference.bound.Sample`)."""
+    return samples(arm, loop, np.array([s]), q[None])[0]
 
 
 def continuation(

@@ -18,6 +18,13 @@ with kappa >= ||x''(s)|| the loop's curvature bound (0 on a polygon's edges, who
 are always sampled so that r is smooth between samples; 1/R on a circle) and C_k the bound of
 :func:`acceleration_bound` on the tip's acceleration (a position task map projects p, which
 keeps the bound).
+
+The pose task map's residual (p* - p, w log3(R* R^T)) has a norm sqrt(|p* - p|^2 + w^2
+phi^2), phi the angle of the rotation error. Its position part is bounded as above; the
+rotation part through the chordal distance c = ||g - I||_F = 2 sqrt(2) sin(phi / 2) of
+g(t) = R*(s(t))^T R(q(t)), a smooth matrix function of t to which the same chord argument
+applies with C_R >= sup ||g''||_F (:func:`rotation_bound`), and phi <= 2 asin(c_bound /
+(2 sqrt 2)) since the angle grows with c. A pose loop's keyframes are corners too.
 """
 
 from __future__ import annotations
@@ -26,9 +33,10 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+import pinocchio as pin
 
 from ..kinematics import Arm, TaskMapKind
-from ..loops import CircleLoop, PolygonLoop, XLoop
+from ..loops import CircleLoop, PolygonLoop, PoseLoop, XLoop
 from ..solver import BandOptions, Criterion, Tracking
 from ..solver.tracking import TrackingError
 
@@ -109,12 +117,51 @@ def acceleration_bound(arm: Arm, q_a: np.ndarray, q_b: np.ndarray) -> float:
     return bound
 
 
+def rotation_bound(arm: Arm, q_a: np.ndarray, q_b: np.ndarray) -> tuple[float, float]:
+    """(V, W) [rad] of the tip rotation along interpolate(q_a, q_b, t).
+
+    The tip's angular velocity is omega = sum_{i rev} a_i v_i, so |omega| <= V = sum_{i rev}
+    |v_i|; each axis turns with the joints before it (a_i' = omega_{<i} x a_i), so |omega'|
+    <= W = sum_{i rev} |v_i| sum_{j rev before i} |v_j|. With the target turning at a
+    constant world rate omega_A (|omega_A| <= ds Omega, :func:`angular_rate_bound`) and g =
+    A^T B: g' = A^T [omega] B with omega = omega_B - omega_A, g'' = A^T (-[omega_A][omega] +
+    [omega'] + [omega][omega_B]) B, and ||[a]||_F = sqrt(2) |a| gives ||g''||_F <= C_R =
+    sqrt(2) ((ds Omega + V)^2 + W).
+    """
+    joints = chain(arm)
+    if joints is None:
+        raise ValueError("the arm has a joint that is neither revolute nor prismatic")
+    v = np.abs(arm.difference(q_a, q_b))
+    V = W = 0.0
+    for joint in joints:  # root first: V is the sum before this joint
+        if joint.revolute:
+            W += float(v[joint.v]) * V
+            V += float(v[joint.v])
+    return V, W
+
+
+def angular_rate_bound(loop: XLoop) -> float:
+    """A pose loop's largest angular rate [rad/m] between keyframes; 0 for other loops."""
+    if not isinstance(loop, PoseLoop):
+        return 0.0
+    closed_s = [*loop.keyframe_s, loop.s_max]
+    rotations = [np.array(r).reshape(3, 3) for r in loop.keyframe_rotations]
+    rotations.append(rotations[0])
+    return max(
+        float(np.linalg.norm(pin.log3(rotations[k].T @ rotations[k + 1])))
+        / (closed_s[k + 1] - closed_s[k])
+        for k in range(len(loop.keyframe_s))
+    )
+
+
 def curvature_bound(loop: XLoop) -> float:
     """Upper bound [1/m] on ||x''(s)|| between corners: 0 on a polygon, sqrt(lambda_max) / r.
 
     On a circle x'' = -(cos u + sin v) / r, whose norm is at most the square root of the
     largest eigenvalue of the Gram matrix of u and v over r (1 / r for orthonormal axes).
     """
+    if isinstance(loop, PoseLoop):
+        return curvature_bound(loop.position)
     if isinstance(loop, PolygonLoop):
         return 0.0
     assert isinstance(loop, CircleLoop)
@@ -125,7 +172,13 @@ def curvature_bound(loop: XLoop) -> float:
 
 
 def corners(loop: XLoop, s_a: float, s_b: float) -> list[float]:
-    """The polygon's vertex parameters s strictly inside (s_a, s_b), in order."""
+    """The corners strictly inside (s_a, s_b): a polygon's vertices, then pose keyframes.
+
+    Each in increasing s (a pose loop's position corners first, then its keyframes).
+    """
+    if isinstance(loop, PoseLoop):
+        keys = [s for s in loop.keyframe_s[1:] if s_a < s < s_b]
+        return corners(loop.position, s_a, s_b) + keys
     if not isinstance(loop, PolygonLoop):
         return []
     if "_cached_corners" not in loop.__dict__:
@@ -138,26 +191,73 @@ def corners(loop: XLoop, s_a: float, s_b: float) -> list[float]:
 def uses_bound(arm: Arm, loop: XLoop, options: BandOptions) -> bool:
     """Whether the band runs ``Tracking.BOUND`` (else it uses the grid).
 
-    It needs the MAX criterion, a position task map on a revolute/prismatic chain, and a
-    polygon or circle loop.
+    It needs the MAX criterion, a revolute/prismatic chain, and a polygon or circle loop
+    (or a pose loop on one).
     """
+    position = loop.position if isinstance(loop, PoseLoop) else loop
     return (
         options.tracking is Tracking.BOUND
         and options.criterion is Criterion.MAX
-        and arm.kind is not TaskMapKind.POSE
-        and isinstance(loop, (PolygonLoop, CircleLoop))
+        and isinstance(position, (PolygonLoop, CircleLoop))
         and chain(arm) is not None
     )
 
 
-def _errors(
+class Sample(NamedTuple):
+    """Residual norms at one sample [m].
+
+    e = ||x(s) - k(q)||, its position part p, and for a pose the chordal distance c =
+    ||R*^T R - I||_F of the rotation error (else 0).
+    """
+
+    e: float
+    p: float
+    c: float
+
+
+def samples(arm: Arm, loop: XLoop, s: np.ndarray, configurations: np.ndarray) -> list[Sample]:
+    """:class:`Sample` of each configuration (N, nq) at its loop parameter s (N,)."""
+    targets = loop.point(s)
+    translations, rotations, _ = arm.placements_batch(configurations)
+    residuals = arm.task_map.residuals(translations, rotations, targets)
+    e = np.sqrt(np.einsum("ni,ni->n", residuals, residuals))
+    if arm.kind is not TaskMapKind.POSE:
+        return [Sample(float(x), float(x), 0.0) for x in e]
+    assert rotations is not None
+    p = np.linalg.norm(residuals[:, :3], axis=1)
+    wanted = targets[:, 3:].reshape(-1, 3, 3)
+    c = np.linalg.norm(np.transpose(wanted, (0, 2, 1)) @ rotations - np.eye(3), axis=(1, 2))
+    return [Sample(float(x), float(y), float(z)) for x, y, z in zip(e, p, c, strict=True)]
+
+
+def _sampled(
     arm: Arm, loop: XLoop, s_a: float, ds: float, q_a: np.ndarray, q_b: np.ndarray, ts: list[float]
-) -> list[float]:
+) -> list[Sample]:
     t = np.array(ts)
-    return [
-        float(e)
-        for e in arm.tracking_errors(arm.interpolate_batch(q_a, q_b, t), loop.point(s_a + t * ds))
-    ]
+    return samples(arm, loop, s_a + t * ds, arm.interpolate_batch(q_a, q_b, t))
+
+
+class Curvature(NamedTuple):
+    """C_p [m] and, for a pose, C_R of one segment (see :func:`interval_bound`)."""
+
+    position: float
+    rotation: float
+    pose: bool
+    weight: float
+
+
+def interval_bound(a: Sample, b: Sample, h: float, C: Curvature) -> float:
+    """Bound [m] on the error inside a sub-interval of width h between samples a, b.
+
+    Position: bp = max(p_a, p_b) + C_p h^2 / 8; pose: also cb = max(c_a, c_b) + C_R h^2 / 8,
+    phi_b = 2 asin(min(1, cb / (2 sqrt 2))), and the bound sqrt(bp^2 + w^2 phi_b^2).
+    """
+    bp = max(a.p, b.p) + C.position * h * h / 8
+    if not C.pose:
+        return bp
+    cb = max(a.c, b.c) + C.rotation * h * h / 8
+    phi = 2 * math.asin(min(1.0, cb / (2 * math.sqrt(2.0))))
+    return math.sqrt(bp * bp + C.weight * C.weight * phi * phi)
 
 
 def _gap(value: float, threshold: float) -> float:
@@ -171,17 +271,18 @@ def segment_bound(
     options: BandOptions,
     s_a: float,
     q_a: np.ndarray,
-    e_a: float,
+    e_a: Sample,
     s_b: float,
     q_b: np.ndarray,
-    e_b: float,
+    e_b: Sample,
 ) -> tuple[TrackingError, int, float]:
-    """The BOUND check of one segment, given the node errors e_a, e_b [m].
+    """The BOUND check of one segment, given the node samples e_a, e_b.
 
     Samples: ``bound_points`` equal steps and the corners inside. If they are all within
-    tolerance, each sub-interval whose bound max(e_1, e_2) + C h^2 / 8 exceeds it is cut into
-    ceil(h sqrt(C / (8 AIM margin))) (at least 2) equal pieces, margin = tolerance - max(e_1,
-    e_2), and checked again (left to right), until every bound is within tolerance, or a new
+    tolerance, each sub-interval whose bound (:func:`interval_bound`) exceeds it is cut into
+    ceil(h sqrt(C / (8 AIM margin))) (at least 2) equal pieces, C = C_p + w C_R / sqrt(2) and
+    margin = tolerance - max(e_1, e_2), and checked again (left to right), until every
+    bound is within tolerance, or a new
     sample exceeds it (sampling stops there), or the samples would pass ``bound_samples``
     or a piece ``min_segment`` in s (the segment then stays above tolerance).
 
@@ -193,7 +294,17 @@ def segment_bound(
     """
     tol = options.tolerance
     ds = s_b - s_a
-    C = ds * ds * curvature_bound(loop) + acceleration_bound(arm, q_a, q_b)
+    pose = arm.kind is TaskMapKind.POSE
+    C = Curvature(
+        ds * ds * curvature_bound(loop) + acceleration_bound(arm, q_a, q_b), 0.0, pose,
+        arm.orientation_weight,
+    )  # fmt: skip
+    step = C.position
+    if pose:
+        V, W = rotation_bound(arm, q_a, q_b)
+        turn = ds * angular_rate_bound(loop) + V
+        C = C._replace(rotation=math.sqrt(2.0) * (turn * turn + W))
+        step += C.weight * C.rotation / math.sqrt(2.0)
     n = options.bound_points
     ts = [k / n for k in range(n)] + [1.0]
     for corner in corners(loop, s_a, s_b):
@@ -201,18 +312,19 @@ def segment_bound(
         at = int(np.searchsorted(ts, t, side="right"))
         if at < len(ts) and t - ts[at - 1] > SAME_T and ts[at] - t > SAME_T:
             ts.insert(at, t)
-    es = [e_a, *_errors(arm, loop, s_a, ds, q_a, q_b, ts[1:-1]), e_b]
+    got = [e_a, *_sampled(arm, loop, s_a, ds, q_a, q_b, ts[1:-1]), e_b]
     calls = len(ts) - 2
-    gaps = [_gap(e, tol) for e in es]
-    failed = not all(e <= tol for e in es)
+    gaps = [_gap(g.e, tol) for g in got]
+    failed = not all(g.e <= tol for g in got)
     i = 0
     while not failed and i + 1 < len(ts):
-        h, top = ts[i + 1] - ts[i], max(es[i], es[i + 1])
-        gaps.append(_gap(top + C * h * h / 8, tol))
-        if top + C * h * h / 8 <= tol:
+        h, top = ts[i + 1] - ts[i], max(got[i].e, got[i + 1].e)
+        bound = interval_bound(got[i], got[i + 1], h, C)
+        gaps.append(_gap(bound, tol))
+        if bound <= tol:
             i += 1
             continue
-        want = h * math.sqrt(C / (8 * AIM * (tol - top))) if tol > top else math.inf
+        want = h * math.sqrt(step / (8 * AIM * (tol - top))) if tol > top else math.inf
         if not want < options.bound_samples:
             break
         pieces = max(2, math.ceil(want))
@@ -221,19 +333,18 @@ def segment_bound(
         if len(ts) + pieces - 1 > options.bound_samples or h / pieces * ds < options.min_segment:
             break
         new_t = [ts[i] + (j / pieces) * h for j in range(1, pieces)]
-        new_e = _errors(arm, loop, s_a, ds, q_a, q_b, new_t)
-        for j, e in enumerate(new_e):  # stop at the first sample above tolerance
-            ts.insert(i + 1 + j, new_t[j])
-            es.insert(i + 1 + j, e)
+        for j, g in enumerate(_sampled(arm, loop, s_a, ds, q_a, q_b, new_t)):
+            ts.insert(i + 1 + j, new_t[j])  # stop at the first sample above tolerance
+            got.insert(i + 1 + j, g)
             calls += 1
-            gaps.append(_gap(e, tol))
-            if not e <= tol:
+            gaps.append(_gap(g.e, tol))
+            if not g.e <= tol:
                 failed = True
                 break
+    es = [g.e for g in got]
     widths = np.diff(ts)
-    pairs = np.maximum(es[:-1], es[1:])
-    bounds = pairs + C * widths * widths / 8
-    bound = float(np.nan) if np.isnan(bounds).any() else float(bounds.max())
+    bounds = [interval_bound(got[k], got[k + 1], widths[k], C) for k in range(len(widths))]
+    bound = float(np.nan) if np.isnan(es).any() else max(bounds)
     integral = float(np.sum(0.5 * (np.array(es[:-1]) + np.array(es[1:])) * widths)) * ds
     inner = np.array(es[1:-1])
     best = int(np.argmax(inner)) + 1  # the first largest, or the first NaN

@@ -68,10 +68,15 @@ class BandOptions:
     prismatic joint). Sub-intervals whose bound exceeds the tolerance are cut finer (at most
     ``bound_samples`` samples per segment); the segment's error is its largest sub-interval
     bound and s* its worst sample. A converged loop is then within tolerance at every s, not
-    only on a grid, and ``QLoop.max_error`` is that certified bound. The bound needs a
-    position task map (xy, xyz) on a chain of revolute (continuous included) and prismatic
-    joints and ``Criterion.MAX``; otherwise (pose tasks, other joints, the integral
-    criterion) the band uses the grid.
+    only on a grid, and ``QLoop.max_error`` is that certified bound. For the pose task map
+    the position part is bounded so and the rotation error through its chordal distance
+    c = ||R*^T R - I||_F, with C_R = sqrt(2) ((ds Omega + V)^2 + W) (Omega the loop's
+    angular rate between keyframes, which are corners too, V = sum_{i rev} |v_i|, W =
+    sum_{i rev} |v_i| sum_{j rev before i} |v_j|), and the angle from phi = 2 asin(c /
+    (2 sqrt 2)). The bound needs a chain of revolute (continuous included) and prismatic
+    joints and ``Criterion.MAX``; otherwise (other joints, the integral criterion) the band
+    uses the grid. Under ``BOUND``, ``QLoop.integral_error`` is the trapezoid over the
+    bound's samples, a coarser estimate than the grid's.
 
     Attributes:
         tolerance: stop when the tracking error is below this: [m] for ``Criterion.MAX``

@@ -4,8 +4,10 @@
   :func:`rik_pin.reference.bound.acceleration_bound` in Python) is never below the second
   derivative of the tip along random segments, measured by finite differences, on arms
   with revolute, continuous and prismatic joints; it is exact on a straight planar arm;
+* the rotation bound (``Arm.rotation_bound``, :func:`rik_pin.reference.bound.rotation_bound`)
+  likewise for ||R''||_F;
 * one segment's bound (:func:`~rik_pin.reference.bound.segment_bound`) is never below its
-  error on a dense grid, across polygon corners and on circles;
+  error on a dense grid, across polygon corners, on circles and on pose loops (keyframes);
 * every converged loop re-checked on a grid ten times denser than the dense grid of
   ``Tracking.GRID`` is within the tolerance and within its own certified ``max_error``;
 * the options: the default, ``faithful()`` keeps the grid, bad values raise.
@@ -20,7 +22,14 @@ import pytest
 from rik_pin import loops, reference, solver
 from rik_pin.errors import InvalidOptionError, UnknownChoiceError
 from rik_pin.kinematics import Arm, load_robot
-from rik_pin.reference.bound import acceleration_bound, curvature_bound, segment_bound
+from rik_pin.reference.bound import (
+    acceleration_bound,
+    angular_rate_bound,
+    curvature_bound,
+    rotation_bound,
+    samples,
+    segment_bound,
+)
 from rik_pin.solver import BandOptions, Tracking, tracking_error
 from rik_pin.solver.native import native_arm, native_loop
 
@@ -97,13 +106,40 @@ def test_acceleration_bound_is_exact_on_a_straight_planar_arm():
         assert measured == pytest.approx(bound, rel=1e-5)
 
 
-def test_no_bound_for_pose_tasks():
+def rotation_second_derivative(arm: Arm, q_a, q_b, ts, h=1e-3) -> np.ndarray:
+    """||d^2 R / dt^2||_F along interpolate(q_a, q_b, t) by central differences, at ts."""
+    out = []
+    for t in ts:
+        R = [arm.placement(arm.interpolate(q_a, q_b, t + d)).rotation for d in (-h, 0.0, h)]
+        out.append(np.linalg.norm((R[0] - 2 * R[1] + R[2]) / h**2))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("name", ARMS)
+def test_rotation_bound_holds_on_random_segments(name):
+    """||R''||_F <= sqrt(2) (V^2 + W) (a fixed target: Omega = 0), native and Python."""
+    arm = arm_of(name)
+    rng = np.random.default_rng(8)
+    worst_ratio = 0.0
+    for _ in range(40):
+        q_a = random_configuration(arm, rng)
+        q_b = arm.integrate(q_a, rng.choice([0.05, 0.5, 2.0]) * rng.standard_normal(arm.nv))
+        V, W = rotation_bound(arm, q_a, q_b)
+        bound = np.sqrt(2) * (V * V + W)
+        assert native_arm(arm).rotation_bound(q_a, q_b) == pytest.approx(bound, rel=1e-12)
+        measured = rotation_second_derivative(arm, q_a, q_b, np.linspace(0.0, 1.0, 21))
+        assert measured.max() <= bound * (1 + 1e-6) + 1e-9, (name, measured.max(), bound)
+        worst_ratio = max(worst_ratio, measured.max() / bound)
+    assert worst_ratio > 0.05
+
+
+def test_pose_tasks_use_the_bound():
     panda = load_robot("panda", task_map="pose")
-    assert not native_arm(panda).has_acceleration_bound
+    assert native_arm(panda).has_acceleration_bound
     loop = loops.tool_loop(panda, "line", delta=(0.1, 0, 0))
-    assert not reference.bound.uses_bound(panda, loop, BandOptions())
-    with pytest.raises(ValueError, match="no acceleration bound"):
-        native_arm(panda).acceleration_bound(np.zeros(panda.nq), np.zeros(panda.nq))
+    assert reference.bound.uses_bound(panda, loop, BandOptions())
+    assert not reference.bound.uses_bound(panda, loop, BandOptions(criterion="integral"))
+    assert not reference.bound.uses_bound(panda, loop, BandOptions.faithful())
 
 
 def test_loop_curvature_bound():
@@ -112,6 +148,13 @@ def test_loop_curvature_bound():
     assert native_loop(circle).curvature_bound == pytest.approx(4.0, rel=1e-12)
     square = loops.rectangle([0.0, 0.0], 1.0, 1.0)
     assert curvature_bound(square) == native_loop(square).curvature_bound == 0.0
+    # a pose loop turning by 0.5 rad over its first 0.1 m of a 0.4 m square, back after
+    turn = pin.exp3(np.array([0.0, 0.0, 0.5])).reshape(-1)
+    pose = loops.PoseLoop(
+        loops.rectangle([0.5, 0.0, 0.5], 0.1, 0.1), (0.0, 0.1), (tuple(np.eye(3).flat), tuple(turn))
+    )
+    assert angular_rate_bound(pose) == pytest.approx(5.0, rel=1e-12)
+    assert native_loop(pose).angular_rate_bound == pytest.approx(5.0, rel=1e-12)
 
 
 SEGMENT_LOOPS = {
@@ -122,7 +165,19 @@ SEGMENT_LOOPS = {
         lambda arm: loops.parallelogram([1.0, 0.0, 0.5], [0.3, 0.3, 0.3], [0, 0.3, 0]),
     ),
     "kinova-circle": ("kinova", lambda arm: loops.tool_loop(arm, "circle", radius=0.05)),
+    "panda-pose-line": ("panda-pose", lambda arm: loops.tool_loop(arm, "line", delta=(0.1, 0, 0))),
+    "panda-pose-keyframes": ("panda-pose", lambda arm: turning_loop(arm)),
 }
+
+
+def turning_loop(arm: Arm) -> loops.PoseLoop:
+    """A 10 cm tool square whose orientation turns by 0.3 rad about z over its first side."""
+    fixed = loops.tool_loop(arm, "rectangle", width=0.1, height=0.1)
+    start = np.array(fixed.keyframe_rotations[0]).reshape(3, 3)
+    turned = start @ pin.exp3(np.array([0.0, 0.0, 0.3]))
+    return loops.PoseLoop(
+        fixed.position, (0.0, 0.1), (tuple(start.flat), tuple(turned.flat)), arm.orientation_weight
+    )
 
 
 @pytest.mark.parametrize("case", SEGMENT_LOOPS)
@@ -133,7 +188,10 @@ def test_segment_bound_is_never_below_the_dense_error(case):
     the chord term C h^2 / 8 carries most of the bound.
     """
     name, make = SEGMENT_LOOPS[case]
-    arm = arm_of(name) if name != "pend5" else load_robot("pend5")
+    arm = {
+        "pend5": lambda: load_robot("pend5"),
+        "panda-pose": lambda: load_robot("panda", task_map="pose"),
+    }.get(name, lambda: arm_of(name))()
     loop = make(arm)
     options = BandOptions(tolerance=10.0, bound_points=2)
     q0 = solver.sample_entry_configurations(
@@ -146,8 +204,7 @@ def test_segment_bound_is_never_below_the_dense_error(case):
         q_a = arm.integrate(q0, 0.3 * rng.standard_normal(arm.nv))
         q_b = arm.integrate(q_a, 0.3 * rng.standard_normal(arm.nv))
         e_a, e_b = (
-            float(arm.tracking_errors(q[None], loop.point(np.array([s])))[0])
-            for s, q in ((s_a, q_a), (s_b, q_b))
+            samples(arm, loop, np.array([s]), q[None])[0] for s, q in ((s_a, q_a), (s_b, q_b))
         )
         error, _, _ = segment_bound(arm, loop, options, s_a, q_a, e_a, s_b, q_b, e_b)
         dense = solver.segment_error(arm, loop, s_a, q_a, s_b, q_b, 4000).max_error
@@ -164,6 +221,8 @@ TASKS = {
     "ur5-square": ("ur5", lambda arm: loops.tool_loop(arm, "rectangle", width=0.1, height=0.1)),
     "kinova-circle": ("kinova", lambda arm: loops.tool_loop(arm, "circle", radius=0.05)),
     "pend5-circle": ("pend5", lambda arm: loops.circle([3.0, 0.5], 0.4)),
+    "panda-pose-line": ("panda", lambda arm: loops.tool_loop(arm, "line", delta=(0.1, 0, 0))),
+    "panda-pose-keyframes": ("panda", turning_loop),
 }
 
 
@@ -183,7 +242,7 @@ def dense_recheck(arm, loop, result, options) -> float:
 @pytest.mark.parametrize("case", TASKS)
 def test_converged_bound_loops_pass_a_ten_times_denser_recheck(case):
     name, make = TASKS[case]
-    arm = load_robot(name)
+    arm = load_robot(name, task_map="pose") if name == "panda" else load_robot(name)
     loop = make(arm)
     options = BandOptions(tolerance=1e-3)
     if name.startswith("pend") or name == "arm22":
