@@ -40,8 +40,11 @@ class QLoop(ArrayValue):
         q: node configurations (K, nq); q[0] = q[-1] = q0.
         x: the X-loop at the nodes (K, target size) [m].
         length_rad: L = sum ||difference(q_k, q_k+1)|| [rad] (NaN unless solved).
-        max_error: largest pointwise tracking error of the band [m].
-        integral_error: integral of the tracking error over s [m^2].
+        max_error: largest pointwise tracking error of the band [m]: under
+            ``Tracking.BOUND`` (the default) the certified upper bound over every s, under
+            ``Tracking.GRID`` the largest error on the grid.
+        integral_error: integral of the tracking error over s [m^2] (the trapezoid rule
+            over the samples of the tracking check).
         newton_iterations: Newton iterations of every band step together.
         band_steps: band steps (Newton runs) taken.
         status: why the band stopped.
