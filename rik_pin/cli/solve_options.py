@@ -188,7 +188,8 @@ def build_parser(description: str | None = None) -> argparse.ArgumentParser:
     solver.add_argument(
         "--faithful",
         action="store_true",
-        help="the paper's plain Newton step (no cap on the step norm, joint limits ignored)",
+        help="the paper's band: plain Newton step (no cap on the step norm, joint limits "
+        "ignored), no continuation, the dense tracking grid",
     )
     solver.add_argument(
         "--ignore-limits",
