@@ -10,7 +10,8 @@
   error on a dense grid, across polygon corners, on circles and on pose loops (keyframes);
 * every converged loop re-checked on a grid ten times denser than the dense grid of
   ``Tracking.GRID`` is within the tolerance and within its own certified ``max_error``;
-* the options: the default, ``faithful()`` keeps the grid, bad values raise.
+* the options: the default, ``faithful()`` keeps the grid, bad values raise;
+* the grid rule (``Tracking.GRID``, ``faithful()``) gives the loops it gave before the bound.
 """
 
 import functools
@@ -268,3 +269,46 @@ def test_options():
         BandOptions(bound_points=1)
     with pytest.raises(InvalidOptionError, match="bound_samples"):
         BandOptions(bound_points=8, bound_samples=8)
+
+
+#: One loop of each kind solved by the build before the bound existed (commit 708bfd2, the
+#: default options then being today's with Tracking.GRID): entry, L [rad], max error [m],
+#: nodes, Newton iterations. The grid rule must keep giving them (bit for bit on the machine
+#: that wrote them; 1e-12 relative allows another CPU's rounding).
+GRID_BEFORE = {
+    "pend5-no-limits": (
+        "pend5",
+        lambda arm: loops.line([3.5, 0.1], [0, 1]),
+        BandOptions(tracking=Tracking.GRID).without_limits(),
+        [-0.5405527798117706, 1.6738942159439496, -2.0855185191358006, 1.7962583683837439,
+         -1.0698994461012896],
+        (0.6775143040360565, 0.000617955761276497, 17, 77),
+    ),
+    "pend5-faithful": (
+        "pend5",
+        lambda arm: loops.line([3.5, 0.1], [0, 1]),
+        BandOptions.faithful(),
+        [-0.5405527798117706, 1.6738942159439496, -2.0855185191358006, 1.7962583683837439,
+         -1.0698994461012896],
+        (0.6775143040360565, 0.000617955761276497, 17, 77),
+    ),
+    "ur5-limits": (
+        "ur5",
+        lambda arm: loops.tool_loop(arm, "rectangle", width=0.1, height=0.1),
+        BandOptions(tracking=Tracking.GRID),
+        [-8.459045647590813e-05, -0.5908489818656752, 0.9270823825342083, 0.9608829487308093,
+         -1.5693731585917314, 0.4793230103730668],
+        (1.4601751123755187, 0.0008600605950272635, 11, 44),
+    ),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("case", GRID_BEFORE)
+def test_the_grid_rule_gives_the_loops_of_before(case):
+    name, make, options, q0, (length, max_error, nodes, iterations) = GRID_BEFORE[case]
+    arm = load_robot(name)
+    result = solver.solve(arm, make(arm), np.array(q0), options)
+    assert result.converged
+    assert (result.node_count, result.newton_iterations) == (nodes, iterations)
+    assert result.length_rad == pytest.approx(length, rel=1e-12)
+    assert result.max_error == pytest.approx(max_error, rel=1e-12)
