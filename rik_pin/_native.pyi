@@ -22,14 +22,19 @@ class Arm:
     is_vector_space: bool
     bounded_joints: list[str]
     error_weights: np.ndarray
+    has_acceleration_bound: bool
     def __init__(
         self, serialized_model: str, frame_id: int, task_kind: int, orientation_weight: float = ...
     ) -> None: ...
+    def acceleration_bound(self, q_a: np.ndarray, q_b: np.ndarray) -> float: ...
+    def rotation_bound(self, q_a: np.ndarray, q_b: np.ndarray) -> float: ...
 
 class Loop:
     s_max: float
     dim: int
     is_pose: bool
+    curvature_bound: float
+    angular_rate_bound: float
     @staticmethod
     def polygon(vertices: np.ndarray) -> Loop: ...
     @staticmethod
@@ -60,6 +65,9 @@ class BandOptions:
     entry_tolerance: float
     continuation: int
     continuation_max: int
+    tracking: int
+    bound_points: int
+    bound_samples: int
     def validate(self) -> None: ...
 
 def fk_batch(arm: Arm, Q: np.ndarray, threads: int = ...) -> tuple[np.ndarray, np.ndarray]: ...

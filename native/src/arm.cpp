@@ -96,11 +96,29 @@ namespace rik
         limits.names.push_back(model.names[j]);
       }
     }
+    const pinocchio::JointIndex parent = model.frames[frame_id].parentJoint;
+    frame_offset = model.frames[frame_id].placement.translation().norm();
+    bool simple = true;
+    for (const pinocchio::JointIndex j : model.supports[parent])
+    {
+      if (j == 0)
+        continue;
+      const auto & joint = model.joints[j];
+      const std::string name = joint.shortname();
+      const bool revolute = joint.nv() == 1 && name.rfind("JointModelR", 0) == 0;
+      const bool prismatic = joint.nv() == 1 && name.rfind("JointModelP", 0) == 0;
+      if (!revolute && !prismatic)
+        simple = false;
+      chain.push_back({static_cast<Index>(joint.idx_v()), static_cast<Index>(joint.idx_q()), revolute,
+                       model.jointPlacements[j].translation().norm()});
+    }
+    if (!simple)
+      chain.clear();
+    has_acceleration_bound = simple;
     // error_weights: walk from the tip frame's joint to the root, accumulating the reach
-    const auto & tip = model.frames[frame_id];
     error_weights = Vector::Zero(nv);
-    double reach = tip.placement.translation().norm();
-    for (pinocchio::JointIndex j = tip.parentJoint; j > 0; j = model.parents[j])
+    double reach = frame_offset;
+    for (pinocchio::JointIndex j = parent; j > 0; j = model.parents[j])
     {
       const auto & joint = model.joints[j];
       const std::string name = joint.shortname();
@@ -112,8 +130,46 @@ namespace rik
       // the joints above see this joint's offset and, if prismatic, its largest travel
       reach += model.jointPlacements[j].translation().norm();
       if (prismatic)
-        reach += std::max(std::abs(model.lowerPositionLimit[joint.idx_q()]), std::abs(model.upperPositionLimit[joint.idx_q()]));
+        reach += std::max(
+          std::abs(model.lowerPositionLimit[joint.idx_q()]), std::abs(model.upperPositionLimit[joint.idx_q()]));
     }
+  }
+
+  void rotation_bound(const Arm & arm, const Vector & v, double & V, double & W)
+  {
+    V = W = 0.0;
+    for (const ChainJoint & joint : arm.chain) // root first: V is the sum before this joint
+      if (joint.revolute)
+      {
+        const double speed = std::abs(v[joint.v]);
+        W += speed * V;
+        V += speed;
+      }
+  }
+
+  double acceleration_bound(const Arm & arm, const Vector & v, const Vector & q_a, const Vector & q_b)
+  {
+    const auto & chain = arm.chain;
+    const std::size_t n = chain.size();
+    // walk tip to root: reach = w_j of the current joint, after = sum_{k after j} |v_k| w_k
+    double reach = arm.frame_offset, after = 0.0, bound = 0.0;
+    for (std::size_t back = 0; back < n; ++back)
+    {
+      const ChainJoint & joint = chain[n - 1 - back];
+      const double speed = std::abs(v[joint.v]);
+      if (joint.revolute)
+      {
+        bound += speed * (speed * reach + 2.0 * after);
+        after += speed * reach;
+        reach += joint.offset;
+      }
+      else
+      {
+        after += speed; // w = 1
+        reach += joint.offset + std::max(std::abs(q_a[joint.q]), std::abs(q_b[joint.q]));
+      }
+    }
+    return bound;
   }
 
   ArmWork::ArmWork(const Arm & arm)

@@ -49,6 +49,22 @@ namespace rik
     /// x(s) into out (resized to dim()).
     void point(double s, Target & out) const;
 
+    /// Upper bound [1/m] on ||x''(s)|| of the position between corners: 0 on a polygon,
+    /// sqrt(lambda_max([u v]^T [u v])) / r on a circle (1/r for orthonormal u, v).
+    double curvature_bound() const
+    {
+      return curvature_;
+    }
+    /// The polygon's vertex parameters s strictly inside (s_a, s_b), appended in order,
+    /// then a pose loop's keyframe s inside it (where x is not smooth); none on a circle.
+    void corners(double s_a, double s_b, std::vector<double> & out) const;
+    /// A pose loop's largest angular rate [rad/m]: max_k |log3(R_k^T R_k+1)| / (s_k+1 - s_k)
+    /// (the target turns at a constant world rate between keyframes); 0 otherwise.
+    double angular_rate_bound() const
+    {
+      return angular_rate_;
+    }
+
   private:
     struct Keyframes
     {
@@ -71,6 +87,8 @@ namespace rik
     // circle
     Vector center_, u_, v_;
     double radius_ = 0.;
+    double curvature_ = 0.;
+    double angular_rate_ = 0.;
     // pose
     std::shared_ptr<const Keyframes> pose_;
   };
