@@ -103,6 +103,28 @@ def scores(
     s_max: float,
     threads: int = ...,
 ) -> np.ndarray: ...
+def entry_scores(
+    arm: Arm,
+    Q0: np.ndarray,
+    directions: np.ndarray,
+    dweights: np.ndarray,
+    tangents: np.ndarray,
+    qweights: np.ndarray,
+    s_max: float,
+    level: int,
+    targets: np.ndarray,
+    options: NewtonOptions,
+    q_m: np.ndarray | None,
+    threads: int = ...,
+) -> tuple[
+    np.ndarray,
+    np.ndarray | None,
+    np.ndarray | None,
+    np.ndarray | None,
+    np.ndarray | None,
+    np.ndarray | None,
+    np.ndarray,
+]: ...
 
 class ToppOptions:
     continuous: bool

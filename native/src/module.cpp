@@ -26,6 +26,7 @@
 #include <cmath>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -276,6 +277,10 @@ namespace
     return out;
   }
 
+  rik::ScoreInputs score_inputs(
+    const rik::Arm & arm, const In2 & directions, const In1 & dweights, const In2 & tangents, const In1 & qweights,
+    double s_max);
+
   // --- scores -----------------------------------------------------------------------------
   nb::ndarray<nb::numpy, double> scores(
     const rik::Arm & arm,
@@ -288,15 +293,7 @@ namespace
     int threads)
   {
     check_configurations(arm, Q, "Q");
-    rik::ScoreInputs inputs;
-    inputs.directions = matrix(directions);
-    inputs.dweights = vector(dweights);
-    inputs.tangents = matrix(tangents);
-    inputs.qweights = vector(qweights);
-    inputs.s_max = s_max;
-    if (inputs.directions.rows() == 0)
-      inputs.directions.resize(0, arm.m);
-    inputs.validate(arm.m);
+    const rik::ScoreInputs inputs = score_inputs(arm, directions, dweights, tangents, qweights, s_max);
     const std::size_t n = Q.shape(0), nq = static_cast<std::size_t>(arm.nq);
     std::vector<double> out(n * rik::kScoreCount);
     {
@@ -308,6 +305,134 @@ namespace
         });
     }
     return to_numpy(std::move(out), {n, static_cast<std::size_t>(rik::kScoreCount)});
+  }
+
+  rik::ScoreInputs score_inputs(
+    const rik::Arm & arm, const In2 & directions, const In1 & dweights, const In2 & tangents, const In1 & qweights,
+    double s_max)
+  {
+    rik::ScoreInputs inputs;
+    inputs.directions = matrix(directions);
+    inputs.dweights = vector(dweights);
+    inputs.tangents = matrix(tangents);
+    inputs.qweights = vector(qweights);
+    inputs.s_max = s_max;
+    if (inputs.directions.rows() == 0)
+      inputs.directions.resize(0, arm.m);
+    inputs.validate(arm.m);
+    return inputs;
+  }
+
+  // --- entry_scores -----------------------------------------------------------------------
+  nb::tuple entry_scores(
+    const rik::Arm & arm,
+    const In2 & Q0,
+    const In2 & directions,
+    const In1 & dweights,
+    const In2 & tangents,
+    const In1 & qweights,
+    double s_max,
+    int level,
+    const In2 & targets,
+    const rik::NewtonOptions & newton_options,
+    std::optional<In2> q_m_given,
+    int threads)
+  {
+    check_configurations(arm, Q0, "Q0");
+    require(level >= 0 && level <= 2, "level must be 0 (q0), 1 (0m) or 2 (band)");
+    rik::EntryScoreJob job;
+    job.scores = score_inputs(arm, directions, dweights, tangents, qweights, s_max);
+    job.level = static_cast<rik::ScoreLevel>(level);
+    job.newton = newton_options;
+    const std::size_t n = Q0.shape(0), nq = static_cast<std::size_t>(arm.nq), t = static_cast<std::size_t>(arm.target_size);
+    if (level > 0)
+    {
+      require(
+        targets.shape(0) == static_cast<std::size_t>(level == 2 ? 3 : 1) && targets.shape(1) == t,
+        "targets must be x(s_m) (0m), or x(s_m), x(s_1), x(s_2) (band), each of target_size values");
+      job.target_m = Eigen::Map<const Vector>(targets.data(), static_cast<Index>(t));
+      if (level == 2)
+      {
+        job.target_first = Eigen::Map<const Vector>(targets.data() + t, static_cast<Index>(t));
+        job.target_second = Eigen::Map<const Vector>(targets.data() + 2 * t, static_cast<Index>(t));
+      }
+    }
+    if (q_m_given)
+    {
+      require(level > 0, "q_m is only used by the 0m and band levels");
+      check_configurations(arm, *q_m_given, "q_m");
+      require(q_m_given->shape(0) == n, "q_m must have one row per entry");
+      job.q_m_given = true;
+    }
+    job.validate(arm);
+    const std::size_t k = rik::kScoreCount;
+    std::vector<double> at_q0(n * k), q_m, at_qm, q_first, q_second, at_band;
+    if (level > 0)
+    {
+      if (q_m_given)
+        q_m.assign(q_m_given->data(), q_m_given->data() + n * nq);
+      else
+        q_m.resize(n * nq);
+      at_qm.resize(n * k);
+    }
+    if (level > 1)
+    {
+      q_first.resize(n * nq);
+      q_second.resize(n * nq);
+      at_band.resize(2 * n * k);
+    }
+    double seconds[3] = {0.0, 0.0, 0.0};
+    {
+      nb::gil_scoped_release release;
+      std::mutex mutex;
+      struct Work : rik::EntryScoreWork
+      {
+        Work(const rik::Arm & arm, double * totals, std::mutex & mutex)
+        : rik::EntryScoreWork(arm), totals(totals), mutex(mutex)
+        {
+        }
+        ~Work()
+        {
+          std::lock_guard<std::mutex> lock(mutex);
+          for (int p = 0; p < 3; ++p)
+            totals[p] += seconds[p];
+        }
+        double * totals;
+        std::mutex & mutex;
+      };
+      const bool timed = level > 0;
+      rik::parallel_for(
+        n, threads, [&] { return std::make_unique<Work>(arm, seconds, mutex); },
+        [&](Work & work, std::size_t i) {
+          rik::EntryScoreRow row;
+          row.at_q0 = at_q0.data() + i * k;
+          if (level > 0)
+          {
+            row.q_m = q_m.data() + i * nq;
+            row.at_qm = at_qm.data() + i * k;
+          }
+          if (level > 1)
+          {
+            row.q_first = q_first.data() + i * nq;
+            row.q_second = q_second.data() + i * nq;
+            row.at_first = at_band.data() + i * k;
+            row.at_second = at_band.data() + (n + i) * k;
+          }
+          rik::entry_score_row(arm, job, Q0.data() + i * nq, work, row, timed);
+        });
+    }
+    const auto optional = [](std::vector<double> && values, std::initializer_list<std::size_t> shape) -> nb::object {
+      if (values.empty() && shape.begin()[0] > 0)
+        return nb::none();
+      return nb::cast(to_numpy(std::move(values), shape));
+    };
+    const bool some = level > 0, band = level > 1;
+    return nb::make_tuple(
+      to_numpy(std::move(at_q0), {n, k}), some ? optional(std::move(q_m), {n, nq}) : nb::none(),
+      some ? optional(std::move(at_qm), {n, k}) : nb::none(), band ? optional(std::move(q_first), {n, nq}) : nb::none(),
+      band ? optional(std::move(q_second), {n, nq}) : nb::none(),
+      band ? optional(std::move(at_band), {2, n, k}) : nb::none(),
+      to_numpy(std::vector<double>(seconds, seconds + 3), {3}));
   }
 
   // --- topp_batch -------------------------------------------------------------------------
@@ -513,6 +638,14 @@ NB_MODULE(_native, m)
   m.def(
     "scores", &scores, "arm"_a, "Q"_a, "directions"_a, "dweights"_a, "tangents"_a, "qweights"_a, "s_max"_a,
     "threads"_a = 1, "Scores (N, 5): e1, e2, e3, e4, L_hat at each configuration; NaN rows for non-finite q.");
+  m.def(
+    "entry_scores", &entry_scores, "arm"_a, "Q0"_a, "directions"_a, "dweights"_a, "tangents"_a, "qweights"_a,
+    "s_max"_a, "level"_a, "targets"_a, "options"_a, "q_m"_a.none(), "threads"_a = 1,
+    "Every score of each entry Q0[i] up to level 0 (q0), 1 (0m: q_m by Newton to targets[0]) or 2 (band: "
+    "q_1, q_2 by Newton to targets[1], targets[2]), in one pass: (at_q0 (N, 5), q_m (N, nq), at_qm (N, 5), "
+    "q_first (N, nq), q_second (N, nq), at_band (2, N, 5), seconds (3,) of each phase summed over threads); "
+    "None where the level computes nothing, NaN rows where Newton fails or q is not finite. q_m, if given, "
+    "replaces the first Newton run.");
 
   nb::class_<rik::ToppOptions>(m, "ToppOptions", "Options of the native TOPP-RA (topp.hpp).")
     .def(nb::init<>())

@@ -1,5 +1,6 @@
 #include "scores.hpp"
 
+#include <chrono>
 #include <stdexcept>
 
 namespace rik
@@ -64,7 +65,12 @@ namespace rik
       return;
     }
     task_jacobian(arm, work.kin, work.q, work.J);
-    work.svd.compute(work.J);
+    score_jacobian(inputs, work.J, work, out);
+  }
+
+  void score_jacobian(const ScoreInputs & inputs, const Matrix & J, ScoreWork & work, double * out)
+  {
+    work.svd.compute(J);
     WideSvd::Values d = work.svd.singular_values();
     const Index k = d.size();
     const double d_max = d[0];
@@ -86,5 +92,110 @@ namespace rik
                ? weighted_norms(U, work.reciprocal, inputs.directions, inputs.dweights)
                : lhat / inputs.s_max;
     out[4] = lhat;
+  }
+
+  void EntryScoreJob::validate(const Arm & arm) const
+  {
+    scores.validate(arm.m);
+    if (level != ScoreLevel::Q0)
+    {
+      newton.validate();
+      const Index t = arm.target_size;
+      if (target_m.size() != t || (level == ScoreLevel::BAND && (target_first.size() != t || target_second.size() != t)))
+        throw std::invalid_argument("the band targets must have target_size values");
+    }
+  }
+
+  EntryScoreWork::EntryScoreWork(const Arm & arm)
+  : score(arm)
+  , newton(arm)
+  , q0(arm.nq)
+  , q_m(arm.nq)
+  , start(arm.nq)
+  {
+  }
+
+  namespace
+  {
+    using Clock = std::chrono::steady_clock;
+
+    void fill_nan(double * out, Index count)
+    {
+      for (Index c = 0; c < count; ++c)
+        out[c] = kNaN;
+    }
+
+    /// Newton from work.start towards target with anchors (a, b); the node and its scores
+    /// (from the Jacobian of the last iteration, at the node itself), NaN if not converged.
+    void band_node(
+      const Arm & arm, const EntryScoreJob & job, const Target & target, const Vector & a, const Vector & b,
+      EntryScoreWork & work, double * q_out, double * scores_out)
+    {
+      const double * anchors[2] = {a.data(), b.data()};
+      const NewtonResult result =
+        newton_solve(arm, work.score.kin, work.newton, job.newton, work.start, target, anchors, 2);
+      if (!result.converged)
+      {
+        fill_nan(q_out, arm.nq);
+        fill_nan(scores_out, kScoreCount);
+        return;
+      }
+      Eigen::Map<Vector>(q_out, arm.nq) = work.newton.q;
+      score_jacobian(job.scores, work.newton.J, work.score, scores_out);
+    }
+  } // namespace
+
+  void entry_score_row(
+    const Arm & arm, const EntryScoreJob & job, const double * q0, EntryScoreWork & work, const EntryScoreRow & out,
+    bool timed)
+  {
+    Clock::time_point begin, end;
+    if (timed)
+      begin = Clock::now();
+    score_row(arm, job.scores, q0, work.score, out.at_q0);
+    if (job.level == ScoreLevel::Q0)
+      return;
+    if (timed)
+    {
+      end = Clock::now();
+      work.seconds[0] += std::chrono::duration<double>(end - begin).count();
+      begin = end;
+    }
+    work.q0 = Eigen::Map<const Vector>(q0, arm.nq);
+    if (job.q_m_given)
+    {
+      work.q_m = Eigen::Map<const Vector>(out.q_m, arm.nq);
+      score_row(arm, job.scores, out.q_m, work.score, out.at_qm);
+    }
+    else
+    {
+      work.start = work.q0;
+      band_node(arm, job, job.target_m, work.q0, work.q0, work, out.q_m, out.at_qm);
+      work.q_m = Eigen::Map<const Vector>(out.q_m, arm.nq);
+    }
+    if (timed)
+    {
+      end = Clock::now();
+      work.seconds[1] += std::chrono::duration<double>(end - begin).count();
+      begin = end;
+    }
+    if (job.level != ScoreLevel::BAND)
+      return;
+    if (!work.q_m.allFinite())
+    {
+      fill_nan(out.q_first, arm.nq);
+      fill_nan(out.q_second, arm.nq);
+      fill_nan(out.at_first, kScoreCount);
+      fill_nan(out.at_second, kScoreCount);
+    }
+    else
+    {
+      interpolate(arm, work.q0, work.q_m, 0.5, work.start);
+      band_node(arm, job, job.target_first, work.q0, work.q_m, work, out.q_first, out.at_first);
+      interpolate(arm, work.q_m, work.q0, 0.5, work.start);
+      band_node(arm, job, job.target_second, work.q_m, work.q0, work, out.q_second, out.at_second);
+    }
+    if (timed)
+      work.seconds[2] += std::chrono::duration<double>(Clock::now() - begin).count();
   }
 } // namespace rik

@@ -12,12 +12,13 @@ formulas of :mod:`rik_pin.scores.jacobian`) it imports. No other layer imports i
 
 from .band import TIE, TIE_ABS, decision_margin, solve, solve_all, solve_problem
 from .newton import newton_solve_batch, pseudo_inverse_batch
-from .scores import scores_at
+from .scores import entry_scores, scores_at
 
 __all__ = [
     "TIE",
     "TIE_ABS",
     "decision_margin",
+    "entry_scores",
     "newton_solve_batch",
     "pseudo_inverse_batch",
     "scores_at",

@@ -25,6 +25,7 @@ from ..errors import RikError
 from ..kinematics import Arm
 from ..loops import XLoop
 from ..solver import BandOptions, newton_batch, scores_native
+from ..solver.native import entry_scores_native
 from .jacobian import Score
 
 
@@ -156,10 +157,12 @@ def combine(
 
 
 class ScoreTimings(NamedTuple):
-    """Wall times [s] of one scoring run.
+    """Wall times [s] of one scoring run, by phase; each phase includes its nodes' scores.
 
-    ``scores``: the SVD scores at N configurations; ``first_steps``: the first band steps;
-    ``band_steps``: the coarse band's two further steps (all batched).
+    ``scores``: the SVD scores at q0 (Jacobians included); ``first_steps``: the Newton run
+    to q_m and the scores there; ``band_steps``: the coarse band's two further Newton runs
+    and their scores. In the single native call the phases of each entry are clocked and
+    the call's wall time is shared out in proportion.
     """
 
     scores: float = 0.0
@@ -167,13 +170,20 @@ class ScoreTimings(NamedTuple):
     band_steps: float = 0.0
 
     def total(self, variant: Variant | str) -> float:
-        """Time to score every entry with ``variant`` [s] (band steps and SVDs included)."""
+        """Time to score every entry with ``variant`` [s]: the phases it needs, summed.
+
+        ``q0``: ``scores``; ``0m``: ``scores + first_steps``; ``band``: all three.
+        """
         variant = Variant.parse(variant)
         if variant is Variant.Q0:
             return self.scores
         if variant is Variant.ZERO_M:
-            return 2 * self.scores + self.first_steps
-        return 4 * self.scores + self.first_steps + self.band_steps
+            return self.scores + self.first_steps
+        return self.scores + self.first_steps + self.band_steps
+
+    def best(self, other: ScoreTimings) -> ScoreTimings:
+        """The smaller time of each phase, of this run and ``other`` (best of repeats)."""
+        return ScoreTimings(*(min(a, b) for a, b in zip(self, other, strict=True)))
 
 
 @dataclass(frozen=True, eq=False)
@@ -206,6 +216,9 @@ class EntryScores(ArrayValue):
         return self.table(variant)[:, Score.parse(score).column]
 
 
+_LEVEL = {Variant.Q0: 0, Variant.ZERO_M: 1, Variant.BAND: 2}
+
+
 def entry_scores(
     arm: Arm,
     loop: XLoop,
@@ -216,37 +229,41 @@ def entry_scores(
 ) -> EntryScores:
     """Scores of entry configurations for ``variant`` and every variant below it.
 
+    One native call (GIL released, the entries over the threads of
+    :func:`~rik_pin.solver.native.default_threads`) computes, per entry:
+
+    * the Jacobian J(q0) = U D V^T and the five scores from U and d (``q0``);
+    * q_m, Newton from q0 to x(s_m) with anchors (q0, q0), and the scores from the
+      Jacobian of Newton's last iteration, J(q_m) (``0m``);
+    * q_1, Newton from interpolate(q0, q_m, 1/2) to x(s_m / 2) with anchors (q0, q_m),
+      and q_2, Newton from interpolate(q_m, q0, 1/2) to x((s_m + s_max) / 2) with anchors
+      (q_m, q0), with their scores (``band``).
+
+    The same values as :func:`first_band_steps`, :func:`coarse_band_steps` and
+    :func:`scores_at` one after the other (:func:`rik_pin.reference.entry_scores`).
+
     Args:
         arm: the arm.
         loop: the X-loop (its directions and tangents enter e4 and L_hat).
         configurations: entry configurations (N, nq).
         variant: ``q0`` scores at q0 only; ``0m`` adds q_m; ``band`` the coarse band too.
-        options: :class:`~rik_pin.solver.BandOptions` of the band steps.
+        options: :class:`~rik_pin.solver.BandOptions` of the band steps (its Newton options).
         q_m: first band steps (N, nq) already known (e.g. from solved loops), else computed.
     """
     variant = Variant.parse(variant)
     configurations = np.atleast_2d(np.asarray(configurations, dtype=float))
+    level = _LEVEL[variant]
+    s_m = loop.farthest_s
+    s_values = [s_m] if level == 1 else [s_m, 0.5 * s_m, 0.5 * (s_m + loop.s_max)]
+    targets = loop.point(np.array(s_values)) if level else np.zeros((1, arm.target_size))
     begin = time.perf_counter()
-    at_q0 = scores_at(arm, loop, configurations)
-    score_seconds = time.perf_counter() - begin
-    if variant is Variant.Q0:
-        return EntryScores(configurations, at_q0, timings=ScoreTimings(score_seconds))
-    begin = time.perf_counter()
-    if q_m is None:
-        q_m = first_band_steps(arm, loop, configurations, options)
-    first_seconds = time.perf_counter() - begin
-    at_qm = scores_at(arm, loop, q_m)
+    given = None if q_m is None or not level else np.asarray(q_m, dtype=float)
+    out = entry_scores_native(arm, loop, configurations, level, targets, options.newton, given)
+    wall = time.perf_counter() - begin
+    phases = np.asarray(out.phase_seconds, dtype=float)
+    shares = phases / phases.sum() if level and phases.sum() > 0 else np.array([1.0, 0.0, 0.0])
+    timings = ScoreTimings(*(float(wall * share) for share in shares))
     at_band = None
-    band_seconds = 0.0
-    if variant is Variant.BAND:
-        begin = time.perf_counter()
-        coarse = coarse_band_steps(arm, loop, configurations, options, q_m)
-        band_seconds = time.perf_counter() - begin
-        at_band = np.array(
-            [
-                scores_at(arm, loop, coarse.q_first),
-                scores_at(arm, loop, coarse.q_second),
-            ]
-        )
-    timings = ScoreTimings(score_seconds, first_seconds, band_seconds)
-    return EntryScores(configurations, at_q0, np.asarray(q_m, dtype=float), at_qm, at_band, timings)
+    if out.at_band is not None:
+        at_band = np.asarray(out.at_band)
+    return EntryScores(configurations, out.at_q0, out.q_m, out.at_qm, at_band, timings)

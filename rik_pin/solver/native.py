@@ -19,7 +19,7 @@ import functools
 import os
 from collections.abc import Iterator, Sequence
 from types import ModuleType
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -216,17 +216,75 @@ def fk_native(arm: Arm, configurations: np.ndarray, threads: int = 1) -> np.ndar
     return arm.task_map.targets(np.asarray(translations), np.asarray(rotations))
 
 
+def _score_inputs(arm: Arm, loop: XLoop) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The loop's run directions (K, m) and weights (K,), quadrature tangents and weights."""
+    cached = loop.__dict__.get("_native_score_inputs")
+    if cached is None or cached[0].shape[1] != arm.m:
+        tangents, weights = loop.quadrature()
+        cached = (
+            np.ascontiguousarray(np.asarray(loop.directions, dtype=float).reshape(-1, arm.m)),
+            np.ascontiguousarray(loop.weights, dtype=float),
+            np.ascontiguousarray(tangents, dtype=float),
+            np.ascontiguousarray(weights, dtype=float),
+        )
+        loop.__dict__["_native_score_inputs"] = cached
+    return cached
+
+
 def scores_native(arm: Arm, loop: XLoop, configurations: np.ndarray) -> np.ndarray:
     """e1, e2, e3, e4, L_hat at stacked finite configurations in C++, (N, 5)."""
     Q = np.atleast_2d(np.asarray(configurations, dtype=float))
-    tangents, weights = loop.quadrature()
     return native_module().scores(
+        native_arm(arm), Q, *_score_inputs(arm, loop), float(loop.s_max), default_threads(len(Q))
+    )
+
+
+class NativeEntryScores(NamedTuple):
+    """What :func:`entry_scores_native` returns; None where the level computes nothing.
+
+    ``at_q0``, ``at_qm`` (N, 5); ``q_m``, ``q_first``, ``q_second`` (N, nq), NaN rows where
+    Newton failed; ``at_band`` (2, N, 5); ``phase_seconds`` (3,): the time of the scores at
+    q0, of q_m and its scores, of the two band nodes and theirs, summed over the threads [s]
+    (zeros for level 0, which has one phase).
+    """
+
+    at_q0: np.ndarray
+    q_m: np.ndarray | None
+    at_qm: np.ndarray | None
+    q_first: np.ndarray | None
+    q_second: np.ndarray | None
+    at_band: np.ndarray | None
+    phase_seconds: np.ndarray
+
+
+def entry_scores_native(
+    arm: Arm,
+    loop: XLoop,
+    configurations: np.ndarray,
+    level: int,
+    targets: np.ndarray,
+    options: NewtonOptions,
+    q_m: np.ndarray | None = None,
+    threads: int | None = None,
+) -> NativeEntryScores:
+    """Every score of N entries up to ``level`` (0 q0, 1 0m, 2 band) in one native call.
+
+    ``targets`` (1 or 3, target_size): x(s_m), then x(s_1), x(s_2) for the band; ``q_m``
+    (N, nq), if given, replaces the Newton run to x(s_m). See
+    :func:`rik_pin.scores.entry_scores` for what is computed.
+    """
+    Q = np.ascontiguousarray(np.atleast_2d(np.asarray(configurations, dtype=float)))
+    count = default_threads(len(Q)) if threads is None else threads
+    given = None if q_m is None else np.ascontiguousarray(np.atleast_2d(q_m), dtype=float)
+    out = native_module().entry_scores(
         native_arm(arm),
         Q,
-        np.asarray(loop.directions, dtype=float).reshape(-1, arm.m),
-        np.asarray(loop.weights, dtype=float),
-        np.asarray(tangents, dtype=float),
-        np.asarray(weights, dtype=float),
+        *_score_inputs(arm, loop),
         float(loop.s_max),
-        default_threads(len(Q)),
+        int(level),
+        np.ascontiguousarray(np.atleast_2d(targets), dtype=float),
+        native_newton_options(options),
+        given,
+        count,
     )
+    return NativeEntryScores(*out)

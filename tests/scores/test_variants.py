@@ -166,8 +166,8 @@ def test_scores_at_non_finite_rows_are_nan(task):
 def test_timings_total_by_variant():
     timings = ScoreTimings(scores=1.0, first_steps=10.0, band_steps=100.0)
     assert timings.total("q0") == 1.0
-    assert timings.total("0m") == 2 * 1.0 + 10.0
-    assert timings.total("band") == 4 * 1.0 + 10.0 + 100.0
+    assert timings.total("0m") == 1.0 + 10.0
+    assert timings.total("band") == 1.0 + 10.0 + 100.0
 
 
 def test_entry_scores_compare_and_hash_by_value():
