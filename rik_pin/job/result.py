@@ -90,8 +90,8 @@ class JobResult(ArrayValue):
         interrupted: Ctrl-C stopped the job; the candidates are those finished.
         notes: what the job decided for the user, in sentences.
         seconds: wall time of each stage (not compared).
-        loop_seconds: wall time of solving each candidate [s] (C,), NaN where not measured
-            (measured when the job's ``threads`` is 1; not compared).
+        loop_seconds: time of solving each candidate [s] (C,), by the job's ``clock``, NaN
+            where not measured (measured when the job's ``threads`` is 1; not compared).
         cycles: the timed cycle of each candidate (None where untimed); kept in memory
             only, not written (:func:`~rik_pin.job.retime` rebuilds them from a file).
     """

@@ -3,7 +3,8 @@
 Policies (each once, for the command line, the study and any Python or Dask caller):
 
 * **q_m once.** The first band step q_m of every entry is computed once, when the
-  pre-check or a score variant needs it, and shared by both.
+  pre-check or a score variant needs it, and shared by both (by the one native scoring
+  call when the variant needs q_m, so the scoring's time includes it).
 * **The pre-check tests q0 and q_m**, whatever the score variant (q_m is computed for it
   when the variant has none).
 * **Entries keep their index.** Candidate i names its entry (``entry_index``); an entry the
@@ -74,8 +75,14 @@ def run_job(job: SolveJob | JobSetup, progress: bool = False) -> JobResult:
     if model is not None:
         notes.extend(model.notes)  # e.g. the sampled collision matrix, without an SRDF
     variant = _widest(choice.variant if choice.scores else None, job.score_all)
-    q_m = None
-    if model is not None or variant not in (None, Variant.Q0):
+    scores = ranking = optimum = None
+    scoring = 0.0
+    if variant is not None:  # every variant of every entry, q_m included, in one call
+        scored = time.perf_counter()
+        scores = entry_scores(arm, loop, entries, variant, band, clock=job.clock)
+        scoring = time.perf_counter() - scored
+    q_m = None if scores is None else scores.q_m
+    if model is not None and q_m is None:
         q_m = first_band_steps(arm, loop, entries, band)
     precheck = None
     free = np.ones(count, bool)
@@ -85,10 +92,7 @@ def run_job(job: SolveJob | JobSetup, progress: bool = False) -> JobResult:
     checked = time.perf_counter()
 
     # --- choice ----------------------------------------------------------------------------
-    scores = ranking = optimum = None
     kept = np.flatnonzero(free)
-    if variant is not None:
-        scores = entry_scores(arm, loop, entries, variant, band, q_m=q_m)
     if choice.scores:
         assert scores is not None and choice.score is not None
         values = scores.column(choice.score, choice.variant)
@@ -214,8 +218,8 @@ def run_job(job: SolveJob | JobSetup, progress: bool = False) -> JobResult:
         cycles=cycles,
         seconds=StageSeconds(
             prepare=prepared - begin,
-            precheck=checked - prepared,
-            choice=chosen - checked,
+            precheck=checked - prepared - scoring,
+            choice=chosen - checked + scoring,
             solve=solved_at - chosen if solve_seconds is None else float(solve_seconds.sum()),
             check=check_done - solved_at,
             timing=done - check_done,
@@ -235,8 +239,8 @@ def _solve(
 ) -> tuple[list[QLoop], bool, np.ndarray | None]:
     """The loops of ``starts``, whether Ctrl-C cut them short, and each one's seconds.
 
-    With ``threads`` 1 the loops are solved one at a time and each one's wall time is kept
-    (the study's cost side); else the native core solves them in parallel chunks.
+    With ``threads`` 1 the loops are solved one at a time and each one's seconds are kept,
+    by the job's clock (the study's cost side); else the native core solves them in parallel chunks.
     """
     arm, loop, band = setup.arm, setup.loop, job.band
     if not starts:
@@ -246,7 +250,7 @@ def _solve(
         loops: list[QLoop] = []
         seconds: list[float] = []
         try:
-            for result, took in solve_each(Problem(arm, loop, band), configurations):
+            for result, took in solve_each(Problem(arm, loop, band), configurations, job.clock):
                 loops.append(result)
                 seconds.append(took)
         except KeyboardInterrupt:

@@ -24,7 +24,7 @@ from ..errors import InvalidOptionError, ResultsFileError, RikError
 from ..kinematics import ArmSpec, check_urdf_path
 from ..loops import LoopSpec, waypoints_csv
 from ..scores import Score, Variant
-from ..solver import BandOptions
+from ..solver import BandOptions, Clock
 from ..timing import TimingOptions
 from .records import from_plain, to_plain
 
@@ -225,7 +225,9 @@ class SolveJob:
         score_all: also score every entry with this variant (the study's tables), whether
             or not the choice needs scores.
         threads: native threads solving loops at once (None: one per core; 1: one at a
-            time, each loop's wall time recorded).
+            time, each loop's seconds recorded).
+        clock: how each loop's seconds (``threads`` 1) and the scoring's are measured:
+            wall time, or the process's CPU time (a pause of the machine does not count).
     """
 
     arm: ArmSpec
@@ -241,6 +243,7 @@ class SolveJob:
     rank_by: RankBy = RankBy.LENGTH
     score_all: Variant | None = None
     threads: int | None = None
+    clock: Clock = Clock.WALL
 
     def __post_init__(self) -> None:
         if not isinstance(self.arm, ArmSpec):
@@ -262,6 +265,7 @@ class SolveJob:
                 raise InvalidOptionError(f"q_start must be finite, got {self.q_start}")
             object.__setattr__(self, "q_start", q)
         object.__setattr__(self, "rank_by", parse_choice(RankBy, self.rank_by, "rank by"))
+        object.__setattr__(self, "clock", Clock.parse(self.clock))
         if self.score_all is not None:
             object.__setattr__(self, "score_all", Variant.parse(self.score_all))
         if self.rank_by is RankBy.TIME and self.timing is None:

@@ -12,7 +12,6 @@ This is the only module of the scores layer that calls the solver, for q_m and t
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
 from enum import Enum
 from typing import NamedTuple
@@ -24,7 +23,7 @@ from .._values import ArrayValue
 from ..errors import RikError
 from ..kinematics import Arm
 from ..loops import XLoop
-from ..solver import BandOptions, newton_batch, scores_native
+from ..solver import BandOptions, Clock, newton_batch, scores_native
 from ..solver.native import entry_scores_native
 from .jacobian import Score
 
@@ -157,12 +156,13 @@ def combine(
 
 
 class ScoreTimings(NamedTuple):
-    """Wall times [s] of one scoring run, by phase; each phase includes its nodes' scores.
+    """Times [s] of one scoring run, by phase; each phase includes its nodes' scores.
 
     ``scores``: the SVD scores at q0 (Jacobians included); ``first_steps``: the Newton run
     to q_m and the scores there; ``band_steps``: the coarse band's two further Newton runs
     and their scores. In the single native call the phases of each entry are clocked and
-    the call's wall time is shared out in proportion.
+    the call's time (by the run's :class:`~rik_pin.solver.Clock`, wall by default) is
+    shared out in proportion.
     """
 
     scores: float = 0.0
@@ -226,6 +226,7 @@ def entry_scores(
     variant: Variant | str = Variant.BAND,
     options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
     q_m: np.ndarray | None = None,
+    clock: Clock | str = Clock.WALL,
 ) -> EntryScores:
     """Scores of entry configurations for ``variant`` and every variant below it.
 
@@ -249,20 +250,22 @@ def entry_scores(
         variant: ``q0`` scores at q0 only; ``0m`` adds q_m; ``band`` the coarse band too.
         options: :class:`~rik_pin.solver.BandOptions` of the band steps (its Newton options).
         q_m: first band steps (N, nq) already known (e.g. from solved loops), else computed.
+        clock: how the :class:`ScoreTimings` are measured (wall or process CPU time).
     """
     variant = Variant.parse(variant)
+    now = Clock.parse(clock).now
     configurations = np.atleast_2d(np.asarray(configurations, dtype=float))
     level = _LEVEL[variant]
     s_m = loop.farthest_s
     s_values = [s_m] if level == 1 else [s_m, 0.5 * s_m, 0.5 * (s_m + loop.s_max)]
     targets = loop.point(np.array(s_values)) if level else np.zeros((1, arm.target_size))
-    begin = time.perf_counter()
+    begin = now()
     given = None if q_m is None or not level else np.asarray(q_m, dtype=float)
     out = entry_scores_native(arm, loop, configurations, level, targets, options.newton, given)
-    wall = time.perf_counter() - begin
+    seconds = now() - begin
     phases = np.asarray(out.phase_seconds, dtype=float)
     shares = phases / phases.sum() if level and phases.sum() > 0 else np.array([1.0, 0.0, 0.0])
-    timings = ScoreTimings(*(float(wall * share) for share in shares))
+    timings = ScoreTimings(*(float(seconds * share) for share in shares))
     at_band = None
     if out.at_band is not None:
         at_band = np.asarray(out.at_band)

@@ -30,11 +30,12 @@ from .sampling import (
     sample_entry_configurations,
 )
 from .storage import pack_loops, unpack_loops
-from .sweep import SweepInterrupted, solve_all, solve_each
+from .sweep import Clock, SweepInterrupted, solve_all, solve_each
 from .tracking import TrackingError, segment_error, tracking_error
 
 __all__ = [
     "BandOptions",
+    "Clock",
     "Criterion",
     "EntrySet",
     "MAX_GRID_HEADS",

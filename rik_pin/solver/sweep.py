@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import time
 from collections.abc import Iterable, Iterator
+from enum import Enum
 
 import numpy as np
 
+from .._enums import parse_choice
 from .._progress import Progress
 from ..errors import RikError
 from ..kinematics import Arm
@@ -17,15 +19,40 @@ from .problem import Problem
 from .qloop import QLoop
 
 
-def solve_each(problem: Problem, entries: Iterable[np.ndarray]) -> Iterator[tuple[QLoop, float]]:
-    """Each entry's loop and the wall time of solving it [s], in order, one at a time.
+class Clock(str, Enum):
+    """How a cost in seconds is measured.
+
+    ``wall``: elapsed time (``time.perf_counter``); a pause of the process (another
+    program on the core, the OS) counts. ``cpu``: CPU time of the process, every thread
+    (``time.process_time``): a pause does not count, so one measurement of a short step
+    is not set by whatever else the machine was doing.
+    """
+
+    WALL = "wall"
+    CPU = "cpu"
+
+    @classmethod
+    def parse(cls, value: Clock | str) -> Clock:
+        """The member named by ``value``, or an error listing them."""
+        return parse_choice(cls, value, "clock")
+
+    def now(self) -> float:
+        """The clock's reading [s] (differences of two readings are the cost)."""
+        return time.perf_counter() if self is Clock.WALL else time.process_time()
+
+
+def solve_each(
+    problem: Problem, entries: Iterable[np.ndarray], clock: Clock | str = Clock.WALL
+) -> Iterator[tuple[QLoop, float]]:
+    """Each entry's loop and the seconds of solving it by ``clock``, in order, one at a time.
 
     A candidate that fails (its entry is rejected: wrong size, not finite, off the loop's
     start; or the kinematics raise) comes back as a ``rejected`` loop with the reason.
     """
     arm, loop, options = problem.arm, problem.loop, problem.options
+    now = Clock.parse(clock).now
     for q0 in entries:
-        begin = time.perf_counter()
+        begin = now()
         q = np.asarray(q0, dtype=float)
         try:
             result = solve_native(arm, loop, arm.check_configuration(q), options, threads=1)[0]
@@ -33,7 +60,7 @@ def solve_each(problem: Problem, entries: Iterable[np.ndarray]) -> Iterator[tupl
             result = QLoop.rejected(loop, q, str(exc))
         except (ValueError, RuntimeError) as exc:  # e.g. from Pinocchio
             result = QLoop.rejected(loop, q, f"{type(exc).__name__}: {exc}")
-        yield result, time.perf_counter() - begin
+        yield result, now() - begin
 
 
 def solve_all(

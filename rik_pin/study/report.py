@@ -12,8 +12,9 @@ values [rad]).
 R, score and variant with ``pearson``, ``spearman`` and ``count``), ``regret`` (task, R,
 score, variant, k, regret, time_ratio), ``optimizer`` (per unit: best sampled L, the
 optimised entry's L, times), ``table1`` (ours and the paper's rows), ``claims``,
-``regret_rules`` (per selection rule: worst regret and time ratio over the tasks) and
-``failed_units`` (unit key -> the error that stopped it; empty when every unit finished);
+``regret_rules`` (per selection rule: worst regret and time ratio over the tasks),
+``cost_method`` (how the time ratios' seconds were measured) and ``failed_units``
+(unit key -> the error that stopped it; empty when every unit finished);
 with timing also ``time_correlations`` (task, R, against = a score or ``length``, variant,
 pearson, spearman, count) and ``time_regret`` (task, R, chooser, variant, k, seconds, ratio).
 """
@@ -138,6 +139,7 @@ def write_outputs(
             "correlations": [c.as_dict() for c in corr],
             "regret": [r.as_dict() for r in regret],
             "regret_rules": regret_rules,
+            "cost_method": _cost_methods(units),
             "failed_units": failed,
             "optimizer": optimizer,
             "table1": {
@@ -270,7 +272,7 @@ def _report(
         lines.append("")
         lines += [f"![{tasks[task].label} {name}](figures/{name})" for name in names]
         lines.append("")
-    lines += _regret_section(regret_rules, tasks)
+    lines += _regret_section(units, regret_rules, tasks)
     if optimizer:
         lines += [
             "## Optimising the score over the self-motion manifold",
@@ -328,8 +330,19 @@ def loop_counts(units: Sequence[UnitResult]) -> str:
     return text
 
 
+def _cost_methods(units: Sequence[UnitResult]) -> str:
+    """How the units measured their seconds (each method with its count if they differ)."""
+    methods = [u.cost_method for u in units]
+    names = sorted(set(methods))
+    if len(names) <= 1:
+        return names[0] if names else "(no units)"
+    return "; ".join(f"{methods.count(m)} units: {m}" for m in names)
+
+
 def _regret_section(
-    regret_rules: list[dict[str, Any]], tasks: Mapping[int, StudyTask] | None = None
+    units: Sequence[UnitResult],
+    regret_rules: list[dict[str, Any]],
+    tasks: Mapping[int, StudyTask] | None = None,
 ) -> list[str]:
     """The regret table of the report, or nothing when no task has a correlation study."""
     lines: list[str] = []
@@ -347,6 +360,8 @@ def _regret_section(
         "Regret = L(shortest of the k best-scored candidates) / L(shortest of all candidates); "
         "time ratio = (scoring every candidate + solving the k) / (solving every candidate). "
         "Worst case over every R of each task.",
+        "",
+        f"Cost side measured as: {_cost_methods(units)}.",
         "",
     ]
     regret_tasks = sorted({t for rule in regret_rules for t in rule["per_task"]})

@@ -34,6 +34,7 @@ from ..scores import Score, ScoreTimings, Variant, combine, entry_scores
 from ..solver import (
     MAX_GRID_HEADS,
     BandOptions,
+    Clock,
     StopReason,
     pendulum_grid,
     sample_entry_configurations,
@@ -45,6 +46,19 @@ from .tasks import CustomTask, StudyTask, resolve_task
 #: How the status of an entry the collision pre-check rejected begins (the job's reason,
 #: :meth:`~rik_pin.collision.EntryPrecheck.reason`): its loop was never solved.
 PRECHECK_STATUS = f"{StopReason.COLLISION.value}: pre-check:"
+
+#: Repeats of a unit's scoring; its cost is the best of them, phase by phase.
+SCORE_REPEATS = 3
+
+#: How a unit measures its cost side (written in its file and in the report).
+COST_METHOD = (
+    f"process CPU time on one thread; scoring: best of {SCORE_REPEATS} repeats of the one "
+    "native call that scores every entry with every variant, phase by phase; solving: each "
+    "loop once"
+)
+
+#: The method of a unit file written before the method was recorded.
+LEGACY_COST_METHOD = "wall time on one thread, each step timed once"
 
 #: The paper's R for the scatter plot and the posture figure (Fig. 2 and 3).
 SCATTER_R = {1: 0.2, 2: 0.2, 3: 0.5, 4: 0.3, 5: 0.3, 0: 3.5}
@@ -119,8 +133,8 @@ class UnitResult(ArrayValue):
         scores_q0: scores at q0 (N, 5), columns in :class:`~rik_pin.scores.Score` order.
         scores_qm: scores at q_m (N, 5).
         scores_band: scores at the coarse band's two half-way nodes (2, N, 5).
-        solve_seconds: time to solve each loop [s].
-        timings: time of the batched scoring steps [s].
+        solve_seconds: time to solve each loop [s] (by :attr:`cost_method`).
+        timings: time of the batched scoring phases [s] (by :attr:`cost_method`).
         optimized_q0: entry found by minimising the study's score over the manifold.
         optimized_length_deg: L of its loop [deg] (NaN unless converged).
         optimize_seconds: time of the optimisation and of solving its loop [s].
@@ -128,6 +142,7 @@ class UnitResult(ArrayValue):
             timed); None if the unit was run without timing.
         timing_messages: why a converged loop has no cycle time ("" where it has one or
             did not converge); None without timing.
+        cost_method: how ``solve_seconds`` and ``timings`` were measured, in words.
     """
 
     task: int
@@ -146,6 +161,7 @@ class UnitResult(ArrayValue):
     optimize_seconds: float
     cycle_time: np.ndarray | None = None
     timing_messages: tuple[str, ...] | None = None
+    cost_method: str = COST_METHOD
 
     @property
     def key(self) -> str:
@@ -203,11 +219,24 @@ class UnitResult(ArrayValue):
             "optimize_seconds": self.optimize_seconds,
             "cycle_time": self.cycle_time,
             "timing_messages": None if self.timing_messages is None else list(self.timing_messages),
+            "cost_method": self.cost_method,
         }
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> UnitResult:
-        """Inverse of :meth:`to_dict` (null is read back as NaN)."""
+        """Inverse of :meth:`to_dict` (null is read back as NaN).
+
+        A file without ``cost_method`` holds the old phase times (scores at one set of
+        nodes; q_m's and the band's Newton runs without their scores): they are read as the
+        phases of :class:`~rik_pin.scores.ScoreTimings`, with the same totals per variant.
+        """
+        scores, first, band = (
+            float(data[k]) for k in ("score_seconds", "qm_seconds", "band_seconds")
+        )
+        method = data.get("cost_method")
+        if method is None:
+            method = LEGACY_COST_METHOD
+            first, band = first + scores, band + 2 * scores
         return cls(
             task=int(data["task"]),
             R=float(data["R"]),
@@ -219,9 +248,7 @@ class UnitResult(ArrayValue):
             scores_qm=from_json_array(data["scores_qm"]),
             scores_band=from_json_array(data["scores_band"]),
             solve_seconds=from_json_array(data["solve_seconds"]),
-            timings=ScoreTimings(
-                float(data["score_seconds"]), float(data["qm_seconds"]), float(data["band_seconds"])
-            ),
+            timings=ScoreTimings(scores, first, band),
             optimized_q0=from_json_array(data["optimized_q0"]),
             optimized_length_deg=from_json_float(data["optimized_length_deg"]),
             optimize_seconds=float(data["optimize_seconds"]),
@@ -231,6 +258,7 @@ class UnitResult(ArrayValue):
             timing_messages=None
             if data.get("timing_messages") is None
             else tuple(str(m) for m in data["timing_messages"]),
+            cost_method=str(method),
         )
 
 
@@ -269,9 +297,10 @@ def run_unit(
 def unit_job(task: StudyTask, R: float, options: StudyOptions, entries: np.ndarray) -> SolveJob:
     """The job of one unit of the study.
 
-    Every entry is scored (band variant) and solved one at a time (each loop's wall time
-    kept), the optimum of the study's score is solved too, collisions and timing as the
-    options say; the loop is solved even where part of it is out of reach.
+    Every entry is scored (band variant) and solved one at a time (each loop's process CPU
+    time kept: a pause of the machine does not count), the optimum of the study's score is
+    solved too, collisions and timing as the options say; the loop is solved even where part
+    of it is out of reach.
     """
     return SolveJob(
         arm=task.spec,
@@ -290,6 +319,7 @@ def unit_job(task: StudyTask, R: float, options: StudyOptions, entries: np.ndarr
         timing=options.timing,
         score_all=Variant.BAND,
         threads=1,
+        clock=Clock.CPU,
     )
 
 
@@ -304,6 +334,10 @@ def _run_unit(task: StudyTask, R: float, options: StudyOptions) -> UnitResult:
     scores = result.scores
     assert scores is not None and scores.q_m is not None
     assert scores.at_qm is not None and scores.at_band is not None
+    timings = scores.timings  # the cost side: best of the repeats, so no pause sets it
+    for _ in range(SCORE_REPEATS - 1):
+        again = entry_scores(setup.arm, setup.loop, q0, Variant.BAND, options.band, clock=Clock.CPU)
+        timings = timings.best(again.timings)
     count = len(q0)
     length = np.full(count, np.nan)
     solve_seconds = np.zeros(count)
@@ -340,7 +374,7 @@ def _run_unit(task: StudyTask, R: float, options: StudyOptions) -> UnitResult:
         scores_qm=scores.at_qm,
         scores_band=scores.at_band,
         solve_seconds=solve_seconds,
-        timings=scores.timings,
+        timings=timings,
         optimized_q0=result.optimum.q0,
         optimized_length_deg=optimized_length,
         optimize_seconds=optimize_seconds,

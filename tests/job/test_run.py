@@ -248,19 +248,27 @@ def test_select_with_collisions_takes_the_top_among_the_entries_that_pass(
     collision, panda_arm, monkeypatch
 ):
     """The choice ranks only entries that passed the pre-check; the rejected stay candidates;
-    q_m is computed once, for the pre-check and the band scores together."""
+    q_m is computed once, for the pre-check and the band scores together: by the one native
+    scoring call, which the pre-check then reads."""
     calls = []
     for module in (run_module, variants_module):
         real = module.first_band_steps
 
         def counted(*args, real=real, **kwargs):
-            calls.append(len(args[2]))
+            calls.append(("first_band_steps", len(args[2])))
             return real(*args, **kwargs)
 
         monkeypatch.setattr(module, "first_band_steps", counted)
+    native = variants_module.entry_scores_native
+
+    def scored(*args, **kwargs):
+        calls.append(("entry_scores_native", len(args[2]), args[3], args[6] is not None))
+        return native(*args, **kwargs)
+
+    monkeypatch.setattr(variants_module, "entry_scores_native", scored)
     job = replace(PANDA_JOB, choice=Choice.selecting("lhat", 3, "band"), timing=None)
     result = run_job(job)
-    assert calls == [20]  # once, for every entry
+    assert calls == [("entry_scores_native", 20, 2, False)]  # once, for every entry
     monkeypatch.undo()
     np.testing.assert_array_equal(result.entries, collision.entries)
     free = ~collision.precheck.colliding
@@ -335,8 +343,8 @@ def test_ctrl_c_returns_what_is_finished(monkeypatch, untimed):
 def test_ctrl_c_one_at_a_time_keeps_the_wall_times(monkeypatch, untimed):
     real = run_module.solve_each
 
-    def each(problem, configurations):
-        for n, item in enumerate(real(problem, configurations)):
+    def each(problem, configurations, clock):
+        for n, item in enumerate(real(problem, configurations, clock)):
             if n == 4:
                 raise KeyboardInterrupt
             yield item

@@ -33,7 +33,7 @@ from rik_pin.job import (
 from rik_pin.kinematics import ArmSpec, TaskMapKind
 from rik_pin.loops import LoopFrame, LoopKind, LoopSpec
 from rik_pin.scores import Score, Variant
-from rik_pin.solver import BandOptions, Criterion, NewtonOptions
+from rik_pin.solver import BandOptions, Clock, Criterion, NewtonOptions
 from rik_pin.timing import CycleMode, TimingOptions
 
 PEND5 = ArmSpec(robot="pend5")
@@ -137,6 +137,12 @@ def test_whole_numbers_are_stored_as_ints_so_the_job_round_trips():
     )
     assert type(job.choice.top) is int and type(job.choice.optimize_starts) is int
     assert type(job.threads) is int and job.threads == 2
+    assert SolveJob.from_dict(json.loads(json.dumps(job.to_dict()))) == job
+
+
+def test_the_clock_is_parsed_and_round_trips():
+    job = SolveJob(PEND5, threads=1, clock="cpu")
+    assert job.clock is Clock.CPU and SolveJob(PEND5).clock is Clock.WALL
     assert SolveJob.from_dict(json.loads(json.dumps(job.to_dict()))) == job
 
 

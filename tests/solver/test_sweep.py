@@ -1,12 +1,16 @@
 """Sweeps over entry configurations: order kept, a bad candidate recorded, not raised."""
 
+import time
+
 import numpy as np
 import pytest
 
 import rik_pin.solver.sweep as sweep_module
+from rik_pin.errors import UnknownChoiceError
 from rik_pin.loops import line
 from rik_pin.solver import (
     BandOptions,
+    Clock,
     Problem,
     StopReason,
     sample_entry_configurations,
@@ -77,3 +81,22 @@ def test_solve_each_yields_loops_and_wall_times(task):
     assert len(out) == 3
     for (result, seconds), q0 in zip(out, entries, strict=True):
         assert result == solve(arm, loop, q0) and seconds > 0.0
+
+
+def test_solve_each_measures_by_the_clock_asked_for(task, monkeypatch):
+    """``cpu`` reads the process's CPU time, so a pause (here: a sleep) does not count."""
+    arm, loop, entries = task
+    problem = Problem(arm, loop, BandOptions())
+    assert Clock.parse("cpu") is Clock.CPU and Clock.parse(Clock.WALL) is Clock.WALL
+    with pytest.raises(UnknownChoiceError, match="cpu, wall"):
+        Clock.parse("gpu")
+    real = sweep_module.solve_native
+
+    def paused(*args, **kwargs):
+        time.sleep(0.05)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(sweep_module, "solve_native", paused)
+    wall = [seconds for _, seconds in solve_each(problem, entries, "wall")]
+    cpu = [seconds for _, seconds in solve_each(problem, entries, Clock.CPU)]
+    assert min(wall) >= 0.05 and 0 < max(cpu) < 0.04

@@ -9,6 +9,7 @@ import pytest
 
 from rik_pin.scores import Score, Variant
 from rik_pin.study import table1_row, write_outputs
+from rik_pin.study.runner import COST_METHOD
 
 SCORES = [s.value for s in Score]
 
@@ -72,11 +73,13 @@ def test_summary_json_follows_the_schema(outputs, unit_table1):
         "correlations",
         "regret",
         "regret_rules",
+        "cost_method",
         "failed_units",
         "optimizer",
         "table1",
         "claims",
     }
+    assert summary["cost_method"] == COST_METHOD
     assert set(summary["tasks"]) == {"0", "1"}
     assert summary["tasks"]["1"]["R"][0] == 0.1
     assert {c["task"] for c in summary["correlations"]} == {1}  # Table 1 has no correlations
@@ -202,3 +205,8 @@ def test_table1_alone_writes_a_report_without_a_regret_section(tmp_path, unit_ta
     text = write_outputs([unit_table1], tmp_path).read_text()
     assert "## Table 1" in text
     assert "regret" not in text.split("## Table 1", 1)[1].lower()
+
+
+def test_report_states_how_the_cost_side_was_measured(outputs):
+    _, report = outputs
+    assert f"Cost side measured as: {COST_METHOD}." in report.read_text()

@@ -304,3 +304,43 @@ def test_the_collision_checks_are_part_of_a_units_parameters():
     assert fingerprint(plain) != fingerprint(checked)
     assert checked["options"]["collisions"]["obstacles"].endswith("table.yaml")
     assert fingerprint(plain) == fingerprint(unit_parameters(1, 0.1, StudyOptions()))
+
+
+def test_cost_side_is_best_of_repeats_in_cpu_time(monkeypatch, small_options):
+    """A unit's scoring seconds are the best of SCORE_REPEATS runs, phase by phase, so one
+    pause cannot set them; each loop's seconds and the scoring are process CPU time."""
+    import rik_pin.study.runner as runner_module
+    from rik_pin.scores import ScoreTimings, entry_scores
+    from rik_pin.solver import Clock
+
+    clocks: list[Clock] = []
+    runs = iter([ScoreTimings(1e-9, 1.0, 7.0), ScoreTimings(3.0, 2e-9, 3e-9)])
+
+    def scored(*args, clock=Clock.WALL, **kwargs):
+        result = entry_scores(*args, clock=clock, **kwargs)
+        if len(args[2]) <= 2:  # the warm-up
+            return result
+        clocks.append(clock)
+        return dataclasses.replace(result, timings=next(runs))  # two "pauses"
+
+    monkeypatch.setattr(runner_module, "entry_scores", scored)
+    unit = run_unit(1, 0.1, small_options)
+    assert clocks == [Clock.CPU] * (runner_module.SCORE_REPEATS - 1)
+    assert unit.timings == ScoreTimings(1e-9, 2e-9, 3e-9)  # the job's run took longer
+    assert runner_module.unit_job(paper_task(1), 0.1, small_options, unit.q0).clock is Clock.CPU
+    assert unit.cost_method == runner_module.COST_METHOD and "CPU" in unit.cost_method
+    assert np.all(unit.solve_seconds > 0)
+
+
+def test_a_unit_file_without_a_cost_method_keeps_its_totals(unit_task1, tmp_path):
+    """Old unit files held the scores at one set of nodes and the Newton runs alone."""
+    from rik_pin.study.runner import LEGACY_COST_METHOD
+
+    data = unit_task1.to_dict()
+    del data["cost_method"]
+    data |= {"score_seconds": 1.0, "qm_seconds": 10.0, "band_seconds": 100.0}
+    back = UnitResult.from_dict(json.loads(json.dumps(data, default=list)))
+    assert back.cost_method == LEGACY_COST_METHOD
+    assert back.timings.total("q0") == 1.0
+    assert back.timings.total("0m") == 2 * 1.0 + 10.0  # the old totals
+    assert back.timings.total("band") == 4 * 1.0 + 10.0 + 100.0
