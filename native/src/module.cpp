@@ -22,6 +22,7 @@
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -401,37 +402,41 @@ namespace
         std::mutex & mutex;
       };
       const bool timed = level > 0;
+      // entries are handed out in blocks: one scoring at q0 takes about 0.5 us, so one
+      // atomic hand-out per entry would cost a noticeable share (results do not change)
+      const std::size_t block = level == 0 ? 256 : 16, blocks = (n + block - 1) / block;
       rik::parallel_for(
-        n, threads, [&] { return std::make_unique<Work>(arm, seconds, mutex); },
-        [&](Work & work, std::size_t i) {
-          rik::EntryScoreRow row;
-          row.at_q0 = at_q0.data() + i * k;
-          if (level > 0)
+        blocks, threads, [&] { return std::make_unique<Work>(arm, seconds, mutex); },
+        [&](Work & work, std::size_t b) {
+          for (std::size_t i = b * block; i < std::min(n, (b + 1) * block); ++i)
           {
-            row.q_m = q_m.data() + i * nq;
-            row.at_qm = at_qm.data() + i * k;
+            rik::EntryScoreRow row;
+            row.at_q0 = at_q0.data() + i * k;
+            if (level > 0)
+            {
+              row.q_m = q_m.data() + i * nq;
+              row.at_qm = at_qm.data() + i * k;
+            }
+            if (level > 1)
+            {
+              row.q_first = q_first.data() + i * nq;
+              row.q_second = q_second.data() + i * nq;
+              row.at_first = at_band.data() + i * k;
+              row.at_second = at_band.data() + (n + i) * k;
+            }
+            rik::entry_score_row(arm, job, Q0.data() + i * nq, work, row, timed);
           }
-          if (level > 1)
-          {
-            row.q_first = q_first.data() + i * nq;
-            row.q_second = q_second.data() + i * nq;
-            row.at_first = at_band.data() + i * k;
-            row.at_second = at_band.data() + (n + i) * k;
-          }
-          rik::entry_score_row(arm, job, Q0.data() + i * nq, work, row, timed);
         });
     }
-    const auto optional = [](std::vector<double> && values, std::initializer_list<std::size_t> shape) -> nb::object {
-      if (values.empty() && shape.begin()[0] > 0)
-        return nb::none();
+    const auto array = [](std::vector<double> && values, std::initializer_list<std::size_t> shape) -> nb::object {
       return nb::cast(to_numpy(std::move(values), shape));
     };
     const bool some = level > 0, band = level > 1;
+    const nb::object none = nb::none();
     return nb::make_tuple(
-      to_numpy(std::move(at_q0), {n, k}), some ? optional(std::move(q_m), {n, nq}) : nb::none(),
-      some ? optional(std::move(at_qm), {n, k}) : nb::none(), band ? optional(std::move(q_first), {n, nq}) : nb::none(),
-      band ? optional(std::move(q_second), {n, nq}) : nb::none(),
-      band ? optional(std::move(at_band), {2, n, k}) : nb::none(),
+      to_numpy(std::move(at_q0), {n, k}), some ? array(std::move(q_m), {n, nq}) : none,
+      some ? array(std::move(at_qm), {n, k}) : none, band ? array(std::move(q_first), {n, nq}) : none,
+      band ? array(std::move(q_second), {n, nq}) : none, band ? array(std::move(at_band), {2, n, k}) : none,
       to_numpy(std::vector<double>(seconds, seconds + 3), {3}));
   }
 

@@ -52,7 +52,9 @@ namespace rik
       double trace = 0.0;
       for (Index i = 0; i < m; ++i)
         trace += JJt(i, i);
-      const double scale = std::pow(trace, static_cast<double>(m));
+      // trace^m as newton.py's float(trace) ** m; for m = 2 the product is that same
+      // correctly rounded square, without a call to pow (a few percent of a band step).
+      const double scale = m == 2 ? trace * trace : std::pow(trace, static_cast<double>(m));
       double determinant;
       if (m == 2)
       {
@@ -189,7 +191,8 @@ namespace rik
     const Vector & q_start,
     const Target & target,
     const double * const * anchors,
-    int n_anchors)
+    int n_anchors,
+    bool kin_at_start)
   {
     if (n_anchors > kMaxAnchors)
       throw std::invalid_argument("at most 4 anchor configurations");
@@ -200,7 +203,13 @@ namespace rik
     double error_norm = kInf;
     for (int iteration = 0; iteration <= options.max_iterations; ++iteration)
     {
-      residual_jacobian(arm, kin, work.q, target, work.e, work.J);
+      if (iteration == 0 && kin_at_start)
+      { // the same values as residual_jacobian at q_start, from the pass already in kin
+        residual(arm, kin.data.oMf[arm.frame_id], target, work.e);
+        task_jacobian_from_frame(arm, kin, work.J);
+      }
+      else
+        residual_jacobian(arm, kin, work.q, target, work.e, work.J);
       error_norm = work.e.norm();
       if (error_norm < options.tolerance)
         return {true, iteration, error_norm};

@@ -61,7 +61,9 @@ namespace rik
   void pseudo_inverse(const Matrix & J, double damping, NewtonWork & work, Matrix & out);
 
   /// Run eq. (5) from q_start towards target; anchors are n_anchors pointers to nq values.
-  /// The final configuration is left in work.q.
+  /// The final configuration is left in work.q, and its task Jacobian in work.J when the
+  /// run converged. kin_at_start: kin holds the frame-Jacobian pass at q_start already
+  /// (task_jacobian(q_start) was the last call on it), so the first iteration reuses it.
   NewtonResult newton_solve(
     const Arm & arm,
     ArmWork & kin,
@@ -70,5 +72,6 @@ namespace rik
     const Vector & q_start,
     const Target & target,
     const double * const * anchors,
-    int n_anchors);
+    int n_anchors,
+    bool kin_at_start = false);
 } // namespace rik

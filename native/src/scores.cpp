@@ -129,11 +129,11 @@ namespace rik
     /// (from the Jacobian of the last iteration, at the node itself), NaN if not converged.
     void band_node(
       const Arm & arm, const EntryScoreJob & job, const Target & target, const Vector & a, const Vector & b,
-      EntryScoreWork & work, double * q_out, double * scores_out)
+      EntryScoreWork & work, double * q_out, double * scores_out, bool kin_at_start = false)
     {
       const double * anchors[2] = {a.data(), b.data()};
-      const NewtonResult result =
-        newton_solve(arm, work.score.kin, work.newton, job.newton, work.start, target, anchors, 2);
+      const NewtonResult result = newton_solve(
+        arm, work.score.kin, work.newton, job.newton, work.start, target, anchors, 2, kin_at_start);
       if (!result.converged)
       {
         fill_nan(q_out, arm.nq);
@@ -170,7 +170,8 @@ namespace rik
     else
     {
       work.start = work.q0;
-      band_node(arm, job, job.target_m, work.q0, work.q0, work, out.q_m, out.at_qm);
+      // the scores at q0 left J(q0)'s pass in the kinematics workspace: Newton starts on it
+      band_node(arm, job, job.target_m, work.q0, work.q0, work, out.q_m, out.at_qm, work.q0.allFinite());
       work.q_m = Eigen::Map<const Vector>(out.q_m, arm.nq);
     }
     if (timed)
