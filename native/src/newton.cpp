@@ -39,6 +39,28 @@ namespace rik
     blocked.reserve(arm.nv);
   }
 
+  namespace
+  {
+    // Small products as plain loops, each sum in Eigen's order for these sizes (from 0,
+    // index by index), so the results are Eigen's to the bit, without its dispatch on
+    // dynamic sizes (a good share of a Newton step for m x n = 2 x 5).
+
+    /// out = A x for A (r x c), column-major.
+    template<typename Out, typename In>
+    void times(const Matrix & A, const In & x, Out & out)
+    {
+      const Index r = A.rows(), c = A.cols();
+      const double * a = A.data();
+      for (Index i = 0; i < r; ++i)
+      {
+        double s = 0.0;
+        for (Index k = 0; k < c; ++k)
+          s += a[i + k * r] * x[k];
+        out[i] = s;
+      }
+    }
+  } // namespace
+
   void pseudo_inverse(const Matrix & J, double damping, NewtonWork & work, Matrix & out)
   {
     const Index m = J.rows();
@@ -46,7 +68,19 @@ namespace rik
     {
       SmallMatrix & JJt = work.JJt;
       SmallMatrix & adj = work.adjugate;
-      JJt.noalias() = J * J.transpose();
+      const Index n = J.cols();
+      const double * j = J.data();
+      JJt.resize(m, m);
+      adj.resize(m, m);
+      out.resize(n, m);
+      for (Index r = 0; r < m; ++r)
+        for (Index c = 0; c <= r; ++c)
+        {
+          double s = j[r] * j[c];
+          for (Index k = 1; k < n; ++k)
+            s += j[r + k * m] * j[c + k * m];
+          JJt(r, c) = JJt(c, r) = s;
+        }
       if (damping != 0.0)
         JJt.diagonal().array() += damping * damping;
       double trace = 0.0;
@@ -77,7 +111,15 @@ namespace rik
       if (determinant > 1e-13 * scale)
       {
         adj /= determinant;
-        out.noalias() = J.transpose() * adj;
+        double * o = out.data(); // out = J^T adj, (n x m)
+        for (Index c = 0; c < m; ++c)
+          for (Index k = 0; k < n; ++k)
+          {
+            double s = j[k * m] * adj(0, c);
+            for (Index i = 1; i < m; ++i)
+              s += j[i + k * m] * adj(i, c);
+            o[k + c * n] = s;
+          }
         return;
       }
     }
@@ -99,12 +141,12 @@ namespace rik
       NewtonWork & work)
     {
       Vector & dq = work.dq;
-      dq.noalias() = J_pinv * error;
+      times(J_pinv, error, dq);
       dq *= options.xi;
       if (g)
       {
-        work.Jg.noalias() = J * (*g);
-        work.projected.noalias() = J_pinv * work.Jg;
+        times(J, *g, work.Jg);
+        times(J_pinv, work.Jg, work.projected);
         dq -= eta * (*g - work.projected);
       }
       if (options.max_step)
