@@ -4,10 +4,11 @@ The library always solves, projects and scores in C++ (``rik_pin._native``, brid
 :mod:`rik_pin.solver.native`). This layer keeps the same algorithms as readable numpy and
 Pinocchio code, step for step, for the tests that compare the two (``tests/solver/
 test_native.py``) and for reading: the band of Algorithms 1 and 2 (:mod:`.band`), batched
-Newton (:mod:`.newton`) and the scores at stacked configurations (:mod:`.scores`). It
-holds only what the native core reimplements; what both sides share (``Problem``, the
-options, the single Newton run and its step formula, the tracking error, the score
-formulas of :mod:`rik_pin.scores.jacobian`) it imports. No other layer imports it.
+Newton (:mod:`.newton`), the scores at stacked configurations and every score variant of N
+entries one step at a time (:mod:`.scores`). It holds only what the native core
+reimplements; what both sides share (``Problem``, the options, the single Newton run and
+its step formula, the tracking error, the score formulas of :mod:`rik_pin.scores.jacobian`)
+it imports. No other layer imports it.
 """
 
 from .band import TIE, TIE_ABS, decision_margin, solve, solve_all, solve_problem
