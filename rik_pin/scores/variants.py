@@ -20,7 +20,7 @@ import numpy as np
 
 from .._enums import parse_choice
 from .._values import ArrayValue
-from ..errors import RikError
+from ..errors import DimensionError, RikError
 from ..kinematics import Arm
 from ..loops import XLoop
 from ..solver import BandOptions, Clock, newton_batch, scores_native
@@ -251,10 +251,21 @@ def entry_scores(
         options: :class:`~rik_pin.solver.BandOptions` of the band steps (its Newton options).
         q_m: first band steps (N, nq) already known (e.g. from solved loops), else computed.
         clock: how the :class:`ScoreTimings` are measured (wall or process CPU time).
+
+    Raises:
+        DimensionError: the configurations are not (N, nq), or ``q_m`` not of their shape.
     """
     variant = Variant.parse(variant)
     now = Clock.parse(clock).now
     configurations = np.atleast_2d(np.asarray(configurations, dtype=float))
+    if configurations.ndim != 2 or configurations.shape[1] != arm.nq:
+        raise DimensionError(
+            f"entry configurations must be (N, nq) with nq = {arm.nq}, got {configurations.shape}"
+        )
+    if q_m is not None and np.shape(q_m) != configurations.shape:
+        raise DimensionError(
+            f"q_m must have the entries' shape {configurations.shape}, got {np.shape(q_m)}"
+        )
     level = _LEVEL[variant]
     s_m = loop.farthest_s
     s_values = [s_m] if level == 1 else [s_m, 0.5 * s_m, 0.5 * (s_m + loop.s_max)]

@@ -14,6 +14,7 @@ import pytest
 
 import rik_pin.scores.variants as variants_module
 from rik_pin import load_robot, loops, reference
+from rik_pin.errors import DimensionError
 from rik_pin.scores import ScoreTimings, Variant, entry_scores, scores_at
 from rik_pin.solver import BandOptions, sample_entry_configurations, use_threads
 
@@ -190,3 +191,13 @@ def test_phase_timings_share_out_the_call():
 def test_timings_best_of_repeats():
     a, b = ScoreTimings(1.0, 5.0, 2.0), ScoreTimings(2.0, 4.0, 3.0)
     assert a.best(b) == ScoreTimings(1.0, 4.0, 2.0) == b.best(a)
+
+
+def test_shapes_are_checked_and_no_entries_give_empty_tables():
+    arm, loop, Q = case("pend5")
+    with pytest.raises(DimensionError, match="nq = 5"):
+        entry_scores(arm, loop, Q[:, :4], Variant.BAND)
+    with pytest.raises(DimensionError, match="q_m must have the entries' shape"):
+        entry_scores(arm, loop, Q, Variant.ZERO_M, q_m=Q[:3])
+    empty = entry_scores(arm, loop, np.zeros((0, arm.nq)), Variant.BAND)
+    assert empty.table(Variant.BAND).shape == (0, 5) and empty.q_m.shape == (0, arm.nq)
