@@ -39,6 +39,28 @@ namespace rik
     blocked.reserve(arm.nv);
   }
 
+  namespace
+  {
+    // Small products as plain loops, each sum in Eigen's order for these sizes (from 0,
+    // index by index), so the results are Eigen's to the bit, without its dispatch on
+    // dynamic sizes (a good share of a Newton step for m x n = 2 x 5).
+
+    /// out = A x for A (r x c), column-major.
+    template<typename Out, typename In>
+    void times(const Matrix & A, const In & x, Out & out)
+    {
+      const Index r = A.rows(), c = A.cols();
+      const double * a = A.data();
+      for (Index i = 0; i < r; ++i)
+      {
+        double s = 0.0;
+        for (Index k = 0; k < c; ++k)
+          s += a[i + k * r] * x[k];
+        out[i] = s;
+      }
+    }
+  } // namespace
+
   void pseudo_inverse(const Matrix & J, double damping, NewtonWork & work, Matrix & out)
   {
     const Index m = J.rows();
@@ -46,13 +68,27 @@ namespace rik
     {
       SmallMatrix & JJt = work.JJt;
       SmallMatrix & adj = work.adjugate;
-      JJt.noalias() = J * J.transpose();
+      const Index n = J.cols();
+      const double * j = J.data();
+      JJt.resize(m, m);
+      adj.resize(m, m);
+      out.resize(n, m);
+      for (Index r = 0; r < m; ++r)
+        for (Index c = 0; c <= r; ++c)
+        {
+          double s = j[r] * j[c];
+          for (Index k = 1; k < n; ++k)
+            s += j[r + k * m] * j[c + k * m];
+          JJt(r, c) = JJt(c, r) = s;
+        }
       if (damping != 0.0)
         JJt.diagonal().array() += damping * damping;
       double trace = 0.0;
       for (Index i = 0; i < m; ++i)
         trace += JJt(i, i);
-      const double scale = std::pow(trace, static_cast<double>(m));
+      // trace^m as newton.py's float(trace) ** m; for m = 2 the product is that same
+      // correctly rounded square, without a call to pow (a few percent of a band step).
+      const double scale = m == 2 ? trace * trace : std::pow(trace, static_cast<double>(m));
       double determinant;
       if (m == 2)
       {
@@ -75,7 +111,15 @@ namespace rik
       if (determinant > 1e-13 * scale)
       {
         adj /= determinant;
-        out.noalias() = J.transpose() * adj;
+        double * o = out.data(); // out = J^T adj, (n x m)
+        for (Index c = 0; c < m; ++c)
+          for (Index k = 0; k < n; ++k)
+          {
+            double s = j[k * m] * adj(0, c);
+            for (Index i = 1; i < m; ++i)
+              s += j[i + k * m] * adj(i, c);
+            o[k + c * n] = s;
+          }
         return;
       }
     }
@@ -97,12 +141,12 @@ namespace rik
       NewtonWork & work)
     {
       Vector & dq = work.dq;
-      dq.noalias() = J_pinv * error;
+      times(J_pinv, error, dq);
       dq *= options.xi;
       if (g)
       {
-        work.Jg.noalias() = J * (*g);
-        work.projected.noalias() = J_pinv * work.Jg;
+        times(J, *g, work.Jg);
+        times(J_pinv, work.Jg, work.projected);
         dq -= eta * (*g - work.projected);
       }
       if (options.max_step)
@@ -189,7 +233,8 @@ namespace rik
     const Vector & q_start,
     const Target & target,
     const double * const * anchors,
-    int n_anchors)
+    int n_anchors,
+    bool kin_at_start)
   {
     if (n_anchors > kMaxAnchors)
       throw std::invalid_argument("at most 4 anchor configurations");
@@ -200,7 +245,13 @@ namespace rik
     double error_norm = kInf;
     for (int iteration = 0; iteration <= options.max_iterations; ++iteration)
     {
-      residual_jacobian(arm, kin, work.q, target, work.e, work.J);
+      if (iteration == 0 && kin_at_start)
+      { // the same values as residual_jacobian at q_start, from the pass already in kin
+        residual(arm, kin.data.oMf[arm.frame_id], target, work.e);
+        task_jacobian_from_frame(arm, kin, work.J);
+      }
+      else
+        residual_jacobian(arm, kin, work.q, target, work.e, work.J);
       error_norm = work.e.norm();
       if (error_norm < options.tolerance)
         return {true, iteration, error_norm};
