@@ -410,8 +410,9 @@ def _timing_section(
     lines = [
         "## Cycle time: the fastest entry, and what choosing by score costs in seconds",
         "",
-        "T is the time-optimal cycle (toppra, within the URDF's velocity limits and the "
-        "default acceleration limits) of the C²-periodic spline through each loop. PCC and "
+        "T is the time-optimal cycle (TOPP-RA in the native core, within the URDF's velocity "
+        "limits and the default acceleration limits) of the C²-periodic spline through each "
+        "loop. PCC and "
         "SRCC of T with L and with each score's band variant; regret = T(fastest of the k "
         "chosen) - T(fastest of all) [s], the k chosen by score, or by L after solving every "
         "loop.",
