@@ -96,6 +96,15 @@ def to_json_value(value: Any) -> Any:
     if isinstance(value, (list, tuple)):
         return [to_json_value(v) for v in value]
     if isinstance(value, np.ndarray):
+        if value.dtype.kind == "f":  # whole arrays at once: non-finite entries to None
+            finite = np.isfinite(value)
+            if finite.all():
+                return value.tolist()
+            out = value.astype(object)
+            out[~finite] = None
+            return out.tolist()
+        if value.dtype.kind in "biu":
+            return value.tolist()
         return to_json_value(value.tolist())
     if isinstance(value, (np.floating, float)):
         return float(value) if math.isfinite(value) else None
@@ -124,9 +133,13 @@ def _nulls_to_nan(value: Any) -> Any:
     return value
 
 
-def write_json_atomic(path: str | Path, data: Any) -> Path:
-    """Write ``data`` as JSON (NaN as null) atomically."""
-    text = json.dumps(to_json_value(data), indent=1, allow_nan=False) + "\n"
+def write_json_atomic(path: str | Path, data: Any, indent: int | None = 1) -> Path:
+    """Write ``data`` as JSON (NaN as null) atomically.
+
+    ``indent`` None writes it on one line, by the json module's C encoder (about ten times
+    faster on large files; the indented form is encoded in Python).
+    """
+    text = json.dumps(to_json_value(data), indent=indent, allow_nan=False) + "\n"
     return write_text_atomic(path, text)
 
 

@@ -271,8 +271,9 @@ def run(args: argparse.Namespace, argv: list[str]) -> int:
     failed = failed_units(units, args.out)
     command = "rik-pin study " + " ".join(shlex.quote(a) for a in argv)
     report = write_outputs(
-        results, args.out, command=command, top_k=options.top_k, tasks=custom, failed=failed
-    )
+        results, args.out, command=command, top_k=options.top_k, tasks=custom, failed=failed,
+        processes=args.jobs or JOBS,
+    )  # fmt: skip
     if collisions is not None:
         report_study_collisions(results)
     print(

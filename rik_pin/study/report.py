@@ -22,6 +22,7 @@ pearson, spearman, count) and ``time_regret`` (task, R, chooser, variant, k, sec
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -30,7 +31,7 @@ import numpy as np
 from .._io import write_csv_atomic, write_json_atomic, write_text_atomic
 from ..scores import Score, Variant
 from .claims import by, check_claims, is_correlation_task, regret_summary
-from .runner import SCATTER_R, UnitResult
+from .runner import SCATTER_R, UnitResult, _ignore_interrupts
 from .statistics import (
     LENGTH,
     Correlation,
@@ -98,16 +99,16 @@ def write_outputs(
     top_k: Sequence[int] = (1, 5),
     tasks: Mapping[int, StudyTask] | None = None,
     failed: Mapping[str, str] | None = None,
+    processes: int = 1,
 ) -> Path:
     """Write every output of the study into ``out_dir``; returns the report's path.
 
     ``tasks`` maps the numbers of custom tasks (from 100 on) to their :class:`CustomTask`;
     the paper's tasks are known already. ``failed`` maps the keys of units that failed to
     their error; they are listed in the summary and named at the top of the report.
+    ``processes``: worker processes that draw the figures (1: in this process).
     """
     failed = dict(failed or {})
-    from . import plots
-
     tasks = {**PAPER_TASKS, **(tasks or {})}
     out_dir = Path(out_dir)
     figures = out_dir / "figures"
@@ -153,35 +154,56 @@ def write_outputs(
             **timing_record,
         },
     )
-    figure_names = {}
+    figure_names: dict[int, list[str]] = {}
+    drawings: list[tuple[str, tuple[Any, ...], dict[str, Any]]] = []
     for task in sorted({u.task for u in study_units}):
         task_units = [u for u in study_units if u.task == task]
         title = tasks[task].heading
-        names = [
-            plots.plot_coefficients(
-                corr, task, figures / f"task{task}_coefficients.png", title=title
-            ).name
-        ]
+        task_corr = [c for c in corr if c.task == task]
         middle = float(np.median([u.R for u in task_units]))
         scatter = min(task_units, key=lambda u: abs(u.R - SCATTER_R.get(task, middle)))
-        names.append(plots.plot_scatter(scatter, figures / f"task{task}_scatter.png").name)
         arm = tasks[task].spec.build()
         loop = tasks[task].loop(scatter.R, arm)
         loop_points = loop.point(np.linspace(0, loop.s_max, 200))
-        names.append(
-            plots.plot_postures(
-                arm, scatter, loop_points, figures / f"task{task}_postures.png"
-            ).name
-        )
-        figure_names[task] = names
+        paths = [
+            figures / f"task{task}_{kind}.png" for kind in ("coefficients", "scatter", "postures")
+        ]
+        drawings += [
+            ("plot_coefficients", (task_corr, task, paths[0]), {"title": title}),
+            ("plot_scatter", (scatter, paths[1]), {}),
+            ("plot_postures", (arm, scatter, loop_points, paths[2]), {}),
+        ]
+        figure_names[task] = [path.name for path in paths]
     if table1:
-        plots.plot_table1(table1, PAPER_TABLE1, figures / "table1.png")
+        drawings.append(("plot_table1", (table1, PAPER_TABLE1, figures / "table1.png"), {}))
+    draw_figures(drawings, processes)
     text = _report(
         units, corr, table1, claims, regret_rules, optimizer, figure_names, command, tasks,
         failed,
     )  # fmt: skip
     text += "\n".join(_timing_section(timed_units, time_corr, time_regret, tasks))
     return write_text_atomic(out_dir / "report.md", text)
+
+
+def _draw(drawing: tuple[str, tuple[Any, ...], dict[str, Any]]) -> Path:
+    """Draw one figure: ``(name of the plots function, its arguments, its keywords)``."""
+    from . import plots
+
+    name, args, kwargs = drawing
+    path: Path = getattr(plots, name)(*args, **kwargs)
+    return path
+
+
+def draw_figures(
+    drawings: Sequence[tuple[str, tuple[Any, ...], dict[str, Any]]], processes: int = 1
+) -> list[Path]:
+    """Draw the figures, over ``processes`` worker processes (they end with the call)."""
+    if processes <= 1 or len(drawings) < 2:
+        return [_draw(d) for d in drawings]
+    with ProcessPoolExecutor(
+        max_workers=min(processes, len(drawings)), initializer=_ignore_interrupts
+    ) as pool:
+        return list(pool.map(_draw, drawings))
 
 
 def _report(

@@ -561,7 +561,7 @@ def run_sweep(
                 "parameters": parameters,
                 "fingerprint": fingerprint(parameters),
             }
-            write_json_atomic(unit_dir / f"{key}.json", record)
+            write_json_atomic(unit_dir / f"{key}.json", record, indent=None)  # large, compact
             (unit_dir / f"{key}.error.txt").unlink(missing_ok=True)
             results[key] = unit
             bar.update(1)

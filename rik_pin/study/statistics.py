@@ -43,8 +43,7 @@ def correlations(unit: UnitResult) -> list[Correlation]:
             mask = unit.converged & np.isfinite(values) & np.isfinite(unit.length_deg)
             L, e = unit.length_deg[mask], values[mask]
             if mask.sum() >= 3 and np.ptp(L) > 0 and np.ptp(e) > 0:
-                pearson = float(scipy_stats().pearsonr(L, e).statistic)
-                spearman = float(scipy_stats().spearmanr(L, e).statistic)
+                pearson, spearman = pearson_spearman(L, e)
             else:
                 pearson = spearman = float("nan")
             rows.append(
@@ -263,6 +262,25 @@ def table1_row(unit: UnitResult) -> Table1Row:
         float(L.std(ddof=1)),
         int(unit.converged.sum()),
     )
+
+
+def pearson_spearman(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
+    """Pearson's r and Spearman's rho of two samples (neither constant).
+
+    r = sum(dx dy) / (||dx|| ||dy||) with dx, dy the deviations from the means (scipy's
+    pearsonr formula, clipped to [-1, 1]); rho is r of the ranks, ties ranked by their
+    average (scipy.stats.rankdata), as scipy's spearmanr. Computed directly: scipy's
+    functions cost about 1 ms of checks per call, and a study makes thousands.
+    """
+
+    def pearson(a: np.ndarray, b: np.ndarray) -> float:
+        da, db = a - a.mean(), b - b.mean()
+        r = float(np.dot(da / np.linalg.norm(da), db / np.linalg.norm(db)))
+        return max(-1.0, min(1.0, r))
+
+    rank = scipy_stats().rankdata
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    return pearson(x, y), pearson(rank(x), rank(y))
 
 
 def scipy_stats() -> Any:

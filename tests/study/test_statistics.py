@@ -47,6 +47,21 @@ def test_correlations_are_scipys_over_the_converged_loops(make_unit):
     )
 
 
+@pytest.mark.parametrize("n", [5, 17, 2000])
+def test_direct_pearson_and_spearman_are_scipys_with_ties(n):
+    from rik_pin.study.statistics import pearson_spearman
+
+    rng = np.random.default_rng(n)
+    x = rng.normal(size=n)
+    y = 0.3 * x + rng.normal(size=n)
+    y[: n // 3] = np.round(y[: n // 3], 1)  # ties, ranked by their average
+    x[-(n // 4) :] = x[0]
+    r, rho = pearson_spearman(x, y)
+    assert r == pytest.approx(stats.pearsonr(x, y).statistic, rel=1e-12, abs=1e-15)
+    assert rho == pytest.approx(stats.spearmanr(x, y).statistic, rel=1e-12, abs=1e-15)
+    assert pearson_spearman(x, 2 * x + 1) == pytest.approx((1.0, 1.0))
+
+
 def test_too_few_or_constant_values_give_nan_not_an_error(make_unit):
     few = correlations(make_unit([10.0, 20.0, np.nan, np.nan]))
     assert all(math.isnan(c.pearson) and math.isnan(c.spearman) and c.count == 2 for c in few)
