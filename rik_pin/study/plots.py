@@ -33,7 +33,8 @@ SCORE_STYLES = {
 
 def _save(fig: Any, path: Path) -> Path:
     buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=110, bbox_inches="tight")
+    fig.tight_layout()  # one layout pass: bbox_inches="tight" would draw the figure twice
+    fig.savefig(buffer, format="png", dpi=110)
     plt.close(fig)
     return write_bytes_atomic(path, buffer.getvalue())
 
@@ -73,14 +74,14 @@ def plot_coefficients(
 
 
 def plot_scatter(unit: UnitResult, path: Path) -> Path:
-    """L against each score at q0 for one R (the paper's Fig. 2)."""
+    """L against each score for one R, at q0, 0+m and band (the paper's Fig. 2 and ours)."""
     fig, axes = plt.subplots(1, len(SCORES), figsize=(3.2 * len(SCORES), 3.2), sharey=True)
     L = unit.length_deg
     for k, (ax, score) in enumerate(zip(axes, SCORES, strict=True)):
         for variant, marker in zip(Variant, ("o", "x", "+"), strict=True):
             values = unit.scores(variant)[:, k]
             mask = unit.converged & np.isfinite(values)
-            ax.scatter(values[mask], L[mask], s=8, marker=marker, alpha=0.6, label=variant)
+            ax.scatter(values[mask], L[mask], s=8, marker=marker, alpha=0.6, label=variant.label)
         ax.set_xlabel(Score(score).label)
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("L [deg]")
