@@ -121,16 +121,8 @@ def from_json_float(value: float | None) -> float:
 
 
 def from_json_array(value: Any) -> np.ndarray:
-    """A float array read back from JSON: null entries are NaN."""
-    return np.array(_nulls_to_nan(value), dtype=float)
-
-
-def _nulls_to_nan(value: Any) -> Any:
-    if value is None:
-        return float("nan")
-    if isinstance(value, list):
-        return [_nulls_to_nan(v) for v in value]
-    return value
+    """A float array read back from JSON: null entries are NaN (numpy's float conversion)."""
+    return np.array(value, dtype=float)
 
 
 def write_json_atomic(path: str | Path, data: Any, indent: int | None = 1) -> Path:

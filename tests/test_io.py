@@ -158,3 +158,19 @@ def test_every_truncation_is_a_results_file_error(npz):
         with pytest.raises(ResultsFileError, match="truncated") as info:
             read_npz(npz)
         assert str(npz) in str(info.value)
+
+
+def test_json_arrays_round_trip_with_non_finite_entries(tmp_path):
+    from rik_pin._io import from_json_array, write_json_atomic
+
+    rng = np.random.default_rng(2)
+    a = rng.normal(size=(40, 3))
+    a[3, 1], a[7, 0], a[9, 2] = np.nan, np.inf, -np.inf
+    for indent in (1, None):
+        path = write_json_atomic(tmp_path / f"a{indent}.json", {"a": a, "i": np.arange(4)}, indent)
+        record = json.loads(path.read_text())
+        assert record["a"][3][1] is None and record["i"] == [0, 1, 2, 3]
+        back = from_json_array(record["a"])
+        finite = np.isfinite(a)
+        np.testing.assert_array_equal(back[finite], a[finite])  # exact: json keeps 17 digits
+        assert np.all(np.isnan(back[~finite]))  # infinities come back as NaN, as documented
