@@ -75,8 +75,10 @@ class _Distinct:
     def __init__(self, arm: Arm, min_distance: float) -> None:
         self.arm, self.min_distance = arm, min_distance
         self.kept: list[np.ndarray] = []
-        self.blocks: list[np.ndarray] = []  # the kept ones, sizes decreasing (vector spaces)
-        self.trees: list[Any] = []  # each block's k-d tree, built when first queried
+        # vector spaces: the kept ones in blocks kept[starts[k]:starts[k + 1]] of decreasing
+        # size, each with its k-d tree (built when first queried)
+        self.starts: list[int] = []
+        self.trees: list[Any] = []
 
     def select(self, candidates: np.ndarray, wanted: int) -> tuple[int, np.ndarray]:
         """Keep candidates in order, each unless it is near a kept one, up to ``wanted``.
@@ -94,7 +96,7 @@ class _Distinct:
         earlier: dict[int, list[int]] = {}  # candidate -> earlier candidates within r
         if n * (n + len(self.kept)) <= DIRECT_PAIRS:  # small: every distance, no scipy
             if self.kept:
-                old = np.concatenate(self.blocks)
+                old = np.asarray(self.kept)
                 near = np.min(np.linalg.norm(candidates[:, None] - old[None], axis=2), axis=1) < r
             close = np.linalg.norm(candidates[:, None] - candidates[None], axis=2) < r
             for i, j in zip(*np.nonzero(np.triu(close, 1)), strict=True):
@@ -102,9 +104,10 @@ class _Distinct:
         else:
             from scipy.spatial import cKDTree  # scipy.spatial only for many entries
 
-            for k, block in enumerate(self.blocks):
+            ends = [*self.starts[1:], len(self.kept)] if self.starts else []
+            for k, (start, end) in enumerate(zip(self.starts, ends, strict=True)):
                 if self.trees[k] is None:
-                    self.trees[k] = cKDTree(block)
+                    self.trees[k] = cKDTree(np.asarray(self.kept[start:end]))
                 near |= self.trees[k].query(candidates, distance_upper_bound=2 * r)[0] < r
             for i, j in cKDTree(candidates).query_pairs(r, output_type="ndarray"):
                 i, j = (int(i), int(j)) if i < j else (int(j), int(i))
@@ -116,13 +119,15 @@ class _Distinct:
         kept_at = np.cumsum(~near)
         examined = n if kept_at[-1] < wanted else int(np.searchsorted(kept_at, wanted)) + 1
         near = near[:examined]
-        new = candidates[:examined][~near]
-        self.kept.extend(new)
-        self.blocks.append(new)
+        self.starts.append(len(self.kept))
         self.trees.append(None)
-        while len(self.blocks) > 1 and len(self.blocks[-1]) >= len(self.blocks[-2]):
-            self.blocks[-2:] = [np.concatenate(self.blocks[-2:])]  # merged, tree built anew
-            self.trees[-2:] = [None]
+        self.kept.extend(candidates[:examined][~near])
+        # merge the last two blocks while the newer is no smaller (its tree built anew)
+        while len(self.starts) > 1 and (
+            len(self.kept) - self.starts[-1] >= self.starts[-1] - self.starts[-2]
+        ):
+            del self.starts[-1], self.trees[-1]
+            self.trees[-1] = None
         return examined, near
 
     def _select_one_by_one(self, candidates: np.ndarray, wanted: int) -> tuple[int, np.ndarray]:
