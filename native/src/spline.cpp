@@ -149,6 +149,25 @@ namespace rik
       }
   }
 
+  namespace
+  {
+    /// p_j(g) of the cubic c of p - ramp ((4, K-1, nv), highest power first, `planes` =
+    /// (K-1) nv) on segment seg, h = g - s_seg: c3 + c2 h + c1 h^2 + c0 h^3 in numpy's order
+    /// of operations, plus the ramp (g / s_max) w_j.
+    double spline_value(
+      const std::vector<double> & c, const std::vector<double> & ramp, std::size_t nv, std::size_t planes,
+      std::size_t seg, std::size_t j, double h, double g, double s_max)
+    {
+      const double hh = h * h, hhh = hh * h;
+      const std::size_t at = seg * nv + j;
+      double value = c[3 * planes + at];
+      value = value + c[2 * planes + at] * h;
+      value = value + c[planes + at] * hh;
+      value = value + c[at] * hhh;
+      return value + (g / s_max) * ramp[j];
+    }
+  } // namespace
+
   double limit_excess(
     const Arm & arm, const std::vector<double> & s, const std::vector<double> & c,
     const std::vector<double> & winding, int points)
@@ -168,11 +187,7 @@ namespace rik
       {
         const double h = (static_cast<double>(i) / points) * width, g = s[k] + h;
         for (std::size_t j = 0; j < nv; ++j)
-        {
-          const std::size_t at = k * nv + j;
-          pv[static_cast<Index>(j)] =
-            ((c[at] * h + c[plane + at]) * h + c[2 * plane + at]) * h + c[3 * plane + at] + (g / s_max) * winding[j];
-        }
+          pv[static_cast<Index>(j)] = spline_value(c, winding, nv, plane, k, j, h, g, s_max);
         if (arm.is_vector_space)
           qc = pv;
         else
@@ -264,24 +279,14 @@ namespace rik
       p_at.assign(K1 * nv, kNaN);
       bound.assign(K1 * inner, kInf);
       exact.assign(K1, 0);
-      const auto value_at = [&](const std::vector<double> & coefs, const std::vector<double> & ramp,
-                                std::size_t planes, std::size_t seg, std::size_t j, double h, double hh,
-                                double hhh, double g) {
-        const std::size_t at = seg * nv + j;
-        double value = coefs[3 * planes + at];
-        value = value + coefs[2 * planes + at] * h;
-        value = value + coefs[planes + at] * hh;
-        value = value + coefs[at] * hhh;
-        return value + (g / s_max) * ramp[j];
-      };
       const auto exact_segment = [&](std::size_t k) {
         const double width = s[k + 1] - s[k];
         bool first = true;
         for (std::size_t i = 0; i < inner; ++i)
         {
-          const double g = s[k] + ts[i] * width, h = g - s[k], hh = h * h, hhh = hh * h;
+          const double g = s[k] + ts[i] * width, h = g - s[k];
           for (std::size_t j = 0; j < nv; ++j)
-            pv[static_cast<Index>(j)] = value_at(c, winding, plane, k, j, h, hh, hhh, g);
+            pv[static_cast<Index>(j)] = spline_value(c, winding, nv, plane, k, j, h, g, s_max);
           if (arm.is_vector_space)
             qc = pv;
           else
@@ -312,13 +317,13 @@ namespace rik
           double worst_bound = -kInf;
           for (std::size_t i = 0; i < inner && worst_bound <= certified; ++i)
           {
-            const double g = s[k] + ts[i] * width, h = g - s[k], hh = h * h, hhh = hh * h;
+            const double g = s[k] + ts[i] * width, h = g - s[k];
             double moved = 0.0;
             for (std::size_t j = 0; j < nv; ++j)
               moved += arm.error_weights[static_cast<Index>(j)]
                        * std::abs(
-                           value_at(c, winding, plane, k, j, h, hh, hhh, g)
-                           - value_at(old_c, old_winding, old_plane, ok, j, h, hh, hhh, g));
+                           spline_value(c, winding, nv, plane, k, j, h, g, s_max)
+                           - spline_value(old_c, old_winding, nv, old_plane, ok, j, h, g, s_max));
             const double b = old_bound[ok * inner + i] + moved;
             bound[k * inner + i] = b;
             worst_bound = std::max(worst_bound, std::isnan(b) ? kInf : b);
