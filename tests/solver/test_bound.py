@@ -66,13 +66,19 @@ def random_configuration(arm: Arm, rng: np.random.Generator) -> np.ndarray:
     return np.asarray(pin.randomConfiguration(arm.model, -np.ones(arm.nq), np.ones(arm.nq)))
 
 
-def tip_second_derivative(arm: Arm, q_a, q_b, ts, h=1e-3) -> np.ndarray:
-    """||d^2 p / dt^2|| along interpolate(q_a, q_b, t) by central differences, at ts."""
+def second_derivative(arm: Arm, q_a, q_b, ts, part: str, h=1e-3) -> np.ndarray:
+    """||d^2 X / dt^2|| of the tip placement's ``part`` (``translation`` p, ``rotation`` R,
+    Frobenius) along interpolate(q_a, q_b, t) by central differences, at ts."""
     out = []
     for t in ts:
-        p = [arm.placement(arm.interpolate(q_a, q_b, t + d)).translation for d in (-h, 0.0, h)]
-        out.append(np.linalg.norm((p[0] - 2 * p[1] + p[2]) / h**2))
+        x = [getattr(arm.placement(arm.interpolate(q_a, q_b, t + d)), part) for d in (-h, 0.0, h)]
+        out.append(np.linalg.norm((x[0] - 2 * x[1] + x[2]) / h**2))
     return np.array(out)
+
+
+def tip_second_derivative(arm: Arm, q_a, q_b, ts, h=1e-3) -> np.ndarray:
+    """||d^2 p / dt^2|| along interpolate(q_a, q_b, t), at ts."""
+    return second_derivative(arm, q_a, q_b, ts, "translation", h)
 
 
 @pytest.mark.parametrize("name", ARMS)
@@ -108,12 +114,8 @@ def test_acceleration_bound_is_exact_on_a_straight_planar_arm():
 
 
 def rotation_second_derivative(arm: Arm, q_a, q_b, ts, h=1e-3) -> np.ndarray:
-    """||d^2 R / dt^2||_F along interpolate(q_a, q_b, t) by central differences, at ts."""
-    out = []
-    for t in ts:
-        R = [arm.placement(arm.interpolate(q_a, q_b, t + d)).rotation for d in (-h, 0.0, h)]
-        out.append(np.linalg.norm((R[0] - 2 * R[1] + R[2]) / h**2))
-    return np.array(out)
+    """||d^2 R / dt^2||_F along interpolate(q_a, q_b, t), at ts."""
+    return second_derivative(arm, q_a, q_b, ts, "rotation", h)
 
 
 @pytest.mark.parametrize("name", ARMS)
