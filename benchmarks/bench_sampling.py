@@ -5,8 +5,11 @@ native Newton projection, vectorised wrap and limit tests, near-duplicates teste
 a time against k-d trees). ``one at a time`` is the loop it replaced, kept here: a draw, a
 wrap, a limit test and a k-d-tree query (rebuilt every 256 insertions, the newest scanned)
 per entry, with the same native projection. Both run in the same process from the same seed
-and must keep the same configurations (checked and reported). The Newton projection alone is
-timed too, as the floor of either. Writes ``benchmarks/results/sampling.json``.
+and must keep the same configurations (checked and reported). ``full Newton`` is the batched
+sampler with ``stall_window=0``: every failing start runs all 60 iterations (the sampler
+before starts that stall were given up); how many of its entries the default keeps as well
+is reported. The Newton projection alone is timed too, as the floor of either. Writes
+``benchmarks/results/sampling.json``.
 
 Example:
     python benchmarks/bench_sampling.py --counts 1000 10000 100000 --old-max 10000
@@ -25,8 +28,7 @@ from scipy.spatial import cKDTree
 
 import rik_pin as rk
 from rik_pin._io import write_json_atomic
-from rik_pin.solver.native import newton_batch
-from rik_pin.solver.sampling import BATCH, SamplingOptions
+from rik_pin.solver.sampling import BATCH, SamplingOptions, project
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -40,7 +42,7 @@ def one_at_a_time(arm: rk.Arm, x0: np.ndarray, count: int, seed: int) -> np.ndar
     while len(kept) < count and attempts < max_attempts:
         size = min(max(count - len(kept), 8), max_attempts - attempts, BATCH)
         starts = np.array([arm.random_configuration(rng) for _ in range(size)])
-        projected, converged, _ = newton_batch(arm, starts, x0, options.newton)
+        projected, converged = project(arm, starts, x0, options)
         for q, ok in zip(projected, converged, strict=True):
             if len(kept) == count:
                 break
@@ -80,16 +82,29 @@ def main() -> None:
         batched = time.perf_counter() - start
         starts = arm.random_configurations(np.random.default_rng(args.seed), entries.attempts)
         start = time.perf_counter()
-        newton_batch(arm, starts, x0, SamplingOptions().newton)
+        project(arm, starts, x0, SamplingOptions())
         newton = time.perf_counter() - start
+        full_options = SamplingOptions(stall_window=0)
+        start = time.perf_counter()
+        full = rk.sample_entry_configurations(
+            arm, x0, count, np.random.default_rng(args.seed), full_options
+        )
+        full_s = time.perf_counter() - start
+        shared = len(
+            {q.tobytes() for q in full.configurations}
+            & {q.tobytes() for q in entries.configurations}
+        )
         row: dict[str, Any] = {
             "count": count, "attempts": entries.attempts, "failed": entries.failed,
             "duplicates": entries.duplicates, "batched_s": batched, "newton_s": newton,
+            "full_newton_s": full_s, "full_newton_attempts": full.attempts,
+            "shared_with_full_newton": shared, "full_over_batched": full_s / batched,
         }  # fmt: skip
         line = (
             f"{count:>7} entries ({entries.attempts} starts, {entries.failed} failed, "
             f"{entries.duplicates} near-duplicates): batched {batched:.3f} s "
-            f"(Newton projection alone {newton:.3f} s)"
+            f"(Newton projection alone {newton:.3f} s); full Newton {full_s:.3f} s "
+            f"({full_s / batched:.2f}x, {full.attempts} starts, {shared} entries in common)"
         )
         if count <= args.old_max:
             start = time.perf_counter()

@@ -12,7 +12,7 @@ Two ways to get them, both reproducible:
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -34,6 +34,13 @@ class SamplingOptions:
         min_distance: a sample closer than this [rad] to a kept one is a near-duplicate.
         within_limits: reject projected configurations outside the joint limits.
         newton: options of the projection (no null-space term is used).
+        stall_window: a start still short of the tolerance is given up once its error [m]
+            has not fallen below ``stall_ratio`` times its value ``stall_window`` iterations
+            earlier (checked every ``stall_window`` iterations from ``2 * stall_window``);
+            ``0`` runs every start for ``newton.max_iterations``. With no null-space term a
+            Newton step depends on the configuration alone, so a start that is kept ends
+            exactly where the uninterrupted run would.
+        stall_ratio: the progress a window must make, in (0, 1].
 
     """
 
@@ -43,6 +50,17 @@ class SamplingOptions:
     newton: NewtonOptions = field(
         default_factory=lambda: NewtonOptions(tolerance=1e-11, max_iterations=60, max_step=0.5)
     )
+    stall_window: int = 10
+    stall_ratio: float = 0.99
+
+    def __post_init__(self) -> None:
+        if self.stall_window < 0:
+            raise InvalidOptionError(
+                f"stall_window must be >= 0 iterations (0: never give up early), "
+                f"got {self.stall_window}"
+            )
+        if not 0.0 < self.stall_ratio <= 1.0:
+            raise InvalidOptionError(f"stall_ratio must be in (0, 1], got {self.stall_ratio}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -58,6 +76,42 @@ class EntrySet(ArrayValue):
 def _wrap(angles: np.ndarray) -> np.ndarray:
     """Angles wrapped into [-pi, pi) [rad]."""
     return (np.asarray(angles) + np.pi) % (2 * np.pi) - np.pi
+
+
+def project(
+    arm: Arm, starts: np.ndarray, x0: np.ndarray, options: SamplingOptions
+) -> tuple[np.ndarray, np.ndarray]:
+    """Newton from each start to k(q) = x0, giving up on starts that stall.
+
+    The starts run together in windows of ``options.stall_window`` iterations; after each
+    window from the second on, a start still above the tolerance whose error did not fall
+    below ``stall_ratio`` times its error one window earlier stops there (a failure). The
+    others go on from where they are, which is the uninterrupted run (the projection has no
+    null-space term, so Newton keeps no state but the configuration).
+
+    Returns:
+        The configurations (N, nq) and whether each converged (N,).
+    """
+    newton, window = options.newton, options.stall_window
+    if window == 0 or newton.max_iterations <= 2 * window:
+        projected, converged, _ = newton_batch(arm, starts, x0, newton)
+        return projected, converged
+    projected = np.array(starts, dtype=float)
+    converged = np.zeros(len(projected), dtype=bool)
+    alive = np.arange(len(projected))
+    previous = np.full(len(projected), np.inf)  # error one window earlier [m]
+    done = 0
+    while len(alive) and done < newton.max_iterations:
+        steps = min(window, newton.max_iterations - done)
+        q, ok, error = newton_batch(
+            arm, projected[alive], x0, replace(newton, max_iterations=steps)
+        )
+        projected[alive], converged[alive] = q, ok
+        done += steps
+        going = ~ok & (error < options.stall_ratio * previous[alive])
+        previous[alive] = error
+        alive = alive[going]
+    return projected, converged
 
 
 class _Distinct:
@@ -189,7 +243,7 @@ def sample_entry_configurations(
     while len(kept) < count and attempts < max_attempts:
         size = min(max(count - len(kept), 8), max_attempts - attempts, BATCH)
         starts = arm.random_configurations(rng, size)
-        projected, converged, _ = newton_batch(arm, starts, x0, options.newton)
+        projected, converged = project(arm, starts, x0, options)
         projected = np.where(converged[:, None], arm.wrap(projected), projected)
         good = converged.copy()
         if options.within_limits:

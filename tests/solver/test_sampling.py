@@ -1,5 +1,7 @@
 """Entry configurations: random samples on the self-motion manifold, and the pendulum grid."""
 
+from dataclasses import replace
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -7,6 +9,8 @@ import pytest
 from rik_pin import load_robot
 from rik_pin.errors import InvalidOptionError, RikError, UnreachableTargetError
 from rik_pin.solver import SamplingOptions, pendulum_grid, sample_entry_configurations
+from rik_pin.solver.native import newton_batch
+from rik_pin.solver.sampling import project
 
 
 def pin_positions(arm, Q):
@@ -95,6 +99,36 @@ def test_unreachable_or_bad_requests_are_errors(pend3):
         sample_entry_configurations(pend3, [2.0, 0.1], 0, np.random.default_rng(0))
     with pytest.raises(UnreachableTargetError, match="reach 3"):
         pendulum_grid(pend3, [3.5, 0.0])
+
+
+@pytest.mark.parametrize("name", ["pend5", "ur5", "kinova"])
+def test_giving_up_on_stalled_starts_keeps_the_uninterrupted_result(name, request):
+    """A start the windows keep ends bit for bit where 60 uninterrupted iterations end; the
+    ones given up are few and all had stopped making progress."""
+    arm = request.getfixturevalue(name)
+    rng = np.random.default_rng(4)
+    x0 = arm.fk(arm.random_configuration(rng))
+    starts = arm.random_configurations(rng, 3000)
+    options = SamplingOptions()
+    full, full_ok, _ = newton_batch(arm, starts, x0, options.newton)
+    q, ok = project(arm, starts, x0, options)
+    assert not np.any(ok & ~full_ok)  # never a convergence the full run does not have
+    assert np.array_equal(q[ok], full[ok])
+    assert np.count_nonzero(full_ok & ~ok) <= 0.02 * np.count_nonzero(full_ok)
+    lost = np.flatnonzero(full_ok & ~ok)
+    if len(lost):  # each one given up was slower than 20 iterations
+        short = newton_batch(arm, starts[lost], x0, replace(options.newton, max_iterations=20))
+        assert not np.any(short[1])
+    off, off_ok = project(arm, starts, x0, SamplingOptions(stall_window=0))
+    assert np.array_equal(off_ok, full_ok) and np.array_equal(off, full)
+
+
+@pytest.mark.parametrize(
+    "field, value", [("stall_window", -1), ("stall_ratio", 0.0), ("stall_ratio", 1.5)]
+)
+def test_bad_stall_options_are_errors(field, value):
+    with pytest.raises(InvalidOptionError, match=field):
+        SamplingOptions(**{field: value})
 
 
 def test_pendulum_grid_counts_618_entries_for_pend5(pend5):
