@@ -170,9 +170,36 @@ def _entries(
     limits = job.band.newton.joint_limits
     problem = Problem(arm, loop, job.band)
     rows = source.configurations
+    on_start = _already_on_start(arm, loop, rows, limits, job.band.newton.tolerance)
     out = []
     for i, row in enumerate(rows):
+        if on_start[i]:  # what the checks below would return: the row itself
+            out.append(np.asarray(row, dtype=float))
+            continue
         label = name["entries"] if len(rows) == 1 else f"{name['entries']} row {i}"
         q = configuration(arm, row, label, limits, name["ignore_limits"])
         out.append(problem.entry(q))  # on the loop start within entry_tolerance, polished
     return np.array(out)
+
+
+def _already_on_start(
+    arm: Arm, loop: XLoop, rows: np.ndarray, limits: bool, tolerance: float
+) -> np.ndarray:
+    """(N,) rows that need neither a check nor a polish, found in one batched pass.
+
+    A row is so when it has nq finite values inside the limits (if kept) and puts the tip
+    within half Newton's tolerance [m] of x(0): ``Problem.entry`` returns such a row as it
+    is (the half leaves room for the last bits in which a batched residual may differ).
+    Every other row goes through the checks one at a time, with their messages.
+    """
+    Q = np.asarray(rows, dtype=float)
+    if Q.ndim != 2 or Q.shape[1] != arm.nq or len(Q) == 0:
+        return np.zeros(len(Q), dtype=bool)
+    good = np.all(np.isfinite(Q), axis=1)
+    if limits:
+        good &= arm.limits.contain(np.where(good[:, None], Q, 0.0))
+    offsets = np.full(len(Q), np.inf)
+    if np.any(good):
+        targets = np.broadcast_to(loop.start, (int(good.sum()), arm.target_size))
+        offsets[good] = arm.tracking_errors(Q[good], targets)
+    return good & (offsets < 0.5 * tolerance)

@@ -85,15 +85,68 @@ class OptimizedEntry(ArrayValue):
     seconds: float = field(compare=False)
 
 
-def _objective(
-    arm: Arm, loop: XLoop, score: Score, variant: Variant, options: BandOptions
-) -> Callable[[np.ndarray], float]:
-    def value(q: np.ndarray) -> float:
-        scores = entry_scores(arm, loop, q[None], variant, options)
-        result = float(scores.column(score, variant)[0])
-        return result if np.isfinite(result) else float("inf")
+class _Objective:
+    """A score of one entry, and its forward-difference gradient in one native call.
 
-    return value
+    ``value(q)`` is the score at q (inf where it is not finite). ``gradient(x, to_q, lower,
+    upper)`` is SLSQP's own finite-difference gradient over chart coordinates x (scipy's
+    2-point rule with absolute step :data:`FD_STEP`, each step flipped where it would leave
+    the bounds), but every shifted point is scored in the same native call as x itself: one
+    call instead of n + 1, the same values.
+    """
+
+    def __init__(
+        self, arm: Arm, loop: XLoop, score: Score, variant: Variant, options: BandOptions
+    ) -> None:
+        self.arm, self.loop, self.score, self.variant = arm, loop, score, variant
+        self.options = options
+        self._last: tuple[bytes, float] | None = None  # (x's bytes, value at x)
+
+    def values(self, configurations: np.ndarray) -> np.ndarray:
+        scores = entry_scores(self.arm, self.loop, configurations, self.variant, self.options)
+        values = scores.column(self.score, self.variant)
+        return np.where(np.isfinite(values), values, np.inf)
+
+    def value(self, q: np.ndarray) -> float:
+        return float(self.values(q[None])[0])
+
+    def at_chart(self, x: np.ndarray, to_q: Callable[[np.ndarray], np.ndarray]) -> float:
+        if self._last is not None and self._last[0] == x.tobytes():
+            return self._last[1]
+        value = self.value(to_q(x))
+        self._last = (x.tobytes(), value)
+        return value
+
+    def gradient(
+        self,
+        x: np.ndarray,
+        to_q: Callable[[np.ndarray], np.ndarray],
+        lower: np.ndarray,
+        upper: np.ndarray,
+    ) -> np.ndarray:
+        h = np.full(len(x), FD_STEP)
+        fallback = np.sqrt(np.finfo(float).eps) * np.where(x >= 0, 1.0, -1.0)
+        h = np.where((x + h) - x == 0, fallback * np.maximum(1.0, np.abs(x)), h)
+        if not np.all(np.isneginf(lower) & np.isposinf(upper)):  # scipy's 1-sided adjustment
+            below, above = x - lower, upper - x
+            shifted = x + h
+            violated = (shifted < lower) | (shifted > upper)
+            fitting = np.abs(h) <= np.maximum(below, above)
+            h = np.where(violated & fitting, -h, h)
+            forward = (above >= below) & ~fitting
+            backward = (above < below) & ~fitting
+            h = np.where(forward, above, np.where(backward, -below, h))
+        points = x + np.diag(h)
+        values = self.values(np.array([to_q(x), *(to_q(p) for p in points)]))
+        self._last = (x.tobytes(), float(values[0]))
+        steps = points[np.arange(len(x)), np.arange(len(x))] - x
+        with np.errstate(invalid="ignore"):  # inf - inf where x scores inf: NaN, as scipy's
+            gradient: np.ndarray = (values[1:] - values[0]) / steps
+        return gradient
+
+
+#: Absolute finite-difference step of the score's gradient, in chart coordinates [rad].
+FD_STEP = 1e-6
 
 
 def optimize_entry(
@@ -117,16 +170,16 @@ def optimize_entry(
     if len(starts) == 0:
         raise InvalidOptionError("optimize_entry needs at least one start configuration")
     x0 = loop.start
-    objective = _objective(arm, loop, score, variant, options)
+    objective = _Objective(arm, loop, score, variant, options)
     polish = NewtonOptions(tolerance=options.newton.tolerance, max_step=0.05)
     best_q, best_value = starts[0], float("inf")
-    start_scores = np.array([objective(q) for q in starts])
+    start_scores = objective.values(starts)
     for q_start in starts:
         reached = _minimize_from(arm, q_start, x0, objective, max_iterations)
         projected = newton_solve(arm, reached, x0, polish)
         if not projected.converged or not arm.limits.contains(projected.q):
             continue
-        value = objective(projected.q)
+        value = objective.value(projected.q)
         if value < best_value:
             best_q, best_value = projected.q, value
     success = bool(np.isfinite(best_value))
@@ -148,7 +201,7 @@ def _minimize_from(
     arm: Arm,
     q_start: np.ndarray,
     x0: np.ndarray,
-    objective: Callable[[np.ndarray], float],
+    objective: _Objective,
     max_iterations: int,
 ) -> np.ndarray:
     """SLSQP on {q : k(q) = x0} from ``q_start``; the configuration it ends at.
@@ -161,6 +214,8 @@ def _minimize_from(
     chart = arm.chart(q_start)
     x_start, to_q = chart.x0, chart.to_q
     bounds = chart.bounds()
+    lower = np.array([-np.inf if b[0] is None else b[0] for b in bounds])
+    upper = np.array([np.inf if b[1] is None else b[1] for b in bounds])
     constraint = {
         "type": "eq",
         "fun": lambda x: -arm.residual(to_q(x), x0),
@@ -168,11 +223,12 @@ def _minimize_from(
         "jac": lambda x: arm.jacobian(to_q(x)),
     }
     result = minimize(
-        lambda x: objective(to_q(x)),
+        lambda x: objective.at_chart(x, to_q),
         x_start,
+        jac=lambda x: objective.gradient(x, to_q, lower, upper),
         method="SLSQP",
         bounds=bounds,
         constraints=[constraint],
-        options={"maxiter": max_iterations, "ftol": 1e-10, "eps": 1e-6},
+        options={"maxiter": max_iterations, "ftol": 1e-10},
     )
     return to_q(result.x)

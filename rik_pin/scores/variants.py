@@ -219,6 +219,21 @@ class EntryScores(ArrayValue):
 _LEVEL = {Variant.Q0: 0, Variant.ZERO_M: 1, Variant.BAND: 2}
 
 
+def _band_targets(arm: Arm, loop: XLoop, level: int) -> np.ndarray:
+    """x(s_m) (level 1), then x(s_m / 2), x((s_m + s_max) / 2) (level 2); kept on the loop."""
+    if not level:
+        return np.zeros((1, arm.target_size))
+    key = f"_native_band_targets_{level}"
+    cached: np.ndarray | None = loop.__dict__.get(key)
+    if cached is None:
+        s_m = loop.farthest_s
+        s_values = [s_m] if level == 1 else [s_m, 0.5 * s_m, 0.5 * (s_m + loop.s_max)]
+        cached = np.ascontiguousarray(loop.point(np.array(s_values)), dtype=float)
+        cached.flags.writeable = False
+        loop.__dict__[key] = cached
+    return cached
+
+
 def entry_scores(
     arm: Arm,
     loop: XLoop,
@@ -267,9 +282,7 @@ def entry_scores(
             f"q_m must have the entries' shape {configurations.shape}, got {np.shape(q_m)}"
         )
     level = _LEVEL[variant]
-    s_m = loop.farthest_s
-    s_values = [s_m] if level == 1 else [s_m, 0.5 * s_m, 0.5 * (s_m + loop.s_max)]
-    targets = loop.point(np.array(s_values)) if level else np.zeros((1, arm.target_size))
+    targets = _band_targets(arm, loop, level)
     begin = now()
     given = None if q_m is None or not level else np.asarray(q_m, dtype=float)
     out = entry_scores_native(arm, loop, configurations, level, targets, options.newton, given)

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from .statistics import Correlation, Regret, scipy_stats
+from .statistics import Correlation, Regret, pearson_spearman
 
 #: The paper's tasks with a correlation study (Table 1, number 0, has none).
 PAPER_CORRELATION_TASKS = (1, 2, 3, 4, 5)
@@ -75,11 +75,7 @@ def check_claims(rows: Sequence[Correlation]) -> list[dict[str, Any]]:
                 "supported": bool(_median(p0) >= 0.7),
             }
         )
-        trend = (
-            float(scipy_stats().spearmanr(R, p0).statistic)
-            if len(R) > 2 and np.ptp(p0) > 0
-            else float("nan")
-        )
+        trend = pearson_spearman(R, p0)[1] if len(R) > 2 and np.ptp(p0) > 0 else float("nan")
         claims.append(
             {
                 "task": task,

@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from .._io import write_csv_atomic, write_json_atomic, write_text_atomic
+from .._io import write_json_atomic, write_text_atomic
 from ..scores import Score, Variant
 from .claims import by, check_claims, is_correlation_task, regret_summary
 from .runner import SCATTER_R, UnitResult, _ignore_interrupts
@@ -47,26 +47,46 @@ from .statistics import (
 from .tasks import PAPER_TABLE1, PAPER_TASKS, StudyTask
 
 
-def candidate_rows(units: Sequence[UnitResult]) -> tuple[list[str], list[list[Any]]]:
-    """Header and rows of ``candidates.csv``."""
+def candidate_header() -> list[str]:
+    """The columns of ``candidates.csv``."""
     header = ["task", "R", "candidate", "status", "length_deg", "cycle_time"]
     for variant in Variant:
         header += [f"{score.value}_{variant.value}" for score in Score]
-    header += ["q0", "q_m"]
-    rows = []
+    return [*header, "q0", "q_m"]
+
+
+def candidates_csv(units: Sequence[UnitResult]) -> str:
+    """The text of ``candidates.csv``, exactly as the csv module would write it.
+
+    Excel dialect, minimal quoting, CRLF; NaN and infinities as empty cells; floats as
+    ``repr`` writes them, q0 and q_m as ``%.12g`` values separated by spaces. Built a unit
+    at a time: each unit's numbers are formatted by one ``repr`` of their list, not cell by
+    cell (a study writes about 10^6 cells).
+    """
+    lines = [",".join(candidate_header())]
     for unit in units:
-        tables = [unit.scores(variant) for variant in Variant]
-        for i in range(len(unit.q0)):
-            T = float("nan") if unit.cycle_time is None else float(unit.cycle_time[i])
-            row = [unit.task, unit.R, i, unit.status[i], unit.length_deg[i], T]
-            for table in tables:
-                row += [float(v) for v in table[i]]
-            row += [
-                " ".join(f"{v:.12g}" for v in unit.q0[i]),
-                " ".join(f"{v:.12g}" for v in unit.q_m[i]),
-            ]
-            rows.append(row)
-    return header, rows
+        count = len(unit.q0)
+        T = np.full(count, np.nan) if unit.cycle_time is None else unit.cycle_time
+        numbers = np.column_stack(
+            [unit.length_deg, T, *(unit.scores(variant) for variant in Variant)]
+        ).astype(float)
+        rows = repr(numbers.tolist())[2:-2].split("], [") if count else []
+        q0, q_m = (
+            [" ".join(row) for row in np.char.mod("%.12g", Q).tolist()] for Q in (unit.q0, unit.q_m)
+        )
+        head = f"{unit.task},{float(unit.R)!r},"
+        for i in range(count):
+            cells = rows[i].replace(", ", ",").replace("-inf", "").replace("inf", "")
+            cells = cells.replace("nan", "")
+            lines.append(f"{head}{i},{_csv_cell(unit.status[i])},{cells},{q0[i]},{q_m[i]}")
+    return "\r\n".join(lines) + "\r\n"
+
+
+def _csv_cell(text: str) -> str:
+    """A text cell, quoted as the csv module's minimal quoting does."""
+    if any(c in text for c in ',"\r\n'):
+        return '"' + text.replace('"', '""') + '"'
+    return text
 
 
 def optimizer_rows(units: Sequence[UnitResult]) -> list[dict]:
@@ -112,8 +132,7 @@ def write_outputs(
     tasks = {**PAPER_TASKS, **(tasks or {})}
     out_dir = Path(out_dir)
     figures = out_dir / "figures"
-    header, rows = candidate_rows(units)
-    write_csv_atomic(out_dir / "candidates.csv", header, rows)
+    write_text_atomic(out_dir / "candidates.csv", candidates_csv(units))
     study_units = [u for u in units if is_correlation_task(u.task)]
     corr = [c for u in study_units for c in correlations(u)]
     regret = [r for u in study_units for r in regrets(u, top_k)]

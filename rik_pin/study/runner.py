@@ -170,8 +170,16 @@ class UnitResult(ArrayValue):
 
     @property
     def converged(self) -> np.ndarray:
-        """Mask of converged loops (collision-free ones, when collisions were checked)."""
-        return np.array([s == StopReason.CONVERGED.value for s in self.status], dtype=bool)
+        """Mask of converged loops (collision-free ones, when collisions were checked).
+
+        Read-only, computed once (the study's statistics ask for it thousands of times).
+        """
+        mask: np.ndarray | None = self.__dict__.get("_cached_converged")
+        if mask is None:
+            mask = np.array([s == StopReason.CONVERGED.value for s in self.status], dtype=bool)
+            mask.flags.writeable = False
+            self.__dict__["_cached_converged"] = mask
+        return mask
 
     @property
     def prechecked(self) -> np.ndarray:

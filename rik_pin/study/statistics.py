@@ -1,6 +1,7 @@
 """Statistics of the study: correlations of L with the scores, regrets, Table 1 rows.
 
-Correlations are Pearson's and Spearman's from ``scipy.stats``.
+Correlations are Pearson's and Spearman's, computed directly with scipy's formulas (the
+tests compare them with ``scipy.stats``, which takes about 1 s to import).
 """
 
 from __future__ import annotations
@@ -142,8 +143,7 @@ class TimeCorrelation:
 
 def _coefficients(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
     if len(a) >= 3 and np.ptp(a) > 0 and np.ptp(b) > 0:
-        stats = scipy_stats()
-        return float(stats.pearsonr(a, b).statistic), float(stats.spearmanr(a, b).statistic)
+        return pearson_spearman(a, b)
     return float("nan"), float("nan")
 
 
@@ -269,7 +269,7 @@ def pearson_spearman(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
 
     r = sum(dx dy) / (||dx|| ||dy||) with dx, dy the deviations from the means (scipy's
     pearsonr formula, clipped to [-1, 1]); rho is r of the ranks, ties ranked by their
-    average (scipy.stats.rankdata), as scipy's spearmanr. Computed directly: scipy's
+    average (:func:`average_ranks`), as scipy's spearmanr. Computed directly: scipy's
     functions cost about 1 ms of checks per call, and a study makes thousands.
     """
 
@@ -278,13 +278,22 @@ def pearson_spearman(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
         r = float(np.dot(da / np.linalg.norm(da), db / np.linalg.norm(db)))
         return max(-1.0, min(1.0, r))
 
-    rank = scipy_stats().rankdata
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
-    return pearson(x, y), pearson(rank(x), rank(y))
+    return pearson(x, y), pearson(average_ranks(x), average_ranks(y))
 
 
-def scipy_stats() -> Any:
-    """``scipy.stats``, imported on first use (it is slow to import)."""
-    import scipy.stats
+def average_ranks(values: np.ndarray) -> np.ndarray:
+    """Ranks 1..n of finite values, tied values sharing their average rank.
 
-    return scipy.stats
+    As ``scipy.stats.rankdata(values, method="average")``: sort stably, number the runs of
+    equal values, and give each run the mean of the ranks it spans.
+    """
+    values = np.asarray(values, dtype=float).ravel()
+    order = np.argsort(values, kind="mergesort")
+    ordered = values[order]
+    starts = np.r_[True, ordered[1:] != ordered[:-1]]
+    run = np.cumsum(starts) - 1  # which run of equal values each sorted value is in
+    bounds = np.r_[np.flatnonzero(starts), len(values)]  # first index of each run, then n
+    ranks = np.empty(len(values))
+    ranks[order] = 0.5 * (bounds[run] + bounds[run + 1] + 1)
+    return ranks

@@ -89,6 +89,22 @@ def test_given_entries_are_polished_onto_x0(sampled):
         assert np.max(np.abs(q - given)) < 1e-4
 
 
+def test_given_entries_in_one_pass_are_the_one_at_a_time_checks(sampled):
+    """Rows already on x(0) skip the per-row checks; the result is what the problem's own
+    check and polish give row by row, mixed with rows that need the polish."""
+    from rik_pin.solver import Problem
+
+    rows = sampled.entries.copy()
+    rows[[1, 4]] += 1e-6  # these two need Newton's polish
+    setup = prepare_job(replace(sampled.job, entries=GivenEntries(rows)))
+    problem = Problem(setup.arm, setup.loop, sampled.job.band)
+    one_by_one = np.array([problem.entry(q) for q in rows])
+    np.testing.assert_array_equal(setup.entries, one_by_one)
+    assert np.array_equal(setup.entries[0], rows[0]) and not np.array_equal(
+        setup.entries[1], rows[1]
+    )
+
+
 def test_an_off_manifold_given_entry_is_refused(sampled):
     far = sampled.entries[:2].copy()
     far[1] += 0.2

@@ -146,3 +146,27 @@ def test_optimizer_needs_a_start(task):
     arm, loop, _ = task
     with pytest.raises(InvalidOptionError, match="at least one start"):
         optimize_entry(arm, loop, np.zeros((0, 5)))
+
+
+@pytest.mark.parametrize("where", ["inside", "at the upper bound", "at the lower bound"])
+def test_batched_gradient_is_scipys_finite_difference(task, where, rng):
+    """The optimiser's gradient (every shifted point scored in one native call) equals
+    scipy's own 2-point rule that SLSQP would use, including its steps flipped at a bound."""
+    from scipy.optimize._numdiff import approx_derivative
+
+    arm, loop, Q = task
+    objective = selection_module._Objective(arm, loop, Score.LHAT, Variant.BAND, BandOptions())
+    lower, upper = np.full(arm.nq, -np.pi), np.full(arm.nq, np.pi)
+    for q in Q[rng.choice(len(Q), 4, replace=False)]:
+        x = q.copy()
+        if where == "at the upper bound":
+            x[rng.integers(arm.nq)] = np.pi - 0.3 * selection_module.FD_STEP
+        elif where == "at the lower bound":
+            x[rng.integers(arm.nq)] = -np.pi
+        scipy_gradient = approx_derivative(
+            lambda y: objective.value(y), x, method="2-point",
+            abs_step=selection_module.FD_STEP, bounds=(lower, upper),
+        )  # fmt: skip
+        gradient = objective.gradient(x, lambda y: y, lower, upper)
+        np.testing.assert_array_equal(gradient, scipy_gradient)
+        assert objective.at_chart(x, lambda y: y) == objective.value(x)  # remembered at x

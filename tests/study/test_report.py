@@ -210,3 +210,31 @@ def test_table1_alone_writes_a_report_without_a_regret_section(tmp_path, unit_ta
 def test_report_states_how_the_cost_side_was_measured(outputs):
     _, report = outputs
     assert f"Cost side measured as: {COST_METHOD}." in report.read_text()
+
+
+def test_candidates_csv_is_what_the_csv_module_writes(make_unit, unit_task1):
+    """The unit-at-a-time text equals csv.writer's, row by row, with quoting, NaN, inf and
+    -inf (empty cells) and the %.12g joint values."""
+    import io
+
+    from rik_pin.study.report import candidate_header, candidates_csv
+
+    scores = np.array([[1.5, np.inf, -np.inf, np.nan, 1e-300], [2.0, 3.0, 4.0, 5.0, 6.0]])
+    odd = make_unit(
+        [12.25, np.nan], scores, task=3, R=0.35, status=("converged", 'collision: "a", b'),
+        cycle_time=np.array([0.5, np.nan]),
+    )  # fmt: skip
+    units = [unit_task1, odd]
+    buffer = io.StringIO()
+    writer = csv.writer(buffer)
+    writer.writerow(candidate_header())
+    for unit in units:
+        T = [np.nan] * len(unit.q0) if unit.cycle_time is None else unit.cycle_time
+        tables = [unit.scores(variant) for variant in Variant]
+        for i in range(len(unit.q0)):
+            row = [unit.task, unit.R, i, unit.status[i], float(unit.length_deg[i]), float(T[i])]
+            row += [float(v) for table in tables for v in table[i]]
+            row = ["" if isinstance(v, float) and not np.isfinite(v) else v for v in row]
+            row += [" ".join(format(v, ".12g") for v in Q[i]) for Q in (unit.q0, unit.q_m)]
+            writer.writerow(row)
+    assert candidates_csv(units) == buffer.getvalue()

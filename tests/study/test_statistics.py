@@ -146,3 +146,13 @@ def test_claims_of_the_coarse_task1_unit(unit_task1):
     assert strong["numbers"]["median PCC e4 q0"] > 0.9
     assert all(isinstance(c["supported"], bool) for c in claims)
     assert check_claims([]) == []
+
+
+@pytest.mark.parametrize("n", [1, 2, 9, 500])
+def test_average_ranks_are_scipys_rankdata(n):
+    from rik_pin.study.statistics import average_ranks
+
+    rng = np.random.default_rng(n)
+    values = np.round(rng.normal(size=n), 1)  # many ties
+    np.testing.assert_array_equal(average_ranks(values), stats.rankdata(values))
+    np.testing.assert_array_equal(average_ranks(np.full(n, 3.0)), stats.rankdata(np.full(n, 3.0)))
