@@ -35,6 +35,7 @@ from ..study import (
     resolve_task,
     run_sweep,
     study_units,
+    worker_pool,
     write_outputs,
 )
 from ..study.report import loop_counts
@@ -263,17 +264,24 @@ def run(args: argparse.Namespace, argv: list[str]) -> int:
         timing=TimingOptions() if args.timing else None,
     )
     executor = _executor(args.scheduler)
+    jobs = args.jobs or JOBS
+    # one local pool solves the units and then draws the figures, its workers warm
+    pool = worker_pool(jobs) if executor is None and jobs > 1 else None
     start = time.perf_counter()
-    results = run_sweep(
-        units, args.out, executor=executor, jobs=args.jobs or JOBS, options=options,
-        progress=not args.quiet, force=args.force,
-    )  # fmt: skip
-    failed = failed_units(units, args.out)
-    command = "rik-pin study " + " ".join(shlex.quote(a) for a in argv)
-    report = write_outputs(
-        results, args.out, command=command, top_k=options.top_k, tasks=custom, failed=failed,
-        processes=args.jobs or JOBS,
-    )  # fmt: skip
+    try:
+        results = run_sweep(
+            units, args.out, executor=executor or pool, jobs=jobs, options=options,
+            progress=not args.quiet, force=args.force,
+        )  # fmt: skip
+        failed = failed_units(units, args.out)
+        command = "rik-pin study " + " ".join(shlex.quote(a) for a in argv)
+        report = write_outputs(
+            results, args.out, command=command, top_k=options.top_k, tasks=custom,
+            failed=failed, processes=jobs, executor=pool,
+        )  # fmt: skip
+    finally:
+        if pool is not None:
+            pool.shutdown(cancel_futures=True)  # on Ctrl-C: the running units end, no others
     if collisions is not None:
         report_study_collisions(results)
     print(

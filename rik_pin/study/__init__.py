@@ -16,6 +16,7 @@ from .runner import (
     task_number,
     unit_key,
     unit_parameters,
+    worker_pool,
 )
 from .statistics import (
     Correlation,
@@ -76,5 +77,6 @@ __all__ = [
     "time_regrets",
     "unit_key",
     "unit_parameters",
+    "worker_pool",
     "write_outputs",
 ]

@@ -22,6 +22,13 @@ from .statistics import Correlation, Table1Row  # noqa: E402
 
 SCORES = tuple(score.value for score in Score)
 
+#: Margins of each figure kind (figure fractions), with room for their tick labels.
+COEFFICIENT_MARGINS = {"left": 0.07, "right": 0.98, "bottom": 0.06, "top": 0.93,
+                       "wspace": 0.06, "hspace": 0.17}  # fmt: skip
+SCATTER_MARGINS = {"left": 0.05, "right": 0.99, "bottom": 0.18, "top": 0.85, "wspace": 0.08}
+POSTURE_MARGINS = {"left": 0.07, "right": 0.98, "bottom": 0.08, "top": 0.87, "wspace": 0.06}
+TABLE1_MARGINS = {"left": 0.11, "right": 0.98, "bottom": 0.13, "top": 0.92}
+
 SCORE_STYLES = {
     "e1": ("tab:blue", "-"),
     "e2": ("tab:orange", "-"),
@@ -31,9 +38,14 @@ SCORE_STYLES = {
 }
 
 
-def _save(fig: Any, path: Path) -> Path:
+def _save(fig: Any, path: Path, margins: Mapping[str, float]) -> Path:
+    """PNG of ``fig`` at fixed ``margins`` (figure fractions, as ``subplots_adjust`` takes).
+
+    Fixed margins, set per figure kind with room for its labels, rather than a layout
+    engine: ``tight_layout`` measures every text first, a third of a figure's time.
+    """
     buffer = io.BytesIO()
-    fig.tight_layout()  # one layout pass: bbox_inches="tight" would draw the figure twice
+    fig.subplots_adjust(**margins)
     fig.savefig(buffer, format="png", dpi=110)
     plt.close(fig)
     return write_bytes_atomic(path, buffer.getvalue())
@@ -70,7 +82,7 @@ def plot_coefficients(
                 ax.set_xlabel("R [m]")
     axes[0, 0].legend(fontsize=8, loc="lower left")
     fig.suptitle(title or f"Task {task}")
-    return _save(fig, path)
+    return _save(fig, path, COEFFICIENT_MARGINS)
 
 
 def plot_scatter(unit: UnitResult, path: Path) -> Path:
@@ -87,7 +99,7 @@ def plot_scatter(unit: UnitResult, path: Path) -> Path:
     axes[0].set_ylabel("L [deg]")
     axes[0].legend(fontsize=8)
     fig.suptitle(f"Task {unit.task}, R = {unit.R:g} m: loop length against each score")
-    return _save(fig, path)
+    return _save(fig, path, SCATTER_MARGINS)
 
 
 def plot_postures(
@@ -120,7 +132,7 @@ def plot_postures(
         ax.set_title(f"{label} Q-loops")
         ax.legend(fontsize=7, loc="lower left")
     fig.suptitle(f"Task {unit.task}, R = {unit.R:g} m: entry postures q0")
-    return _save(fig, path)
+    return _save(fig, path, POSTURE_MARGINS)
 
 
 def plot_table1(
@@ -146,4 +158,4 @@ def plot_table1(
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
     ax.set_title("Table 1: pend5, line of length 2")
-    return _save(fig, path)
+    return _save(fig, path, TABLE1_MARGINS)

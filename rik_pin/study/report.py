@@ -22,7 +22,7 @@ pearson, spearman, count) and ``time_regret`` (task, R, chooser, variant, k, sec
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Executor, Future
 from pathlib import Path
 from typing import Any
 
@@ -31,7 +31,7 @@ import numpy as np
 from .._io import write_json_atomic, write_text_atomic
 from ..scores import Score, Variant
 from .claims import by, check_claims, is_correlation_task, regret_summary
-from .runner import SCATTER_R, UnitResult, _ignore_interrupts
+from .runner import SCATTER_R, UnitResult, worker_pool
 from .statistics import (
     LENGTH,
     Correlation,
@@ -120,23 +120,72 @@ def write_outputs(
     tasks: Mapping[int, StudyTask] | None = None,
     failed: Mapping[str, str] | None = None,
     processes: int = 1,
+    executor: Executor | None = None,
 ) -> Path:
     """Write every output of the study into ``out_dir``; returns the report's path.
 
     ``tasks`` maps the numbers of custom tasks (from 100 on) to their :class:`CustomTask`;
     the paper's tasks are known already. ``failed`` maps the keys of units that failed to
     their error; they are listed in the summary and named at the top of the report.
-    ``processes``: worker processes that draw the figures (1: in this process).
+    ``processes``: worker processes that draw the figures (1: in this process), or
+    ``executor``: a local pool that draws them (the sweep's own, its workers warm).
     """
     failed = dict(failed or {})
     tasks = {**PAPER_TASKS, **(tasks or {})}
     out_dir = Path(out_dir)
     figures = out_dir / "figures"
-    write_text_atomic(out_dir / "candidates.csv", candidates_csv(units))
     study_units = [u for u in units if is_correlation_task(u.task)]
     corr = [c for u in study_units for c in correlations(u)]
-    regret = [r for u in study_units for r in regrets(u, top_k)]
     table1 = sorted((table1_row(u) for u in units if u.task == 0), key=lambda r: r.R)
+    figure_names: dict[int, list[str]] = {}
+    drawings: list[tuple[str, tuple[Any, ...], dict[str, Any]]] = []
+    for task in sorted({u.task for u in study_units}):
+        task_units = [u for u in study_units if u.task == task]
+        title = tasks[task].heading
+        task_corr = [c for c in corr if c.task == task]
+        middle = float(np.median([u.R for u in task_units]))
+        scatter = min(task_units, key=lambda u: abs(u.R - SCATTER_R.get(task, middle)))
+        arm = tasks[task].spec.build()
+        loop = tasks[task].loop(scatter.R, arm)
+        loop_points = loop.point(np.linspace(0, loop.s_max, 200))
+        paths = [
+            figures / f"task{task}_{kind}.png" for kind in ("coefficients", "scatter", "postures")
+        ]
+        drawings += [
+            ("plot_coefficients", (task_corr, task, paths[0]), {"title": title}),
+            ("plot_scatter", (scatter, paths[1]), {}),
+            ("plot_postures", (arm, scatter, loop_points, paths[2]), {}),
+        ]
+        figure_names[task] = [path.name for path in paths]
+    if table1:
+        drawings.append(("plot_table1", (table1, PAPER_TABLE1, figures / "table1.png"), {}))
+    # the figures are drawn by the workers while this process writes the rest
+    figures_drawn = _Figures(drawings, processes, executor)
+    try:
+        text = _write_rest(units, study_units, corr, table1, figure_names, out_dir, command,
+                           top_k, tasks, failed)  # fmt: skip
+        figures_drawn.wait()  # the report names them: they are written before it
+    except BaseException:
+        figures_drawn.cancel()
+        raise
+    return write_text_atomic(out_dir / "report.md", text)
+
+
+def _write_rest(
+    units: Sequence[UnitResult],
+    study_units: Sequence[UnitResult],
+    corr: Sequence[Correlation],
+    table1: list[Table1Row],
+    figure_names: dict[int, list[str]],
+    out_dir: Path,
+    command: str,
+    top_k: Sequence[int],
+    tasks: Mapping[int, StudyTask],
+    failed: Mapping[str, str],
+) -> str:
+    """Write candidates.csv and summary.json; the report's text."""
+    write_text_atomic(out_dir / "candidates.csv", candidates_csv(units))
+    regret = [r for u in study_units for r in regrets(u, top_k)]
     claims = check_claims(corr)
     regret_rules = regret_summary(regret)
     optimizer = optimizer_rows(study_units)
@@ -173,35 +222,12 @@ def write_outputs(
             **timing_record,
         },
     )
-    figure_names: dict[int, list[str]] = {}
-    drawings: list[tuple[str, tuple[Any, ...], dict[str, Any]]] = []
-    for task in sorted({u.task for u in study_units}):
-        task_units = [u for u in study_units if u.task == task]
-        title = tasks[task].heading
-        task_corr = [c for c in corr if c.task == task]
-        middle = float(np.median([u.R for u in task_units]))
-        scatter = min(task_units, key=lambda u: abs(u.R - SCATTER_R.get(task, middle)))
-        arm = tasks[task].spec.build()
-        loop = tasks[task].loop(scatter.R, arm)
-        loop_points = loop.point(np.linspace(0, loop.s_max, 200))
-        paths = [
-            figures / f"task{task}_{kind}.png" for kind in ("coefficients", "scatter", "postures")
-        ]
-        drawings += [
-            ("plot_coefficients", (task_corr, task, paths[0]), {"title": title}),
-            ("plot_scatter", (scatter, paths[1]), {}),
-            ("plot_postures", (arm, scatter, loop_points, paths[2]), {}),
-        ]
-        figure_names[task] = [path.name for path in paths]
-    if table1:
-        drawings.append(("plot_table1", (table1, PAPER_TABLE1, figures / "table1.png"), {}))
-    draw_figures(drawings, processes)
     text = _report(
         units, corr, table1, claims, regret_rules, optimizer, figure_names, command, tasks,
         failed,
     )  # fmt: skip
     text += "\n".join(_timing_section(timed_units, time_corr, time_regret, tasks))
-    return write_text_atomic(out_dir / "report.md", text)
+    return text
 
 
 def _draw(drawing: tuple[str, tuple[Any, ...], dict[str, Any]]) -> Path:
@@ -213,16 +239,39 @@ def _draw(drawing: tuple[str, tuple[Any, ...], dict[str, Any]]) -> Path:
     return path
 
 
-def draw_figures(
-    drawings: Sequence[tuple[str, tuple[Any, ...], dict[str, Any]]], processes: int = 1
-) -> list[Path]:
-    """Draw the figures, over ``processes`` worker processes (they end with the call)."""
-    if processes <= 1 or len(drawings) < 2:
-        return [_draw(d) for d in drawings]
-    with ProcessPoolExecutor(
-        max_workers=min(processes, len(drawings)), initializer=_ignore_interrupts
-    ) as pool:
-        return list(pool.map(_draw, drawings))
+class _Figures:
+    """Figures being drawn: :meth:`wait` gives their paths, :meth:`cancel` drops the rest."""
+
+    def __init__(
+        self,
+        drawings: Sequence[tuple[str, tuple[Any, ...], dict[str, Any]]],
+        processes: int,
+        executor: Executor | None,
+    ) -> None:
+        self.drawings = list(drawings)
+        self.pool = None
+        self.futures: list[Future[Path]] = []
+        if executor is None and (processes <= 1 or len(drawings) < 2):
+            return  # drawn here, by wait()
+        self.pool = None if executor is not None else worker_pool(min(processes, len(drawings)))
+        runner = executor or self.pool
+        assert runner is not None
+        self.futures = [runner.submit(_draw, d) for d in drawings]
+
+    def wait(self) -> list[Path]:
+        if not self.futures:
+            return [_draw(d) for d in self.drawings]
+        try:
+            return [future.result() for future in self.futures]
+        finally:
+            self.cancel()
+
+    def cancel(self) -> None:
+        for future in self.futures:
+            future.cancel()
+        if self.pool is not None:
+            self.pool.shutdown(cancel_futures=True)
+            self.pool = None
 
 
 def _report(

@@ -492,6 +492,15 @@ def _ignore_interrupts() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+def worker_pool(processes: int) -> ProcessPoolExecutor:
+    """A pool of ``processes`` worker processes that leave Ctrl-C to the parent.
+
+    One pool can run a sweep's units and then draw its figures (its workers are warm:
+    their imports are done). Shut it down with ``cancel_futures=True``.
+    """
+    return ProcessPoolExecutor(max_workers=processes, initializer=_ignore_interrupts)
+
+
 def run_sweep(
     units: Sequence[tuple[int | StudyTask, float]],
     out_dir: str | Path,
@@ -543,11 +552,7 @@ def run_sweep(
             f"(e.g. {first}: {', '.join(differs[:4])} differ); write to another folder, or "
             "pass --force (force=True) to run them again and replace them"
         )
-    pool = (
-        ProcessPoolExecutor(max_workers=jobs, initializer=_ignore_interrupts)
-        if executor is None and todo
-        else None
-    )
+    pool = worker_pool(jobs) if executor is None and todo else None
     runner = executor or pool
     try:
         futures: dict[Future[UnitResult], tuple[int | StudyTask, float]] = {}
