@@ -25,7 +25,7 @@ SCORES = tuple(score.value for score in Score)
 #: Margins of each figure kind (figure fractions), with room for their tick labels.
 COEFFICIENT_MARGINS = {"left": 0.07, "right": 0.98, "bottom": 0.06, "top": 0.93,
                        "wspace": 0.06, "hspace": 0.17}  # fmt: skip
-SCATTER_MARGINS = {"left": 0.05, "right": 0.99, "bottom": 0.18, "top": 0.85, "wspace": 0.08}
+SCATTER_MARGINS = {"left": 0.05, "right": 0.98, "bottom": 0.18, "top": 0.85, "wspace": 0.08}
 POSTURE_MARGINS = {"left": 0.07, "right": 0.98, "bottom": 0.08, "top": 0.87, "wspace": 0.06}
 TABLE1_MARGINS = {"left": 0.11, "right": 0.98, "bottom": 0.13, "top": 0.92}
 
