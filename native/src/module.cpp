@@ -109,6 +109,7 @@ namespace
   {
     rik::BandResult result;
     std::vector<double> x; // loop points at the nodes, (K, target_size)
+    double cpu_seconds = 0.0, wall_seconds = 0.0; // of solving this entry, on its thread
   };
 
   nb::list solve_band(
@@ -129,7 +130,10 @@ namespace
         n, threads, [&] { return std::make_unique<rik::BandWork>(arm, options); },
         [&](rik::BandWork & work, std::size_t i) {
           EntryOutput & out = outputs[i];
+          const double cpu = rik::thread_cpu_seconds(), wall = rik::wall_seconds();
           out.result = rik::solve_band(arm, loop, options, row(Q0, i), work);
+          out.cpu_seconds = rik::thread_cpu_seconds() - cpu;
+          out.wall_seconds = rik::wall_seconds() - wall;
           const std::size_t K = out.result.s.size(), t = static_cast<std::size_t>(arm.target_size);
           out.x.resize(K * t);
           for (std::size_t k = 0; k < K; ++k)
@@ -155,7 +159,7 @@ namespace
         r.length_rad, r.max_error, r.integral_error, r.newton_iterations, r.band_steps,
         to_numpy(std::move(q_m), {nq}),
         to_numpy(std::move(out.x), {K, static_cast<std::size_t>(arm.target_size)}), r.recovered_steps,
-        r.fk_calls));
+        r.fk_calls, out.cpu_seconds, out.wall_seconds));
     }
     return results;
   }
@@ -671,7 +675,8 @@ NB_MODULE(_native, m)
     "solve_band", &solve_band, "arm"_a, "loop"_a, "Q0"_a, "options"_a, "threads"_a = 1,
     "Solve the band from each entry Q0[i]; one tuple per entry: (status code, message, s (K,), "
     "q (K, nq), length_rad, max_error, integral_error, newton_iterations, band_steps, q_m (nq,), "
-    "x (K, target_size), recovered_steps, fk_calls (tip placements of the tracking check)).");
+    "x (K, target_size), recovered_steps, fk_calls (tip placements of the tracking check), "
+    "cpu_seconds and wall_seconds of solving it (its thread's CPU time; steady wall time)).");
   m.def(
     "newton_batch", &newton_batch, "arm"_a, "starts"_a, "targets"_a, "anchors"_a, "options"_a, "threads"_a = 1,
     "newton_solve from each start: (Q (N, nq), converged (N,), errors (N,), iterations (N,)).");

@@ -3,7 +3,9 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cstddef>
+#include <ctime>
 #include <exception>
 #include <memory>
 #include <mutex>
@@ -12,6 +14,25 @@
 
 namespace rik
 {
+  /// CPU time of the calling thread [s] (steady wall time where the platform has no
+  /// per-thread CPU clock): what one item cost, whatever else the machine ran meanwhile.
+  inline double thread_cpu_seconds()
+  {
+#if defined(CLOCK_THREAD_CPUTIME_ID)
+    timespec now{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
+    return static_cast<double>(now.tv_sec) + 1e-9 * static_cast<double>(now.tv_nsec);
+#else
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+#endif
+  }
+
+  /// Wall time [s] of a steady clock.
+  inline double wall_seconds()
+  {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+  }
+
   /// Number of threads to use for n items: `requested`, or every core if requested <= 0.
   inline int thread_count(int requested, std::size_t n)
   {

@@ -174,12 +174,14 @@ def solve_native(
     options: BandOptions,
     threads: int | None = None,
     fk_calls: list[int] | None = None,
+    seconds: list[tuple[float, float]] | None = None,
 ) -> list[QLoop]:
     """The band from every entry in C++ (the problem already checked), ``threads`` at once.
 
     A rejected entry comes back as a ``rejected`` loop with the reason, as in Python.
     ``fk_calls``, if given, receives per loop the tip placements its tracking check
-    evaluated (Newton's not counted; for benchmarks).
+    evaluated (Newton's not counted; for benchmarks); ``seconds`` per loop the CPU time of
+    its thread and the wall time of solving it, measured in the core [s].
     """
     Q0 = np.atleast_2d(np.asarray(entries, dtype=float))
     count = default_threads(len(Q0)) if threads is None else threads
@@ -188,6 +190,8 @@ def solve_native(
     )
     if fk_calls is not None:
         fk_calls.extend(int(r[12]) for r in records)
+    if seconds is not None:
+        seconds.extend((float(r[13]), float(r[14])) for r in records)
     return [_qloop(r) for r in records]
 
 

@@ -44,23 +44,59 @@ class Clock(str, Enum):
 def solve_each(
     problem: Problem, entries: Iterable[np.ndarray], clock: Clock | str = Clock.WALL
 ) -> Iterator[tuple[QLoop, float]]:
-    """Each entry's loop and the seconds of solving it by ``clock``, in order, one at a time.
+    """Each entry's loop and the seconds of solving it by ``clock``, in order, on one thread.
 
-    A candidate that fails (its entry is rejected: wrong size, not finite, off the loop's
-    start; or the kinematics raise) comes back as a ``rejected`` loop with the reason.
+    The seconds are measured in the native core around that loop alone: its thread's CPU
+    time (``cpu``) or the elapsed time (``wall``), without the call's own overhead. The
+    entries go to the core :data:`CHUNK` at a time, so the loops come back a chunk at a
+    time. A candidate that fails (its entry is rejected: wrong size, not finite, off the
+    loop's start; or the kinematics raise) comes back as a ``rejected`` loop with the
+    reason and 0 s.
     """
-    arm, loop, options = problem.arm, problem.loop, problem.options
-    now = Clock.parse(clock).now
+    cpu = Clock.parse(clock) is Clock.CPU
+    batch: list[tuple[np.ndarray, QLoop | None]] = []
     for q0 in entries:
-        begin = now()
         q = np.asarray(q0, dtype=float)
         try:
-            result = solve_native(arm, loop, arm.check_configuration(q), options, threads=1)[0]
+            batch.append((problem.arm.check_configuration(q), None))
         except RikError as exc:
-            result = QLoop.rejected(loop, q, str(exc))
-        except (ValueError, RuntimeError) as exc:  # e.g. from Pinocchio
-            result = QLoop.rejected(loop, q, f"{type(exc).__name__}: {exc}")
-        yield result, now() - begin
+            batch.append((q, QLoop.rejected(problem.loop, q, str(exc))))
+        if len(batch) == CHUNK:
+            yield from _solve_chunk(problem, batch, cpu)
+            batch = []
+    yield from _solve_chunk(problem, batch, cpu)
+
+
+def _solve_chunk(
+    problem: Problem, batch: list[tuple[np.ndarray, QLoop | None]], cpu: bool
+) -> Iterator[tuple[QLoop, float]]:
+    """The loops of one chunk in entry order, with their seconds (one native call)."""
+    arm, loop, options = problem.arm, problem.loop, problem.options
+    valid = [q for q, rejected in batch if rejected is None]
+    seconds: list[tuple[float, float]] = []
+    if not valid:
+        yield from ((rejected, 0.0) for _, rejected in batch if rejected is not None)
+        return
+    try:
+        solved = solve_native(arm, loop, np.array(valid), options, 1, seconds=seconds)
+    except (RikError, ValueError, RuntimeError):  # one entry raised: each on its own
+        solved, seconds = [], []
+        for q in valid:
+            try:
+                solved += solve_native(arm, loop, q, options, 1, seconds=seconds)
+            except RikError as exc:
+                solved.append(QLoop.rejected(loop, q, str(exc)))
+                seconds.append((0.0, 0.0))
+            except (ValueError, RuntimeError) as exc:  # e.g. from Pinocchio
+                solved.append(QLoop.rejected(loop, q, f"{type(exc).__name__}: {exc}"))
+                seconds.append((0.0, 0.0))
+    results, times = iter(solved), iter(seconds)
+    for _, rejected in batch:
+        if rejected is not None:
+            yield rejected, 0.0
+            continue
+        took = next(times)
+        yield next(results), took[0] if cpu else took[1]
 
 
 def solve_all(

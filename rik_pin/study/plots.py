@@ -46,7 +46,8 @@ def _save(fig: Any, path: Path, margins: Mapping[str, float]) -> Path:
     """
     buffer = io.BytesIO()
     fig.subplots_adjust(**margins)
-    fig.savefig(buffer, format="png", dpi=110)
+    # zlib level 3 instead of Pillow's 6: about a sixth less time per figure, files ~10 % larger
+    fig.savefig(buffer, format="png", dpi=110, pil_kwargs={"compress_level": 3})
     plt.close(fig)
     return write_bytes_atomic(path, buffer.getvalue())
 

@@ -47,14 +47,13 @@ from .tasks import CustomTask, StudyTask, resolve_task
 #: :meth:`~rik_pin.collision.EntryPrecheck.reason`): its loop was never solved.
 PRECHECK_STATUS = f"{StopReason.COLLISION.value}: pre-check:"
 
-#: Repeats of a unit's scoring; its cost is the best of them, phase by phase.
-SCORE_REPEATS = 3
-
-#: How a unit measures its cost side (written in its file and in the report).
+#: How a unit measures its cost side (written in its file and in the report). Both sides
+#: are CPU time of the core on one thread, each measured once (a pause of the machine does
+#: not count), and neither includes Python's per-call overhead.
 COST_METHOD = (
-    f"process CPU time on one thread; scoring: best of {SCORE_REPEATS} repeats of the one "
-    "native call that scores every entry with every variant, phase by phase; solving: each "
-    "loop once"
+    "CPU time on one thread, each measured once after a warm-up; scoring: the one native "
+    "call that scores every entry with every variant, shared out by phase; solving: each "
+    "loop's thread CPU time in the native core"
 )
 
 #: The method of a unit file written before the method was recorded.
@@ -342,10 +341,7 @@ def _run_unit(task: StudyTask, R: float, options: StudyOptions) -> UnitResult:
     scores = result.scores
     assert scores is not None and scores.q_m is not None
     assert scores.at_qm is not None and scores.at_band is not None
-    timings = scores.timings  # the cost side: best of the repeats, so no pause sets it
-    for _ in range(SCORE_REPEATS - 1):
-        again = entry_scores(setup.arm, setup.loop, q0, Variant.BAND, options.band, clock=Clock.CPU)
-        timings = timings.best(again.timings)
+    timings = scores.timings  # the cost side, by the job's CPU clock
     count = len(q0)
     length = np.full(count, np.nan)
     solve_seconds = np.zeros(count)

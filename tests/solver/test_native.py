@@ -245,8 +245,10 @@ def test_threads_give_identical_results():
     one, two = _native.solve_band(*args, 1), _native.solve_band(*args, 2)
     for a, b in zip(one, two, strict=True):
         assert a[:2] == b[:2] and a[4:9] == b[4:9]
-        for x, y in zip(a[2:4] + a[9:], b[2:4] + b[9:], strict=True):
+        for x, y in zip(a[2:4] + a[9:13], b[2:4] + b[9:13], strict=True):
             np.testing.assert_array_equal(x, y)
+        assert len(a) == len(b) == 15  # and each loop's CPU and wall seconds
+        assert 0 <= a[13] <= 10 * a[14] + 1e-3 and a[14] > 0
 
 
 # --- kinematics and loops --------------------------------------------------------------

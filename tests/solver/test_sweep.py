@@ -51,25 +51,27 @@ def test_bad_candidates_do_not_stop_the_sweep(task):
 
 
 def test_an_exception_from_the_kinematics_is_recorded(task, monkeypatch):
+    """A chunk whose native call raises is solved again one entry at a time: only the entry
+    that raises is rejected, with the reason."""
     arm, loop, entries = task
-    calls = []
     real = sweep_module.solve_native
 
-    def exploding(*args, **kwargs):
-        calls.append(1)
-        if len(calls) == 2:
+    def exploding(arm, loop, Q, *args, **kwargs):
+        if any(np.array_equal(q, entries[1]) for q in np.atleast_2d(Q)):
             raise RuntimeError("pinocchio: something went wrong")
-        return real(*args, **kwargs)
+        return real(arm, loop, Q, *args, **kwargs)
 
     monkeypatch.setattr(sweep_module, "solve_native", exploding)
     problem = Problem(arm, loop, BandOptions())
-    loops = [result for result, _ in solve_each(problem, entries)]
+    out = list(solve_each(problem, entries))
+    loops = [result for result, _ in out]
     assert [r.status for r in loops] == [
         StopReason.CONVERGED,
         StopReason.REJECTED,
         StopReason.CONVERGED,
     ]
     assert loops[1].message == "RuntimeError: pinocchio: something went wrong"
+    assert out[1][1] == 0.0 and out[0][1] > 0 and out[2][1] > 0
     wrong_size = next(solve_each(problem, [np.zeros(5)]))[0]  # checked before the core
     assert wrong_size.status is StopReason.REJECTED and "(5,)" in wrong_size.message
 
@@ -83,20 +85,23 @@ def test_solve_each_yields_loops_and_wall_times(task):
         assert result == solve(arm, loop, q0) and seconds > 0.0
 
 
-def test_solve_each_measures_by_the_clock_asked_for(task, monkeypatch):
-    """``cpu`` reads the process's CPU time, so a pause (here: a sleep) does not count."""
+def test_solve_each_measures_by_the_clock_asked_for(task):
+    """Each loop's seconds come from the core: its thread's CPU time (``cpu``) or the
+    elapsed time (``wall``); neither counts the Python around the call, and the CPU time
+    of a loop is not more than its elapsed time."""
     arm, loop, entries = task
     problem = Problem(arm, loop, BandOptions())
     assert Clock.parse("cpu") is Clock.CPU and Clock.parse(Clock.WALL) is Clock.WALL
     with pytest.raises(UnknownChoiceError, match="cpu, wall"):
         Clock.parse("gpu")
-    real = sweep_module.solve_native
-
-    def paused(*args, **kwargs):
-        time.sleep(0.05)
-        return real(*args, **kwargs)
-
-    monkeypatch.setattr(sweep_module, "solve_native", paused)
-    wall = [seconds for _, seconds in solve_each(problem, entries, "wall")]
-    cpu = [seconds for _, seconds in solve_each(problem, entries, Clock.CPU)]
-    assert min(wall) >= 0.05 and 0 < max(cpu) < 0.04
+    many = np.tile(entries, (30, 1))  # two chunks: 64 entries, then 26
+    begin = time.perf_counter()
+    wall = [seconds for _, seconds in solve_each(problem, many, "wall")]
+    elapsed = time.perf_counter() - begin
+    cpu = [seconds for _, seconds in solve_each(problem, many, Clock.CPU)]
+    assert len(wall) == len(cpu) == len(many)
+    assert all(s > 0 for s in wall + cpu)
+    assert sum(wall) <= elapsed
+    recorded = []
+    sweep_module.solve_native(arm, loop, many, BandOptions(), 1, seconds=recorded)
+    assert all(c <= w + 2e-3 for c, w in recorded)  # a thread's CPU time within its time

@@ -24,6 +24,7 @@ from rik_pin.study import (
     run_unit,
     unit_key,
 )
+from rik_pin.study.runner import COST_METHOD
 
 
 def test_unit_records_every_candidate(unit_task1):
@@ -306,30 +307,39 @@ def test_the_collision_checks_are_part_of_a_units_parameters():
     assert fingerprint(plain) == fingerprint(unit_parameters(1, 0.1, StudyOptions()))
 
 
-def test_cost_side_is_best_of_repeats_in_cpu_time(monkeypatch, small_options):
-    """A unit's scoring seconds are the best of SCORE_REPEATS runs, phase by phase, so one
-    pause cannot set them; each loop's seconds and the scoring are process CPU time."""
-    import rik_pin.study.runner as runner_module
-    from rik_pin.scores import ScoreTimings, entry_scores
+def test_cost_side_is_cpu_time_of_the_core_measured_once(monkeypatch, small_options):
+    """A unit's scoring seconds are the job's one scoring call (after a warm-up that is not
+    timed), by the CPU clock; each loop's seconds are its thread's CPU time in the core, so
+    together they are within the process's CPU time for the unit."""
+    import time
+
+    import rik_pin.job.run as run_module
+    from rik_pin.scores import entry_scores
     from rik_pin.solver import Clock
 
-    clocks: list[Clock] = []
-    runs = iter([ScoreTimings(1e-9, 1.0, 7.0), ScoreTimings(3.0, 2e-9, 3e-9)])
+    calls = []
 
     def scored(*args, clock=Clock.WALL, **kwargs):
         result = entry_scores(*args, clock=clock, **kwargs)
-        if len(args[2]) <= 2:  # the warm-up
-            return result
-        clocks.append(clock)
-        return dataclasses.replace(result, timings=next(runs))  # two "pauses"
+        calls.append((clock, len(args[2]), result.timings))
+        return result
 
-    monkeypatch.setattr(runner_module, "entry_scores", scored)
+    monkeypatch.setattr(run_module, "entry_scores", scored)
+    begin = time.process_time()
     unit = run_unit(1, 0.1, small_options)
-    assert clocks == [Clock.CPU] * (runner_module.SCORE_REPEATS - 1)
-    assert unit.timings == ScoreTimings(1e-9, 2e-9, 3e-9)  # the job's run took longer
-    assert runner_module.unit_job(paper_task(1), 0.1, small_options, unit.q0).clock is Clock.CPU
-    assert unit.cost_method == runner_module.COST_METHOD and "CPU" in unit.cost_method
+    spent = time.process_time() - begin
+    assert [(clock, n) for clock, n, _ in calls] == [(Clock.CPU, len(unit.q0))]
+    assert unit.timings == calls[0][2]
+    assert runner_module_clock(small_options, unit) is Clock.CPU
+    assert unit.cost_method == COST_METHOD and "CPU" in unit.cost_method
     assert np.all(unit.solve_seconds > 0)
+    assert unit.solve_seconds.sum() + unit.timings.total("band") < spent
+
+
+def runner_module_clock(options, unit):
+    import rik_pin.study.runner as runner_module
+
+    return runner_module.unit_job(paper_task(1), 0.1, options, unit.q0).clock
 
 
 def test_a_unit_file_without_a_cost_method_keeps_its_totals(unit_task1, tmp_path):
