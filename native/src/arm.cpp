@@ -247,7 +247,10 @@ namespace rik
 
   void integrate(const Arm & arm, const Vector & q, const Vector & v, Vector & out)
   {
-    pinocchio::integrate(arm.model, q, v, out);
+    if (arm.is_vector_space) // every joint's nq == nv: Pinocchio's integrate is q + v
+      out = q + v;
+    else
+      pinocchio::integrate(arm.model, q, v, out);
   }
 
   void difference(const Arm & arm, const Vector & q1, const Vector & q2, Vector & out)

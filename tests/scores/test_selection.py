@@ -163,10 +163,11 @@ def test_batched_gradient_is_scipys_finite_difference(task, where, rng):
             x[rng.integers(arm.nq)] = np.pi - 0.3 * selection_module.FD_STEP
         elif where == "at the lower bound":
             x[rng.integers(arm.nq)] = -np.pi
-        scipy_gradient = approx_derivative(
-            lambda y: objective.value(y), x, method="2-point",
-            abs_step=selection_module.FD_STEP, bounds=(lower, upper),
-        )  # fmt: skip
+        with np.errstate(invalid="ignore"):  # inf - inf where x itself scores inf
+            scipy_gradient = approx_derivative(
+                lambda y: objective.value(y), x, method="2-point",
+                abs_step=selection_module.FD_STEP, bounds=(lower, upper),
+            )  # fmt: skip
         gradient = objective.gradient(x, lambda y: y, lower, upper)
         np.testing.assert_array_equal(gradient, scipy_gradient)
         assert objective.at_chart(x, lambda y: y) == objective.value(x)  # remembered at x
