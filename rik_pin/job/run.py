@@ -110,7 +110,9 @@ def run_job(job: SolveJob | JobSetup, progress: bool = False) -> JobResult:
         if choice.optimize is not None:
             starts = entries[ranking[: choice.optimize_starts]]
             if len(starts):
-                optimum = optimize_entry(arm, loop, starts, choice.optimize, choice.variant, band)
+                optimum = optimize_entry(
+                    arm, loop, starts, choice.optimize, choice.variant, band, clock=job.clock
+                )
             else:
                 notes.append("no entry passed the pre-check: nothing to optimise from")
     chosen = time.perf_counter()

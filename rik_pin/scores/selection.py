@@ -12,7 +12,6 @@ the job layer's :func:`~rik_pin.job.run_job`, with a :class:`~rik_pin.job.Choice
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -23,7 +22,7 @@ from .._values import ArrayValue
 from ..errors import InvalidOptionError
 from ..kinematics import Arm
 from ..loops import XLoop
-from ..solver import BandOptions, NewtonOptions, newton_solve
+from ..solver import BandOptions, Clock, NewtonOptions, newton_solve
 from .jacobian import Score
 from .variants import EntryScores, Variant, entry_scores
 
@@ -73,7 +72,7 @@ class OptimizedEntry(ArrayValue):
         starts: the start configurations (S, nq).
         success: whether any start ended on the manifold.
         message: a sentence on the run.
-        seconds: wall time [s].
+        seconds: time it took [s], by the clock asked for (wall by default).
     """
 
     q0: np.ndarray
@@ -157,15 +156,18 @@ def optimize_entry(
     variant: Variant | str = Variant.Q0,
     options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
     max_iterations: int = 100,
+    clock: Clock | str = Clock.WALL,
 ) -> OptimizedEntry:
     """Minimise ``score`` over {q : k(q) = x(0)} from each start; keep the best.
 
     SLSQP with the equality constraint e(q) = x(0) - k(q) = 0 (its Jacobian -J from
     Pinocchio), the joint limits as bounds and finite-difference gradients of the score;
     each result is polished onto the manifold by Newton (tolerance of ``options.newton``).
+    ``clock`` measures its ``seconds`` (wall, or the process's CPU time).
     """
     score, variant = Score.parse(score), Variant.parse(variant)
-    begin = time.perf_counter()
+    now = Clock.parse(clock).now
+    begin = now()
     starts = np.atleast_2d(np.asarray(starts, dtype=float))
     if len(starts) == 0:
         raise InvalidOptionError("optimize_entry needs at least one start configuration")
@@ -193,7 +195,7 @@ def optimize_entry(
         )
     return OptimizedEntry(
         best_q, float(best_value), start_scores, starts, success, message,
-        time.perf_counter() - begin,
+        now() - begin,
     )  # fmt: skip
 
 

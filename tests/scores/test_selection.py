@@ -171,3 +171,21 @@ def test_batched_gradient_is_scipys_finite_difference(task, where, rng):
         gradient = objective.gradient(x, lambda y: y, lower, upper)
         np.testing.assert_array_equal(gradient, scipy_gradient)
         assert objective.at_chart(x, lambda y: y) == objective.value(x)  # remembered at x
+
+
+def test_optimizer_seconds_by_the_clock_asked_for(task, monkeypatch):
+    """``clock="cpu"`` leaves a pause out of the optimiser's seconds; wall time counts it."""
+    import time
+
+    arm, loop, Q = task
+    real = selection_module.entry_scores
+
+    def paused(*args, **kwargs):
+        time.sleep(0.002)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(selection_module, "entry_scores", paused)
+    wall = optimize_entry(arm, loop, Q[:1], "lhat", "q0", max_iterations=2)
+    cpu = optimize_entry(arm, loop, Q[:1], "lhat", "q0", max_iterations=2, clock="cpu")
+    np.testing.assert_array_equal(wall.q0, cpu.q0)  # the same run
+    assert wall.seconds >= 0.004 and cpu.seconds < 0.5 * wall.seconds
