@@ -67,6 +67,15 @@ class CoarseBand(NamedTuple):
     s: tuple[float, float, float]
 
 
+def band_s(loop: XLoop) -> tuple[float, float, float]:
+    """The arc lengths [m] of the coarse band's nodes: s_m, s_1 = s_m / 2, s_2 = (s_m + s_max) / 2.
+
+    s_m is that of the loop point farthest from x(0).
+    """
+    s_m = loop.farthest_s
+    return s_m, 0.5 * s_m, 0.5 * (s_m + loop.s_max)
+
+
 def first_band_steps(
     arm: Arm,
     loop: XLoop,
@@ -97,8 +106,7 @@ def coarse_band_steps(
     configurations = np.atleast_2d(np.asarray(configurations, dtype=float))
     if q_m is None:
         q_m = first_band_steps(arm, loop, configurations, options)
-    s_m = loop.farthest_s
-    s_first, s_second = 0.5 * s_m, 0.5 * (s_m + loop.s_max)
+    s_m, s_first, s_second = band_s(loop)
     ok = np.all(np.isfinite(q_m), axis=1)
     halves = []
     for s_value, (a, b) in ((s_first, (configurations, q_m)), (s_second, (q_m, configurations))):
@@ -226,8 +234,7 @@ def _band_targets(arm: Arm, loop: XLoop, level: int) -> np.ndarray:
     key = f"_native_band_targets_{level}"
     cached: np.ndarray | None = loop.__dict__.get(key)
     if cached is None:
-        s_m = loop.farthest_s
-        s_values = [s_m] if level == 1 else [s_m, 0.5 * s_m, 0.5 * (s_m + loop.s_max)]
+        s_values = band_s(loop)[:1] if level == 1 else band_s(loop)
         cached = np.ascontiguousarray(loop.point(np.array(s_values)), dtype=float)
         cached.flags.writeable = False
         loop.__dict__[key] = cached
