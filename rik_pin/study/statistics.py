@@ -42,11 +42,7 @@ def correlations(unit: UnitResult) -> list[Correlation]:
         for score in Score:
             values = table[:, score.column]
             mask = unit.converged & np.isfinite(values) & np.isfinite(unit.length_deg)
-            L, e = unit.length_deg[mask], values[mask]
-            if mask.sum() >= 3 and np.ptp(L) > 0 and np.ptp(e) > 0:
-                pearson, spearman = pearson_spearman(L, e)
-            else:
-                pearson = spearman = float("nan")
+            pearson, spearman = _coefficients(unit.length_deg[mask], values[mask])
             rows.append(
                 Correlation(
                     unit.task,
