@@ -90,8 +90,8 @@ class _Objective:
     ``value(q)`` is the score at q (inf where it is not finite). ``gradient(x, to_q, lower,
     upper)`` is SLSQP's own finite-difference gradient over chart coordinates x (scipy's
     2-point rule with absolute step :data:`FD_STEP`, each step flipped where it would leave
-    the bounds), but every shifted point is scored in the same native call as x itself: one
-    call instead of n + 1, the same values.
+    the bounds), but the n shifted points are scored in one native call instead of n; the
+    value at x is the one SLSQP asked for just before (remembered), the same values.
     """
 
     def __init__(
@@ -99,7 +99,7 @@ class _Objective:
     ) -> None:
         self.arm, self.loop, self.score, self.variant = arm, loop, score, variant
         self.options = options
-        self._last: tuple[bytes, float] | None = None  # (x's bytes, value at x)
+        self._last: tuple[bytes, float] | None = None  # (q's bytes, value at q)
 
     def values(self, configurations: np.ndarray) -> np.ndarray:
         scores = entry_scores(self.arm, self.loop, configurations, self.variant, self.options)
@@ -110,10 +110,12 @@ class _Objective:
         return float(self.values(q[None])[0])
 
     def at_chart(self, x: np.ndarray, to_q: Callable[[np.ndarray], np.ndarray]) -> float:
-        if self._last is not None and self._last[0] == x.tobytes():
+        # remembered by q, not x: every start has its own chart (tangent coordinates at it)
+        q = to_q(x)
+        if self._last is not None and self._last[0] == q.tobytes():
             return self._last[1]
-        value = self.value(to_q(x))
-        self._last = (x.tobytes(), value)
+        value = self.value(q)
+        self._last = (q.tobytes(), value)
         return value
 
     def gradient(
@@ -136,11 +138,11 @@ class _Objective:
             backward = (above < below) & ~fitting
             h = np.where(forward, above, np.where(backward, -below, h))
         points = x + np.diag(h)
-        values = self.values(np.array([to_q(x), *(to_q(p) for p in points)]))
-        self._last = (x.tobytes(), float(values[0]))
+        at_x = self.at_chart(x, to_q)  # SLSQP asked for it at x already: remembered
+        values = self.values(np.array([to_q(p) for p in points]))
         steps = points[np.arange(len(x)), np.arange(len(x))] - x
         with np.errstate(invalid="ignore"):  # inf - inf where x scores inf: NaN, as scipy's
-            gradient: np.ndarray = (values[1:] - values[0]) / steps
+            gradient: np.ndarray = (values - at_x) / steps
         return gradient
 
 
