@@ -255,7 +255,10 @@ namespace rik
 
   void difference(const Arm & arm, const Vector & q1, const Vector & q2, Vector & out)
   {
-    pinocchio::difference(arm.model, q1, q2, out);
+    if (arm.is_vector_space) // every joint's nq == nv: Pinocchio's difference is q2 - q1
+      out = q2 - q1;
+    else
+      pinocchio::difference(arm.model, q1, q2, out);
   }
 
   void interpolate(const Arm & arm, const Vector & q1, const Vector & q2, double t, Vector & out)

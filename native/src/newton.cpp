@@ -214,10 +214,7 @@ namespace rik
       work.grad.setZero();
       for (int a = 0; a < n_anchors; ++a)
       {
-        if (arm.is_vector_space)
-          work.v = work.q - work.anchor[a];
-        else
-          difference(arm, work.anchor[a], work.q, work.v);
+        difference(arm, work.anchor[a], work.q, work.v);
         const double norm = work.v.norm();
         if (norm > 1e-12)
           work.grad += work.v / norm;
