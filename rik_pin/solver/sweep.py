@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 from collections.abc import Iterable, Iterator
 from enum import Enum
+from typing import TypeVar
 
 import numpy as np
 
@@ -17,6 +18,8 @@ from .native import solve_native
 from .options import BandOptions
 from .problem import Problem
 from .qloop import QLoop
+
+T = TypeVar("T")
 
 
 class Clock(str, Enum):
@@ -53,34 +56,57 @@ def solve_each(
     loop's start; or the kinematics raise) comes back as a ``rejected`` loop with the
     reason and 0 s.
     """
-    cpu = Clock.parse(clock) is Clock.CPU
+    which = 0 if Clock.parse(clock) is Clock.CPU else 1
     batch: list[tuple[np.ndarray, QLoop | None]] = []
+    for item in _checked(problem, entries):
+        batch.append(item)
+        if len(batch) == CHUNK:
+            yield from _timed_chunk(problem, batch, which)
+            batch = []
+    yield from _timed_chunk(problem, batch, which)
+
+
+def _timed_chunk(
+    problem: Problem, batch: list[tuple[np.ndarray, QLoop | None]], which: int
+) -> list[tuple[QLoop, float]]:
+    """The loops of one chunk in entry order, with their seconds (0: CPU, 1: wall)."""
+    solved, seconds = _solve_valid(problem, [q for q, r in batch if r is None], 1)
+    timed = [(loop, took[which]) for loop, took in zip(solved, seconds, strict=True)]
+    return _merge([None if r is None else (r, 0.0) for _, r in batch], timed)
+
+
+def _checked(
+    problem: Problem, entries: Iterable[np.ndarray]
+) -> Iterator[tuple[np.ndarray, QLoop | None]]:
+    """Each entry as (configuration, None), or as (given, its ``rejected`` loop).
+
+    An entry without the arm's size is rejected here, before the core.
+    """
     for q0 in entries:
         q = np.asarray(q0, dtype=float)
         try:
-            batch.append((problem.arm.check_configuration(q), None))
+            yield problem.arm.check_configuration(q), None
         except RikError as exc:
-            batch.append((q, QLoop.rejected(problem.loop, q, str(exc))))
-        if len(batch) == CHUNK:
-            yield from _solve_chunk(problem, batch, cpu)
-            batch = []
-    yield from _solve_chunk(problem, batch, cpu)
+            yield q, QLoop.rejected(problem.loop, q, str(exc))
 
 
-def _solve_chunk(
-    problem: Problem, batch: list[tuple[np.ndarray, QLoop | None]], cpu: bool
-) -> Iterator[tuple[QLoop, float]]:
-    """The loops of one chunk in entry order, with their seconds (one native call)."""
+def _solve_valid(
+    problem: Problem, valid: list[np.ndarray], threads: int | None
+) -> tuple[list[QLoop], list[tuple[float, float]]]:
+    """The loops of ``valid`` in one native call, with each one's (CPU, wall) seconds.
+
+    If the call raises (an entry the core refuses, the kinematics), each entry is solved on
+    its own, so only the one that raises comes back ``rejected``, with the reason and 0 s.
+    """
     arm, loop, options = problem.arm, problem.loop, problem.options
-    valid = [q for q, rejected in batch if rejected is None]
-    seconds: list[tuple[float, float]] = []
     if not valid:
-        yield from ((rejected, 0.0) for _, rejected in batch if rejected is not None)
-        return
+        return [], []
+    seconds: list[tuple[float, float]] = []
     try:
-        solved = solve_native(arm, loop, np.array(valid), options, 1, seconds=seconds)
-    except (RikError, ValueError, RuntimeError):  # one entry raised: each on its own
-        solved, seconds = [], []
+        return solve_native(arm, loop, np.array(valid), options, threads, seconds=seconds), seconds
+    except (RikError, ValueError, RuntimeError):
+        solved: list[QLoop] = []
+        seconds = []
         for q in valid:
             try:
                 solved += solve_native(arm, loop, q, options, 1, seconds=seconds)
@@ -90,13 +116,7 @@ def _solve_chunk(
             except (ValueError, RuntimeError) as exc:  # e.g. from Pinocchio
                 solved.append(QLoop.rejected(loop, q, f"{type(exc).__name__}: {exc}"))
                 seconds.append((0.0, 0.0))
-    results, times = iter(solved), iter(seconds)
-    for _, rejected in batch:
-        if rejected is not None:
-            yield rejected, 0.0
-            continue
-        took = next(times)
-        yield next(results), took[0] if cpu else took[1]
+        return solved, seconds
 
 
 def solve_all(
@@ -114,32 +134,29 @@ def solve_all(
     kinematics raise) is recorded as a ``rejected`` loop with the reason, and the sweep goes
     on. The native core solves ``threads`` entries at once (default: one per core).
     """
-    Problem(arm, loop, options)  # dimension and reach, once
-    results: list[QLoop | None] = []
-    valid: list[np.ndarray] = []
-    for q0 in entry_configurations:  # wrong sizes are rejected here
-        q = np.asarray(q0, dtype=float)
-        try:
-            valid.append(arm.check_configuration(q))
-            results.append(None)
-        except RikError as exc:
-            results.append(QLoop.rejected(loop, q, str(exc)))
+    problem = Problem(arm, loop, options)  # dimension and reach, once
+    checked = list(_checked(problem, entry_configurations))
+    results = [rejected for _, rejected in checked]
+    valid = [q for q, rejected in checked if rejected is None]
     solved: list[QLoop] = []
     with Progress(len(valid), "solving loops", "loop", enabled=progress) as bar:
         try:
             for start in range(0, len(valid), CHUNK):
-                chunk = np.array(valid[start : start + CHUNK])
-                solved += solve_native(arm, loop, chunk, options, threads)
+                chunk = valid[start : start + CHUNK]
+                solved += _solve_valid(problem, chunk, threads)[0]
                 bar.update(len(chunk))
         except KeyboardInterrupt:
             raise SweepInterrupted(_merge(results, solved)) from None
     return _merge(results, solved)
 
 
-def _merge(rejected: list[QLoop | None], solved: list[QLoop]) -> list[QLoop]:
-    """The candidates in entry order, up to the first entry not solved yet."""
+def _merge(rejected: list[T | None], solved: list[T]) -> list[T]:
+    """The candidates in entry order, up to the first entry not solved yet.
+
+    ``rejected`` holds each entry's result if it was rejected before the core, else None.
+    """
     filled = iter(solved)
-    out: list[QLoop] = []
+    out: list[T] = []
     for result in rejected:
         if result is None:
             result = next(filled, None)

@@ -74,6 +74,9 @@ def test_an_exception_from_the_kinematics_is_recorded(task, monkeypatch):
     assert out[1][1] == 0.0 and out[0][1] > 0 and out[2][1] > 0
     wrong_size = next(solve_each(problem, [np.zeros(5)]))[0]  # checked before the core
     assert wrong_size.status is StopReason.REJECTED and "(5,)" in wrong_size.message
+    swept = solve_all(arm, loop, entries, threads=2)  # the sweep records it the same way
+    assert [r.status for r in swept] == [r.status for r in loops]
+    assert swept[1].message == loops[1].message
 
 
 def test_solve_each_yields_loops_and_wall_times(task):
