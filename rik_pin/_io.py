@@ -9,14 +9,12 @@ permissions a plain ``open(path, "w")`` would give (0o666 less the umask).
 from __future__ import annotations
 
 import contextlib
-import csv
-import io
 import json
 import math
 import os
 import secrets
 import zipfile
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import IO, Any, cast
 
@@ -133,27 +131,6 @@ def write_json_atomic(path: str | Path, data: Any, indent: int | None = 1) -> Pa
     """
     text = json.dumps(to_json_value(data), indent=indent, allow_nan=False) + "\n"
     return write_text_atomic(path, text)
-
-
-def csv_text(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:
-    """CSV text with a header; NaN and None become empty cells."""
-    buffer = io.StringIO()
-    writer = csv.writer(buffer)
-    writer.writerow(header)
-    for row in rows:
-        writer.writerow(["" if _missing(v) else v for v in row])
-    return buffer.getvalue()
-
-
-def _missing(value: Any) -> bool:
-    return value is None or (isinstance(value, (float, np.floating)) and not math.isfinite(value))
-
-
-def write_csv_atomic(
-    path: str | Path, header: Sequence[str], rows: Iterable[Sequence[Any]]
-) -> Path:
-    """Write a CSV file atomically; NaN and None become empty cells."""
-    return write_text_atomic(path, csv_text(header, rows))
 
 
 #: The first bytes of a zip archive with a member (its local header): every ``.npz`` file.
