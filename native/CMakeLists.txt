@@ -32,9 +32,9 @@ set(Boost_NO_WARN_NEW_VERSIONS ON)
 find_package(nanobind CONFIG REQUIRED)
 find_package(pinocchio 4.1.0 EXACT CONFIG REQUIRED)
 
-nanobind_add_module(
-  _native
-  NOMINSIZE
+# The core (no Python): one static library, linked by the module and by the C++ tests.
+add_library(
+  rik_core STATIC
   src/arm.cpp
   src/loop.cpp
   src/linalg.cpp
@@ -43,12 +43,25 @@ nanobind_add_module(
   src/scores.cpp
   src/topp.cpp
   src/spline.cpp
-  src/format.cpp
-  src/module.cpp)
-target_include_directories(_native PRIVATE src)
-target_link_libraries(_native PRIVATE pinocchio::pinocchio_default)
-target_compile_options(_native PRIVATE -Wall -Wextra -Wno-unused-parameter)
+  src/format.cpp)
+target_include_directories(rik_core PUBLIC src)
+target_link_libraries(rik_core PUBLIC pinocchio::pinocchio_default)
+target_compile_options(rik_core PRIVATE -Wall -Wextra -Wno-unused-parameter)
+set_target_properties(rik_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 set_source_files_properties(src/spline.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+
+# The binding, one source per area.
+nanobind_add_module(
+  _native
+  NOMINSIZE
+  src/python/module.cpp
+  src/python/arm.cpp
+  src/python/band.cpp
+  src/python/scores.cpp
+  src/python/spline.cpp
+  src/python/topp.cpp)
+target_link_libraries(_native PRIVATE rik_core)
+target_compile_options(_native PRIVATE -Wall -Wextra -Wno-unused-parameter)
 
 # Find Pinocchio's libraries at run time: next to the module in the build tree, and in the
 # wheel layout site-packages/<package>/_native*.so -> site-packages/cmeel.prefix/lib.
@@ -60,4 +73,16 @@ set_target_properties(
 
 if(DEFINED SKBUILD_PROJECT_NAME)
   install(TARGETS _native LIBRARY DESTINATION rik_pin)
+endif()
+
+# C++ unit tests of the core (native/tests, no framework): `cmake -DRIK_TESTS=ON`, then
+# `ctest` (.ci/run does this); they need the same Pinocchio, from the pin wheel.
+option(RIK_TESTS "Build the C++ unit tests of the core" OFF)
+if(RIK_TESTS)
+  enable_testing()
+  add_executable(rik_tests tests/main.cpp tests/test_kinematics.cpp tests/test_band.cpp tests/test_topp.cpp
+                           tests/test_spline.cpp tests/test_newton.cpp)
+  target_link_libraries(rik_tests PRIVATE rik_core)
+  set_target_properties(rik_tests PROPERTIES BUILD_RPATH "${CMEEL_PREFIX}/lib")
+  add_test(NAME rik_core COMMAND rik_tests)
 endif()

@@ -30,6 +30,14 @@ class RikError(Exception):
         return (_rebuild, (type(self), self.args, dict(self.__dict__)))
 
 
+class NativeInputError(RikError, ValueError):
+    """The native core refused its input (a shape, a count or an option out of range)."""
+
+
+class NativeError(RikError, RuntimeError):
+    """The native core failed for another reason (e.g. Pinocchio could not read the model)."""
+
+
 class UrdfNotFoundError(RikError, FileNotFoundError):
     """The URDF file does not exist or cannot be parsed."""
 

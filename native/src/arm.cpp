@@ -52,10 +52,10 @@ namespace rik
     }
   } // namespace
 
-  Arm::Arm(const std::string & serialized_model, int frame, int task_kind, double w)
+  Arm::Arm(const std::string & serialized_model, int frame, TaskKind task_kind, double w)
   : model(load_model(serialized_model))
   , frame_id(static_cast<pinocchio::FrameIndex>(frame))
-  , kind(static_cast<TaskKind>(task_kind))
+  , kind(task_kind)
   , orientation_weight(w)
   , nq(model.nq)
   , nv(model.nv)
@@ -79,7 +79,7 @@ namespace rik
       target_size = 12;
       break;
     default:
-      throw std::invalid_argument("task_kind must be 0 (xy), 1 (xyz) or 2 (pose)");
+      throw std::invalid_argument("task_kind must be TaskKind.XY, TaskKind.XYZ or TaskKind.POSE");
     }
     is_vector_space = true;
     limits.lower = model.lowerPositionLimit;

@@ -53,7 +53,7 @@ namespace rik
   {
   public:
     /// serialized_model: pin.Model.saveToString(); task_kind: TaskKind; w [m/rad] (pose).
-    Arm(const std::string & serialized_model, int frame_id, int task_kind, double orientation_weight);
+    Arm(const std::string & serialized_model, int frame_id, TaskKind task_kind, double orientation_weight);
 
     pinocchio::Model model;
     pinocchio::FrameIndex frame_id;

@@ -26,23 +26,22 @@ namespace rik
     for (const double value : {tolerance, entry_tolerance, min_segment})
       if (!(std::isfinite(value) && value > 0))
         throw std::invalid_argument("band tolerance, entry_tolerance and min_segment must be positive");
-    if (criterion != static_cast<int>(Criterion::MAX) && criterion != static_cast<int>(Criterion::INTEGRAL))
-      throw std::invalid_argument("criterion must be 0 (max) or 1 (integral)");
+    if (criterion != Criterion::MAX && criterion != Criterion::INTEGRAL)
+      throw std::invalid_argument("criterion must be Criterion.MAX or Criterion.INTEGRAL");
     if (max_nodes < 3 || points_per_segment < 2 || resolution < 2)
       throw std::invalid_argument(
         "max_nodes must be at least 3, points_per_segment and resolution at least 2");
     if (continuation < 0 || continuation_max < continuation)
       throw std::invalid_argument("continuation must be >= 0 and continuation_max >= continuation");
-    if (tracking != static_cast<int>(Tracking::BOUND) && tracking != static_cast<int>(Tracking::GRID))
-      throw std::invalid_argument("tracking must be 0 (bound) or 1 (grid)");
+    if (tracking != Tracking::BOUND && tracking != Tracking::GRID)
+      throw std::invalid_argument("tracking must be Tracking.BOUND or Tracking.GRID");
     if (bound_points < 2 || bound_samples < bound_points + 1)
       throw std::invalid_argument("bound_points must be at least 2 and bound_samples at least bound_points + 1");
   }
 
   bool uses_bound(const Arm & arm, const Loop & loop, const BandOptions & options)
   {
-    return options.tracking == static_cast<int>(Tracking::BOUND)
-           && options.criterion == static_cast<int>(Criterion::MAX) && arm.has_acceleration_bound;
+    return options.tracking == Tracking::BOUND && options.criterion == Criterion::MAX && arm.has_acceleration_bound;
   }
 
   BandWork::BandWork(const Arm & arm, const BandOptions & options)
@@ -423,7 +422,7 @@ namespace rik
       node_errors.push_back(node_error(0.0, q0));
       node_errors.push_back(node_errors[0]);
       std::vector<Segment> segments = {evaluate(0.0, q0, node_errors[0], s_max, q0, node_errors[1])};
-      const bool use_max = options.criterion == static_cast<int>(Criterion::MAX);
+      const bool use_max = options.criterion == Criterion::MAX;
       while (true)
       {
         // the worst segment: the first whose error is within TIE of the largest (the two
@@ -525,13 +524,21 @@ namespace rik
   BandResult solve_band(
     const Arm & arm, const Loop & loop, const BandOptions & options, const Vector & q0, BandWork & work)
   {
+    BandResult result;
     try
     {
-      return solve(arm, loop, options, q0, work);
+      result = solve(arm, loop, options, q0, work);
     }
     catch (const std::exception & error) // e.g. from Pinocchio; recorded like solve_each does
     {
-      return rejected(arm, loop, q0, std::string("RuntimeError: ") + error.what());
+      result = rejected(arm, loop, q0, std::string("RuntimeError: ") + error.what());
     }
+    result.x.resize(static_cast<Index>(result.s.size()), arm.target_size);
+    for (std::size_t k = 0; k < result.s.size(); ++k)
+    {
+      loop.point(result.s[k], work.point);
+      result.x.row(static_cast<Index>(k)) = work.point.transpose();
+    }
+    return result;
   }
 } // namespace rik

@@ -1,4 +1,4 @@
-// The elastic band (Algorithms 1 and 2), exactly as rik_pin.solver.band.solve_problem:
+// The elastic band (Algorithms 1 and 2), exactly as rik_pin.reference.band.solve_problem:
 // entry check and polish (Problem.entry), then repeatedly: the segment with the largest
 // tracking error on its even grid, Newton from L_cont(s*) = interpolate(q_a, q_b, lambda)
 // with anchors (q_a, q_b), insertion of (s*, q); stopping on the criterion (max or
@@ -52,7 +52,7 @@ namespace rik
   struct BandOptions
   {
     double tolerance = 1e-3;
-    int criterion = static_cast<int>(Criterion::MAX);
+    Criterion criterion = Criterion::MAX;
     NewtonOptions newton;
     int max_nodes = 2000;
     int points_per_segment = 16;
@@ -61,7 +61,7 @@ namespace rik
     double entry_tolerance = 1e-3;
     int continuation = 4;      // 0: off
     int continuation_max = 32; // >= continuation
-    int tracking = static_cast<int>(Tracking::BOUND);
+    Tracking tracking = Tracking::BOUND;
     int bound_points = 4;   // BOUND: initial equal steps of a segment (>= 2)
     int bound_samples = 64; // BOUND: most samples of a segment (>= bound_points + 1)
 
@@ -82,6 +82,8 @@ namespace rik
     int recovered_steps = 0; // band steps continuation recovered
     long fk_calls = 0;       // tip placements evaluated by the tracking check (not Newton's)
     Vector q_m; // NaN if no band step was taken
+    RowMatrix x; // (K, target_size): the loop's points at the nodes
+    double cpu_seconds = 0.0, wall_seconds = 0.0; // of this solve: its thread's CPU time, steady wall time
   };
 
   /// BOUND: residual norms at one sample: e = ||x(s) - k(q)|| [m], its position part p [m]

@@ -374,7 +374,7 @@ namespace rik
       }
       if (out.inserted >= max_inserted)
       {
-        out.status = SplineResult::EXHAUSTED;
+        out.status = SplineStatus::EXHAUSTED;
         out.fail_s = s_at[worst];
         out.fail_value = errors[worst];
         return out;
@@ -401,7 +401,7 @@ namespace rik
         const NewtonResult result = newton_solve(arm, kin, newton, options, qc, target, anchors, 2);
         if (!result.converged)
         {
-          out.status = SplineResult::NEWTON_FAILED;
+          out.status = SplineStatus::NEWTON_FAILED;
           out.fail_s = s_at[k];
           out.fail_value = result.error;
           return out;

@@ -18,15 +18,16 @@
 
 namespace rik
 {
+  enum class SplineStatus : int
+  {
+    OK = 0,
+    NEWTON_FAILED = 1, // fail_s, fail_value: where and the Newton residual
+    EXHAUSTED = 2      // fail_s, fail_value: where and the tracking error
+  };
+
   struct SplineResult
   {
-    enum Status : int
-    {
-      OK = 0,
-      NEWTON_FAILED = 1, // fail_s, fail_value: where and the Newton residual
-      EXHAUSTED = 2      // fail_s, fail_value: where and the tracking error
-    };
-    int status = OK;
+    SplineStatus status = SplineStatus::OK;
     std::vector<double> s;     // (K,)
     std::vector<double> q;     // (K, nq)
     std::vector<double> p;     // (K, nv)

@@ -83,39 +83,22 @@ namespace rik
       {
         ToppResult out;
         s = grid0;
-        const std::size_t cap = 2 * s.size();
-        s.reserve(cap);
         gamma.assign(s.size() - 1, 1.0 - opt.margin);
-        gamma.reserve(cap);
-        next_s.reserve(cap);
-        next_gamma.reserve(cap);
         active_len.assign(static_cast<std::size_t>(3 * nv), 0.0);
         active_first.assign(static_cast<std::size_t>(3 * nv), kNaN);
         active_last.assign(static_cast<std::size_t>(3 * nv), kNaN);
-        bool grid_changed = true;
-        while (true)
+        points();
+        if (gravity_check(out))
+          return out;
+        for (bool all = true;; all = false)
         {
-          const bool all = grid_changed;
-          if (grid_changed)
-          {
-            points();
-            if (gravity_check(out))
-              return out;
-            grid_changed = false;
-          }
           stages(all);
           if (!solve(out))
             return out;
           const bool ok = check(out);
           if (ok)
             break;
-          if (out.splits < opt.max_splits)
-          {
-            split();
-            ++out.splits;
-            grid_changed = true;
-          }
-          else if (out.tightenings < opt.max_tightenings)
+          if (out.tightenings < opt.max_tightenings)
           {
             for (std::size_t i = 0; i < ratio.size(); ++i)
               if (ratio[i] > 1.0 - opt.margin_check)
@@ -127,7 +110,7 @@ namespace rik
           }
           else
           {
-            out.status = kToppCheckCap;
+            out.status = ToppStatus::CHECK_CAP;
             break;
           }
         }
@@ -150,14 +133,14 @@ namespace rik
       Vector ivmax, iamax, itau; // reciprocal limits (the check multiplies)
       std::vector<double> ft, fv, fa; // fast_check: t, velocity and acceleration ratio per point
 
-      std::vector<double> s, gamma, next_s, next_gamma;
+      std::vector<double> s, gamma;
       Matrix dp, ddp, A, B, C;  // nv x (N + 1)
       std::vector<double> xmax; // velocity bound of each gridpoint (gamma 1)
       std::vector<Line> lower, upper;
       std::vector<int> n_lower, n_upper;
       std::vector<double> xl, xh; // x range of each stage without the reach constraint
       std::vector<double> klo, khi, x;
-      std::vector<double> ratio, worst_s;
+      std::vector<double> ratio;
       // The check's cache: the ratio of a segment depends only on its x ends, so a segment
       // whose ends are unchanged since the last check keeps its ratio (bitwise the same).
       std::vector<double> checked_x;
@@ -231,14 +214,14 @@ namespace rik
             if (r > worst)
             {
               worst = r;
-              out.status = kToppGravity;
-              out.fail_kind = static_cast<int>(LimitKind::Torque);
+              out.status = ToppStatus::GRAVITY;
+              out.fail_kind = LimitKind::TORQUE;
               out.fail_joint = j;
               out.fail_s = s[static_cast<std::size_t>(i)];
               out.fail_value = std::abs(C(j, i));
             }
           }
-        return out.status == kToppGravity;
+        return out.status == ToppStatus::GRAVITY;
       }
 
       void add_row(std::size_t i, double a, double b, double lo, double hi, bool & empty)
@@ -505,7 +488,7 @@ namespace rik
         }
         if (failed >= 0 || !contains0(seam * seam))
         {
-          out.status = kToppInfeasible;
+          out.status = ToppStatus::INFEASIBLE;
           out.fail_s = failed >= 0 ? s[static_cast<std::size_t>(failed)] : s[0];
           return false;
         }
@@ -584,7 +567,6 @@ namespace rik
         if (!check_valid)
         {
           ratio.assign(N, 0.0);
-          worst_s.assign(N, 0.0);
           checked_x.assign(N + 1, kNaN);
         }
         const int parts = std::max(opt.check_points, 1);
@@ -601,7 +583,6 @@ namespace rik
             continue;
           }
           ratio[i] = 0.0;
-          worst_s[i] = 0.0;
           const double h = s[i + 1] - s[i];
           const double u = (x[i + 1] - x[i]) / (2.0 * h);
           const bool fast = !torque && fast_check(i, h, u, parts, seg);
@@ -630,7 +611,6 @@ namespace rik
             if (r > ratio[i])
             {
               ratio[i] = r;
-              worst_s[i] = ss;
             }
           }
           out.max_ratio = std::max(out.max_ratio, ratio[i]);
@@ -684,39 +664,11 @@ namespace rik
             ra[m] = std::max(ra[m], std::abs((a2 * t + a1) * t + a0));
           }
         }
-        double best = 0.0, where = 0.0;
+        double best = 0.0;
         for (int m = 0; m < M; ++m)
-        {
-          const double r = std::max(ra[m], rv[m] * std::sqrt(std::max(xi + 2.0 * u * tm[m], 0.0)));
-          if (r > best)
-          {
-            best = r;
-            where = s[i] + tm[m];
-          }
-        }
+          best = std::max(best, std::max(ra[m], rv[m] * std::sqrt(std::max(xi + 2.0 * u * tm[m], 0.0))));
         ratio[i] = best;
-        worst_s[i] = where;
         return true;
-      }
-
-      void split()
-      {
-        const std::size_t N = n() - 1;
-        next_s.clear();
-        next_gamma.clear();
-        for (std::size_t i = 0; i < N; ++i)
-        {
-          next_s.push_back(s[i]);
-          next_gamma.push_back(gamma[i]);
-          if (ratio[i] > 1.0 - opt.margin_check)
-          {
-            next_s.push_back(worst_s[i]);
-            next_gamma.push_back(gamma[i]);
-          }
-        }
-        next_s.push_back(s[N]);
-        s.swap(next_s);
-        gamma.swap(next_gamma);
       }
 
       /// Duration, path speeds and the active constraints of the final profile.
@@ -765,7 +717,7 @@ namespace rik
           {
             const std::size_t k = static_cast<std::size_t>(kind * nv + j);
             if (active_len[k] > 0 || !std::isnan(active_first[k]))
-              out.active.push_back({kind, j, active_first[k], active_last[k], active_len[k]});
+              out.active.push_back({static_cast<LimitKind>(kind), j, active_first[k], active_last[k], active_len[k]});
           }
         std::stable_sort(out.active.begin(), out.active.end(), [](const ToppActive & a, const ToppActive & b) {
           return a.length > b.length;

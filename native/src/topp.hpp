@@ -13,10 +13,9 @@
 //                 from Pinocchio's RNEA at q(s) = integrate(neutral, p(s))).
 // Backward pass: controllable sets K_i = [lo, hi]; forward pass: the greedy largest u that
 // keeps x_i+1 in K_i+1. The profile (x linear in s per segment, exact for constant u) is
-// then checked at `check_points` points per segment: offending segments are split at their
-// worst point (up to `max_splits` passes), then the limits of the still offending stages are
-// tightened by the excess (up to `max_tightenings` passes); status kCheckCap if that is not
-// enough. A rerun redoes only what changed: the backward pass restarts at the highest
+// then checked at `check_points` points per segment against every limit, and the limits of
+// the stages still offending are tightened by their excess (up to `max_tightenings` passes;
+// status CHECK_CAP if that is not enough). A rerun redoes only what changed: the backward pass restarts at the highest
 // tightened stage (K_i depends on stages i..N-1 only) and the check skips the segments whose
 // x ends are unchanged; without torque the check evaluates, per segment, q' and the path
 // acceleration as quadratics in s. Continuous mode: the seam speed v (K_N = [v^2, v^2], v^2 in
@@ -27,23 +26,24 @@
 #include "arm.hpp"
 #include "common.hpp"
 
+#include <optional>
 #include <vector>
 
 namespace rik
 {
   enum class LimitKind : int
   {
-    Velocity = 0,
-    Acceleration = 1,
-    Torque = 2
+    VELOCITY = 0,
+    ACCELERATION = 1,
+    TORQUE = 2
   };
 
-  enum ToppStatus : int
+  enum class ToppStatus : int
   {
-    kToppOk = 0,
-    kToppGravity = 1,    // |g_j(q(s))| > tau_j at a gridpoint: infeasible even at rest
-    kToppInfeasible = 2, // the backward pass found an empty controllable set
-    kToppCheckCap = 3,   // the check between gridpoints still fails after the refinements
+    OK = 0,
+    GRAVITY = 1,    // |g_j(q(s))| > tau_j at a gridpoint: infeasible even at rest
+    INFEASIBLE = 2, // the backward pass found an empty controllable set
+    CHECK_CAP = 3,  // the check between gridpoints still fails after the tightenings
   };
 
   struct ToppOptions
@@ -56,7 +56,6 @@ namespace rik
     // between the check points (a 16 times finer sampling) stay within the limit too.
     double margin = 1e-4;
     double margin_check = 5e-5;
-    int max_splits = 0;
     int max_tightenings = 24;
     double active_tolerance = 1e-6;
   };
@@ -75,19 +74,21 @@ namespace rik
 
   struct ToppActive
   {
-    int kind, joint;
-    double s_first, s_last, length; // first and last active s, and the active s measure
+    LimitKind kind = LimitKind::VELOCITY;
+    int joint = 0;
+    double s_first = kNaN, s_last = kNaN, length = 0.0; // first and last active s, the active s measure
   };
 
   struct ToppResult
   {
-    int status = kToppOk;
+    ToppStatus status = ToppStatus::OK;
     std::vector<double> grid, sd;
     double duration = kNaN, seam_speed = 0.0;
-    int splits = 0, tightenings = 0, backward_passes = 0;
+    int tightenings = 0, backward_passes = 0;
     double max_ratio = 0.0;                   // largest limit ratio on the check points
-    int fail_kind = -1, fail_joint = -1;      // status != ok: what and where
-    double fail_s = kNaN, fail_value = kNaN;  // (kToppGravity: |g_j| [N m])
+    std::optional<LimitKind> fail_kind;       // status GRAVITY: the torque limit
+    int fail_joint = -1;                      // status != OK: where
+    double fail_s = kNaN, fail_value = kNaN;  // (GRAVITY: |g_j| [N m])
     std::vector<ToppActive> active;           // by active length, longest first
   };
 

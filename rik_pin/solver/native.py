@@ -15,27 +15,29 @@ pickled and deep-copied state, and the first native call on the copy builds them
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import functools
 import os
 from collections.abc import Iterator, Sequence
+from enum import Enum
 from types import ModuleType
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
 from ..errors import RikError
-from ..kinematics import Arm, TaskMapKind
+from ..kinematics import Arm
 from ..loops import CircleLoop, PolygonLoop, PoseLoop, XLoop
 from .newton import NewtonOptions
-from .options import BandOptions, Criterion, Tracking
+from .options import BandOptions
 from .qloop import QLoop, StopReason
+
+if TYPE_CHECKING:
+    from .. import _native
 
 
 class NativeUnavailableError(RikError, ImportError):
     """The compiled extension cannot be imported (not built, or built for another pin)."""
-
-
-_TASK_KIND = {TaskMapKind.XY: 0, TaskMapKind.XYZ: 1, TaskMapKind.POSE: 2}
 
 
 def native_module() -> ModuleType:
@@ -86,18 +88,22 @@ def use_threads(count: int | None) -> Iterator[None]:
         _THREADS.pop()
 
 
-def native_arm(arm: Arm) -> Any:
+def native_arm(arm: Arm) -> _native.Arm:
     """The native twin of ``arm`` (built on first use and cached on it, never pickled)."""
     cached = arm.__dict__.get("_native_arm")
     if cached is None:
-        cached = native_module().Arm(
-            arm.model.saveToString(), arm.frame_id, _TASK_KIND[arm.kind], arm.orientation_weight
+        module = native_module()
+        cached = module.Arm(
+            arm.model.saveToString(),
+            arm.frame_id,
+            module.TaskKind[arm.kind.name],
+            arm.orientation_weight,
         )
         arm.__dict__["_native_arm"] = cached
     return cached
 
 
-def native_loop(loop: XLoop) -> Any:
+def native_loop(loop: XLoop) -> _native.Loop:
     """The native twin of a polygon, circle or pose loop (cached on it, never pickled).
 
     Raises:
@@ -109,7 +115,7 @@ def native_loop(loop: XLoop) -> Any:
     return cached
 
 
-def _build_native_loop(loop: XLoop) -> Any:
+def _build_native_loop(loop: XLoop) -> _native.Loop:
     native = native_module()
     if isinstance(loop, PoseLoop):
         rotations = np.array(loop.keyframe_rotations, dtype=float).reshape(-1, 9)
@@ -126,44 +132,48 @@ def _build_native_loop(loop: XLoop) -> Any:
     )
 
 
+def to_native(options: Any, target: Any) -> Any:
+    """``target`` (a native options struct) with every field of the dataclass ``options``.
+
+    Fields are matched by name, so a new option needs its C++ field, its binding line and
+    its Python field, nothing here; an enum crosses by member name, a nested dataclass
+    recursively. A field the native struct lacks is an error naming it.
+    """
+    for item in dataclasses.fields(options):
+        value = getattr(options, item.name)
+        if not hasattr(target, item.name):
+            raise RikError(
+                f"{type(options).__name__}.{item.name} has no field in the native "
+                f"{type(target).__name__}; bind it in native/src/python/"
+            )
+        current = getattr(target, item.name)
+        if isinstance(value, Enum):
+            value = type(current)[value.name]
+        elif dataclasses.is_dataclass(value):
+            value = to_native(value, current)
+        setattr(target, item.name, value)
+    return target
+
+
 @functools.lru_cache(maxsize=64)
-def native_newton_options(options: NewtonOptions) -> Any:
+def native_newton_options(options: NewtonOptions) -> _native.NewtonOptions:
     """The Newton options as the extension's struct (one per options value, not edited)."""
-    out = native_module().NewtonOptions()
-    for name in ("tolerance", "max_iterations", "xi", "eta", "eta_decay", "max_step", "damping"):
-        setattr(out, name, getattr(options, name))
-    out.joint_limits = bool(options.joint_limits)
-    return out
+    return to_native(options, native_module().NewtonOptions())
 
 
 @functools.lru_cache(maxsize=64)
-def native_options(options: BandOptions) -> Any:
+def native_options(options: BandOptions) -> _native.BandOptions:
     """The band options as the extension's struct (the one object that crosses)."""
-    out = native_module().BandOptions()
-    out.tolerance = options.tolerance
-    out.criterion = 0 if options.criterion is Criterion.MAX else 1
-    out.tracking = 0 if options.tracking is Tracking.BOUND else 1
-    out.newton = native_newton_options(options.newton)
-    counts = (
-        "max_nodes", "points_per_segment", "resolution", "continuation", "continuation_max",
-        "bound_points", "bound_samples",
-    )  # fmt: skip
-    for name in counts:
-        setattr(out, name, int(getattr(options, name)))
-    out.min_segment = options.min_segment
-    out.entry_tolerance = options.entry_tolerance
-    return out
+    return to_native(options, native_module().BandOptions())
 
 
-def _qloop(record: tuple[Any, ...]) -> QLoop:
-    status, message, s, q, length, max_error, integral, iterations, steps, q_m, x, recovered = (
-        record[:12]
-    )
+def _qloop(record: _native.BandResult) -> QLoop:
     return QLoop(
-        s=s, q=q, x=x, length_rad=float(length), max_error=float(max_error),
-        integral_error=float(integral), newton_iterations=int(iterations),
-        band_steps=int(steps), status=StopReason(native_module().STATUS_NAMES[status]),
-        message=str(message), q_m=q_m, recovered_steps=int(recovered),
+        s=record.s, q=record.q, x=np.array(record.x), length_rad=record.length_rad,
+        max_error=record.max_error, integral_error=record.integral_error,
+        newton_iterations=record.newton_iterations, band_steps=record.band_steps,
+        status=StopReason[record.status.name], message=record.message,
+        q_m=np.array(record.q_m), recovered_steps=record.recovered_steps,
     )  # fmt: skip
 
 
@@ -185,13 +195,13 @@ def solve_native(
     """
     Q0 = np.atleast_2d(np.asarray(entries, dtype=float))
     count = default_threads(len(Q0)) if threads is None else threads
-    records = native_module().solve_band(
+    records: list[_native.BandResult] = native_module().solve_band(
         native_arm(arm), native_loop(loop), Q0, native_options(options), count
     )
     if fk_calls is not None:
-        fk_calls.extend(int(r[12]) for r in records)
+        fk_calls.extend(r.fk_calls for r in records)
     if seconds is not None:
-        seconds.extend((float(r[13]), float(r[14])) for r in records)
+        seconds.extend((r.cpu_seconds, r.wall_seconds) for r in records)
     return [_qloop(r) for r in records]
 
 
@@ -210,7 +220,7 @@ def newton_batch(
     """
     Q = np.atleast_2d(np.asarray(starts, dtype=float))
     count = default_threads(len(Q)) if threads is None else threads
-    out = native_module().newton_batch(
+    out: _native.NewtonBatch = native_module().newton_batch(
         native_arm(arm),
         Q,
         np.broadcast_to(np.asarray(targets, dtype=float), (len(Q), arm.target_size)).copy(),
@@ -218,15 +228,15 @@ def newton_batch(
         native_newton_options(options),
         count,
     )
-    return np.asarray(out[0]), np.asarray(out[1], dtype=bool), np.asarray(out[2])
+    return np.array(out.q), np.array(out.converged), np.array(out.errors)
 
 
 def fk_native(arm: Arm, configurations: np.ndarray, threads: int = 1) -> np.ndarray:
     """k(q) of stacked configurations in C++, (N, target_size)."""
-    translations, rotations = native_module().fk_batch(
+    placements: _native.Placements = native_module().fk_batch(
         native_arm(arm), np.atleast_2d(np.asarray(configurations, dtype=float)), threads
     )
-    return arm.task_map.targets(np.asarray(translations), np.asarray(rotations))
+    return arm.task_map.targets(np.array(placements.translations), placements.rotations)
 
 
 def _score_inputs(arm: Arm, loop: XLoop) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -247,8 +257,14 @@ def _score_inputs(arm: Arm, loop: XLoop) -> tuple[np.ndarray, np.ndarray, np.nda
 def scores_native(arm: Arm, loop: XLoop, configurations: np.ndarray) -> np.ndarray:
     """e1, e2, e3, e4, L_hat at stacked finite configurations in C++, (N, 5)."""
     Q = np.atleast_2d(np.asarray(configurations, dtype=float))
-    return native_module().scores(
-        native_arm(arm), Q, *_score_inputs(arm, loop), float(loop.s_max), default_threads(len(Q))
+    return np.array(
+        native_module().scores(
+            native_arm(arm),
+            Q,
+            *_score_inputs(arm, loop),
+            float(loop.s_max),
+            default_threads(len(Q)),
+        )
     )
 
 
@@ -268,6 +284,21 @@ class NativeEntryScores(NamedTuple):
     q_second: np.ndarray | None
     at_band: np.ndarray | None
     phase_seconds: np.ndarray
+
+    @classmethod
+    def of(cls, out: _native.EntryScores) -> NativeEntryScores:
+        """Arrays of their own (not views of the native struct) from its fields."""
+
+        def own(value: np.ndarray | None) -> np.ndarray | None:
+            return None if value is None else np.array(value)
+
+        return cls(
+            np.array(out.at_q0), own(out.q_m), own(out.at_qm), own(out.q_first),
+            own(out.q_second), out.at_band, np.array(out.phase_seconds),
+        )  # fmt: skip
+
+
+_LEVELS = ("Q0", "ZERO_M", "BAND")
 
 
 def entry_scores_native(
@@ -289,15 +320,16 @@ def entry_scores_native(
     Q = np.ascontiguousarray(np.atleast_2d(np.asarray(configurations, dtype=float)))
     count = default_threads(len(Q)) if threads is None else threads
     given = None if q_m is None else np.ascontiguousarray(np.atleast_2d(q_m), dtype=float)
-    out = native_module().entry_scores(
+    module = native_module()
+    out: _native.EntryScores = module.entry_scores(
         native_arm(arm),
         Q,
         *_score_inputs(arm, loop),
         float(loop.s_max),
-        int(level),
+        module.ScoreLevel[_LEVELS[level]],
         np.ascontiguousarray(np.atleast_2d(targets), dtype=float),
         native_newton_options(options),
         given,
         count,
     )
-    return NativeEntryScores(*out)
+    return NativeEntryScores.of(out)

@@ -339,7 +339,8 @@ def pendulum_grid(
     # joint n-1's position p and heading phi: with the last two joints at 0 the tip lies
     # a + b beyond it along the heading (one native FK batch for every grid point)
     straight = np.hstack([heads, np.zeros((len(heads), 2))])
-    translations, rotations = native_module().fk_batch(native_arm(arm), straight, 0)
+    placements = native_module().fk_batch(native_arm(arm), straight, 0)
+    translations, rotations = np.array(placements.translations), placements.rotations
     phi = np.arctan2(np.asarray(rotations)[:, 1, 0], np.asarray(rotations)[:, 0, 0])
     heading = np.stack([np.cos(phi), np.sin(phi)], axis=1)
     d = x0 - (np.asarray(translations)[:, :2] - (a + b) * heading)

@@ -19,6 +19,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -27,6 +28,9 @@ from ..errors import SplineTrackingError
 from ..kinematics import Arm, TaskMapKind
 from ..loops import XLoop
 from ..solver import BandOptions, QLoop
+
+if TYPE_CHECKING:
+    from .. import _native
 from ..solver.native import (
     NativeUnavailableError,
     native_arm,
@@ -300,10 +304,8 @@ def _residuals(
 
 def tracking_errors(arm: Arm, configurations: np.ndarray, targets: np.ndarray) -> np.ndarray:
     """||residual|| [m] of each configuration against its target, FK in C++."""
-    translations, rotations = native_module().fk_batch(
-        native_arm(arm), np.ascontiguousarray(configurations), 1
-    )
-    residuals = _residuals(arm, np.asarray(translations), np.asarray(rotations), targets)
+    placements = native_module().fk_batch(native_arm(arm), np.ascontiguousarray(configurations), 1)
+    residuals = _residuals(arm, np.array(placements.translations), placements.rotations, targets)
     return np.sqrt(np.einsum("ni,ni->n", residuals, residuals))
 
 
@@ -318,7 +320,7 @@ def _newton(
         native_arm(arm), starts, np.ascontiguousarray(targets), [*anchors],
         native_newton_options(options.newton), 1,
     )  # fmt: skip
-    return np.asarray(out[0]), np.asarray(out[1], dtype=bool), np.asarray(out[2])
+    return np.array(out.q), np.array(out.converged), np.array(out.errors)
 
 
 @dataclass(frozen=True, eq=False)
@@ -398,7 +400,7 @@ def smooth_loops(
                 item = exc
             out.append((item, time.perf_counter() - start))
         return out
-    results = module.smooth_loop_batch(
+    results: list[_native.SplineResult] = module.smooth_loop_batch(
         twin_arm, twin_loop,
         [np.ascontiguousarray(q.s, dtype=float) for q in qloops],
         [np.ascontiguousarray(q.q, dtype=float) for q in qloops],
@@ -407,43 +409,26 @@ def smooth_loops(
     )  # fmt: skip
     names = tuple(arm.joint_names)
     out = []
-    for (
-        status,
-        s,
-        q,
-        p,
-        coefs,
-        max_error,
-        s_at,
-        inserted,
-        fail_s,
-        fail_value,
-        _,
-        secs,
-        excess,
-        _,
-    ) in results:
-        if status == 1:
+    for r in results:
+        if r.status is r.status.NEWTON_FAILED:
             out.append((SplineTrackingError(
-                f"Newton did not reach x(s={fail_s:.6g}) while refining the periodic "
-                f"spline (error {fail_value:.3g} m)"
-            ), secs))  # fmt: skip
+                f"Newton did not reach x(s={r.fail_s:.6g}) while refining the periodic "
+                f"spline (error {r.fail_value:.3g} m)"
+            ), r.seconds))  # fmt: skip
             continue
-        if status == 2:
+        if r.status is r.status.EXHAUSTED:
             out.append((SplineTrackingError(
-                f"the periodic spline strays {fail_value:.3g} m from the X-loop at "
-                f"s = {fail_s:.6g} after {inserted} inserted nodes "
+                f"the periodic spline strays {r.fail_value:.3g} m from the X-loop at "
+                f"s = {r.fail_s:.6g} after {r.inserted} inserted nodes "
                 f"(tolerance {options.tolerance:g} m)"
-            ), secs))  # fmt: skip
+            ), r.seconds))  # fmt: skip
             continue
         start = time.perf_counter()
-        s, p = np.asarray(s), np.asarray(p)
+        s, p = r.s, r.p
         spline = PeriodicSpline(s=s, p=p, winding=p[-1] - p[0], joint_names=names)
-        spline.__dict__["_spline"] = PeriodicCubic(s, np.asarray(coefs))  # the cubic checked
-        smooth = SmoothLoop(
-            spline, np.asarray(q), float(max_error), float(s_at), int(inserted), float(excess),
-        )  # fmt: skip
-        out.append((smooth, secs + time.perf_counter() - start))
+        spline.__dict__["_spline"] = PeriodicCubic(s, r.coefs)  # the cubic checked
+        smooth = SmoothLoop(spline, r.q, r.max_error, r.s_at_max, r.inserted, r.limit_excess)
+        out.append((smooth, r.seconds + time.perf_counter() - start))
     return out
 
 

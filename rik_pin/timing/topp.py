@@ -10,8 +10,7 @@ The spline crosses the boundary as its piecewise-polynomial coefficients (scipy'
 ``CubicSpline.c`` with the winding ramp folded in), and the core evaluates q'(s), q''(s)
 there itself (and q(s) = integrate(neutral, p(s)) for the torque, so continuous joints work).
 After the forward pass the profile is checked at :data:`CHECK_POINTS` points per grid
-segment against every limit: offending segments are split at their worst point (up to
-:data:`MAX_SPLITS` passes), then the limits of the stages still offending are tightened by
+segment against every limit, and the limits of the stages still offending are tightened by
 their excess (up to :data:`MAX_TIGHTENINGS` passes); no uniform slow-down afterwards
 (``stretch`` stays 1). ``continuous`` mode bisects the seam speed, like toppra's path.
 """
@@ -20,7 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -31,10 +30,12 @@ from ..solver.native import default_threads, native_arm, native_module
 from .limits import CycleMode, TimingLimits, TimingOptions
 from .spline import PeriodicSpline
 
+if TYPE_CHECKING:
+    from .. import _native
+
 #: Sub-intervals per grid segment of the check between gridpoints.
 CHECK_POINTS = 16
-#: Grid refinement passes (offending segments split), then limit-tightening passes.
-MAX_SPLITS = 0
+#: Limit-tightening passes of the check between gridpoints.
 MAX_TIGHTENINGS = 24
 #: A constraint is active where it is within this (relative) of its bound.
 ACTIVE_TOLERANCE = 1e-6
@@ -107,7 +108,6 @@ def _options(options: TimingOptions) -> Any:
     out.continuous = options.mode is CycleMode.CONTINUOUS
     out.seam_tolerance = options.seam_tolerance
     out.check_points = CHECK_POINTS
-    out.max_splits = MAX_SPLITS
     out.max_tightenings = MAX_TIGHTENINGS
     out.active_tolerance = ACTIVE_TOLERANCE
     return out
@@ -140,8 +140,6 @@ def time_paths_native(
     ``torque`` (default ``limits.torque`` if the limits have one): tau_max per joint [N m],
     needs ``arm``.
     """
-    from .parametrize import TimedPath
-
     tau = _torque_of(limits, torque)
     if tau is not None and arm is None:
         raise TimingError("torque limits need the arm (its model gives the inverse dynamics)")
@@ -151,7 +149,7 @@ def time_paths_native(
                 f"the path has {spline.dof} joints and the limits {len(limits.velocity)}"
             )
     coefficients = [spline_coefficients(spline) for spline in splines]
-    raw = native_module().topp_batch(
+    raw: list[_native.ToppResult] = native_module().topp_batch(
         None if arm is None else native_arm(arm),
         [b for b, _ in coefficients], [c for _, c in coefficients], [],
         np.ascontiguousarray(limits.velocity, dtype=float),
@@ -159,57 +157,45 @@ def time_paths_native(
         1 if len(splines) == 1 else default_threads(len(splines)),
         [grid_parts(spline, options) for spline in splines],
     )  # fmt: skip
-    names = limits.joint_names
-    out: list[Any] = []
-    for spline, row in zip(splines, raw, strict=True):
-        status, grid, sd, duration, seam, splits, tightenings, _, ratio = row[:9]
-        fail_kind, fail_joint, fail_s, fail_value, active = row[9:]
-        if status == 1:
-            out.append(
-                TorqueInfeasibleError(
-                    names[fail_joint],
-                    fail_s,
-                    fail_value,
-                    float(tau[fail_joint]),  # type: ignore[index]
-                )
-            )
-            continue
-        if status == 2:
-            out.append(
-                ToppInfeasibleError(
-                    fail_s,
-                    f"no time parametrisation of the path within the limits: the controllable "
-                    f"set is empty at s = {fail_s:.6g} m",
-                )
-            )
-            continue
-        if status == 3:
-            out.append(
-                TimingError(
-                    f"the timed profile still exceeds a limit by {ratio - 1:.3g} (relative) "
-                    f"between gridpoints after {splits} grid refinements and {tightenings} "
-                    "tightenings"
-                )
-            )
-            continue
-        active_limits = tuple(
-            ActiveLimit(KINDS[k], names[j], float(a), float(b), float(length))
-            for k, j, a, b, length in active
+    return [
+        _timed(spline, row, limits, options, tau) for spline, row in zip(splines, raw, strict=True)
+    ]
+
+
+def _timed(
+    spline: PeriodicSpline,
+    row: _native.ToppResult,
+    limits: TimingLimits,
+    options: TimingOptions,
+    tau: np.ndarray | None,
+) -> Any:
+    """The :class:`~.parametrize.TimedPath` of one native result, or its error (not raised)."""
+    from .parametrize import TimedPath
+
+    status, names = row.status, limits.joint_names
+    if status is status.GRAVITY:
+        assert tau is not None  # the core checks gravity only against torque limits
+        joint = row.fail_joint
+        return TorqueInfeasibleError(names[joint], row.fail_s, row.fail_value, float(tau[joint]))
+    if status is status.INFEASIBLE:
+        return ToppInfeasibleError(
+            row.fail_s,
+            "no time parametrisation of the path within the limits: the controllable set is "
+            f"empty at s = {row.fail_s:.6g} m",
         )
-        out.append(
-            TimedPath(
-                spline=spline,
-                grid=np.asarray(grid),
-                sd=np.asarray(sd),
-                limits=limits,
-                mode=options.mode,
-                duration=float(duration),
-                seam_speed=float(seam),
-                stretch=1.0,
-                active=active_limits,
-            )  # fmt: skip
+    if status is status.CHECK_CAP:
+        return TimingError(
+            f"the timed profile still exceeds a limit by {row.max_ratio - 1:.3g} (relative) "
+            f"between gridpoints after {row.tightenings} tightenings"
         )
-    return out
+    active = tuple(
+        ActiveLimit(a.kind.name.lower(), names[a.joint], a.s_first, a.s_last, a.length)
+        for a in row.active
+    )
+    return TimedPath(
+        spline=spline, grid=row.grid, sd=row.sd, limits=limits, mode=options.mode,
+        duration=row.duration, seam_speed=row.seam_speed, stretch=1.0, active=active,
+    )  # fmt: skip
 
 
 def time_path_native(

@@ -17,6 +17,8 @@ The extension is built by ``pip install`` (native/); these tests need it.
 
 from __future__ import annotations
 
+import dataclasses
+import enum
 import functools
 import importlib
 import inspect
@@ -28,6 +30,7 @@ import pinocchio as pin
 import pytest
 
 from rik_pin import _native, loops, reference, solver
+from rik_pin.errors import NativeError, NativeInputError, RikError
 from rik_pin.kinematics import load_robot
 from rik_pin.scores import scores_at
 from rik_pin.solver import BandOptions, NewtonOptions, StopReason, Tracking, newton_solve
@@ -243,12 +246,19 @@ def test_threads_give_identical_results():
         backend.native_options(BandOptions()),
     )
     one, two = _native.solve_band(*args, 1), _native.solve_band(*args, 2)
+    same = ("status", "message", "length_rad", "max_error", "integral_error", "newton_iterations")
+    arrays = ("s", "q", "q_m", "x")
     for a, b in zip(one, two, strict=True):
-        assert a[:2] == b[:2] and a[4:9] == b[4:9]
-        for x, y in zip(a[2:4] + a[9:13], b[2:4] + b[9:13], strict=True):
-            np.testing.assert_array_equal(x, y)
-        assert len(a) == len(b) == 15  # and each loop's CPU and wall seconds
-        assert 0 <= a[13] <= 10 * a[14] + 1e-3 and a[14] > 0
+        assert all(getattr(a, name) == getattr(b, name) for name in same)
+        assert (a.band_steps, a.recovered_steps, a.fk_calls) == (
+            b.band_steps,
+            b.recovered_steps,
+            b.fk_calls,
+        )
+        for name in arrays:
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+        # each loop's CPU and wall seconds, measured on its own thread
+        assert 0 <= a.cpu_seconds <= 10 * a.wall_seconds + 1e-3 and a.wall_seconds > 0
 
 
 # --- kinematics and loops --------------------------------------------------------------
@@ -279,7 +289,7 @@ def test_newton_batch_agrees_with_newton_solve(name, limits):
     targets = loop.point(rng.uniform(0, loop.s_max, len(entries)))
     options = replace(NewtonOptions(), joint_limits=limits)
     for anchors in ((), (entries,), (entries, entries[::-1])):
-        Q, converged, errors, iterations = _native.newton_batch(
+        out = _native.newton_batch(
             backend.native_arm(arm),
             starts,
             targets,
@@ -287,6 +297,7 @@ def test_newton_batch_agrees_with_newton_solve(name, limits):
             backend.native_newton_options(options),
             2,
         )
+        Q, converged, errors, iterations = out.q, out.converged, out.errors, out.iterations
         for i in range(len(starts)):
             ref = newton_solve(arm, starts[i], targets[i], options, [a[i] for a in anchors])
             # an error within rounding of the tolerance may take one iteration more or less
@@ -329,8 +340,8 @@ def test_scores_agree_with_the_reference(name):
 # --- the boundary ----------------------------------------------------------------------
 def test_built_against_the_running_pinocchio():
     assert _native.PINOCCHIO_VERSION == pin.__version__
-    # every band stop reason; "collision" is set by the collision layer after the band
-    assert set(_native.STATUS_NAMES) == {s.value for s in StopReason} - {"collision"}
+    # every band stop reason, by name; "collision" is set by the collision layer after the band
+    assert {s.name for s in _native.Status} == {s.name for s in StopReason} - {"COLLISION"}
 
 
 def test_options_cross_the_boundary():
@@ -338,12 +349,17 @@ def test_options_cross_the_boundary():
         criterion="integral", tolerance=2e-4, max_nodes=77, continuation=3, continuation_max=12
     ).without_limits()
     native = backend.native_options(replace(options, newton=replace(options.newton, max_step=None)))
-    assert native.criterion == 1 and native.tolerance == 2e-4 and native.max_nodes == 77
+    assert native.criterion is _native.Criterion.INTEGRAL
+    assert native.tolerance == 2e-4 and native.max_nodes == 77
     assert native.continuation == 3 and native.continuation_max == 12
     assert backend.native_options(BandOptions.faithful()).continuation == 0
-    assert backend.native_options(BandOptions.faithful()).tracking == 1  # the grid
+    assert backend.native_options(BandOptions.faithful()).tracking is _native.Tracking.GRID
     bound = backend.native_options(BandOptions(bound_points=3, bound_samples=9))
-    assert (bound.tracking, bound.bound_points, bound.bound_samples) == (0, 3, 9)
+    assert (bound.tracking, bound.bound_points, bound.bound_samples) == (
+        _native.Tracking.BOUND,
+        3,
+        9,
+    )
     assert native.newton.joint_limits is False and native.newton.max_step is None
     native.newton.eta = 0.3  # nested options are edited in place
     assert native.newton.eta == 0.3
@@ -356,15 +372,46 @@ def test_options_cross_the_boundary():
         native.validate()
 
 
+def test_every_option_field_crosses_by_name():
+    # each Python field, set off its default, arrives in the native struct of the same name
+    newton = NewtonOptions(tolerance=3e-9, max_iterations=7, xi=0.5, eta=0.2, eta_decay=0.25,
+                           max_step=None, damping=2e-9, joint_limits=False)  # fmt: skip
+    band = BandOptions(
+        tolerance=5e-4, criterion="integral", newton=newton, max_nodes=99, points_per_segment=9,
+        resolution=128, min_segment=2e-7, entry_tolerance=2e-3, continuation=2,
+        continuation_max=8, tracking="grid", bound_points=3, bound_samples=17,
+    )  # fmt: skip
+    native = backend.native_options(band)
+    for options, struct in ((band, native), (newton, native.newton)):
+        for field in dataclasses.fields(options):
+            value, crossed = getattr(options, field.name), getattr(struct, field.name)
+            if isinstance(value, enum.Enum):
+                assert crossed.name == value.name, field.name
+            elif not dataclasses.is_dataclass(value):
+                assert crossed == value, field.name
+
+
+def test_a_field_without_a_native_twin_is_named():
+    @dataclasses.dataclass(frozen=True)
+    class Extra:
+        tolerance: float = 1e-3
+        unbound_option: int = 3
+
+    with pytest.raises(RikError, match=r"Extra\.unbound_option has no field in the native"):
+        backend.to_native(Extra(), _native.BandOptions())
+
+
 def test_bad_inputs_raise():
     arm, loop, entries = problem("pend3")
-    with pytest.raises(ValueError):
+    with pytest.raises(NativeInputError, match="Q0 must have shape"):
         _native.solve_band(
             backend.native_arm(arm), backend.native_loop(loop), entries[:, :2],
             backend.native_options(BandOptions()),
         )  # fmt: skip
-    with pytest.raises(ValueError):
-        _native.Arm(arm.model.saveToString(), 10_000, 0, 0.1)
+    with pytest.raises(NativeInputError, match="frame id 10000"):
+        _native.Arm(arm.model.saveToString(), 10_000, _native.TaskKind.XY, 0.1)
+    with pytest.raises(NativeError):  # Pinocchio's own failure, through the one error path
+        _native.Arm("not an archive", 0, _native.TaskKind.XY, 0.1)
 
 
 def test_use_threads_caps_the_native_threads():

@@ -201,10 +201,10 @@ def test_certified_segments_leave_the_reference_nodes_on_many_loops(pend5, pend5
         native_arm(pend5), native_loop(loop), [c.s for c in converged], [c.q for c in converged],
         options.tolerance, native_newton_options(options.newton), 16, 200, 1,
     )  # fmt: skip
-    assert sum(r[13] for r in results) > 0  # the bound settled some segment checks
+    assert sum(r.certified for r in results) > 0  # the bound settled some segment checks
     for qloop, result in zip(converged, results, strict=True):
         python = smooth_loop_reference(pend5, loop, qloop)
-        assert np.array_equal(np.asarray(result[1]), python.spline.s)
-        assert np.max(np.abs(np.asarray(result[2]) - python.q)) <= 1e-12
-        assert result[5] == pytest.approx(python.max_error, rel=1e-9, abs=1e-15)
-        assert result[6] == pytest.approx(python.s_at_max, rel=1e-12, abs=1e-15)
+        assert np.array_equal(result.s, python.spline.s)
+        assert np.max(np.abs(result.q - python.q)) <= 1e-12
+        assert result.max_error == pytest.approx(python.max_error, rel=1e-9, abs=1e-15)
+        assert result.s_at_max == pytest.approx(python.s_at_max, rel=1e-12, abs=1e-15)
