@@ -34,13 +34,91 @@ namespace rik
     }
   }
 
+  /// low(x) <= up(x) as a bound on x.
+  void stage_bound(const StageLine & low, const StageLine & up, double & lo, double & hi, bool & empty)
+  {
+    const double c = low.slope - up.slope, r = up.offset - low.offset;
+    if (c > 0)
+      hi = std::min(hi, r / c);
+    else if (c < 0)
+      lo = std::max(lo, r / c);
+    else if (r < -1e-12 * (std::abs(up.offset) + std::abs(low.offset)))
+      empty = true;
+  }
+
+  /// The x range [lo, hi] (narrowed) where max_a L_a(x) <= min_b U_b(x). That gap is
+  /// concave in x, so Newton's steps on it from the right (from hi) and from the left
+  /// (from lo) reach its roots monotonically, each step the crossing of the lines active
+  /// at the point (the pair that binds in the pairwise projection); O(lines) per step
+  /// instead of O(lines^2). Pairwise where hi is unbounded.
+  void stage_range(const StageLine * L, int nl, const StageLine * U, int nu, double & lo, double & hi, bool & empty)
+  {
+    if (nl == 0 || nu == 0)
+      return;
+    if (!(hi < kInf))
+    {
+      for (int a = 0; a < nl; ++a)
+        for (int b = 0; b < nu; ++b)
+          stage_bound(L[a], U[b], lo, hi, empty);
+      return;
+    }
+    // the lines active at x (largest lower, smallest upper) and their gap
+    auto active = [&](double x, int & a, int & b, double & gap) {
+      a = 0;
+      b = 0;
+      double la = L[0].slope * x + L[0].offset, ub = U[0].slope * x + U[0].offset;
+      for (int k = 1; k < nl; ++k)
+      {
+        const double v = L[k].slope * x + L[k].offset;
+        if (v > la)
+        {
+          la = v;
+          a = k;
+        }
+      }
+      for (int k = 1; k < nu; ++k)
+      {
+        const double v = U[k].slope * x + U[k].offset;
+        if (v < ub)
+        {
+          ub = v;
+          b = k;
+        }
+      }
+      gap = ub - la;
+      return gap >= -1e-12 * (std::abs(ub) + std::abs(la));
+    };
+    for (int side = 0; side < 2; ++side)
+    {
+      double x = side == 0 ? hi : lo;
+      for (int step = 0; step < 64; ++step)
+      {
+        int a, b;
+        double gap;
+        if (active(x, a, b, gap))
+          break;
+        const double c = L[a].slope - U[b].slope, r = U[b].offset - L[a].offset;
+        if (side == 0 ? !(c > 0) : !(c < 0))
+        { // the gap only falls towards the other side: no x at all
+          empty = true;
+          return;
+        }
+        const double next = r / c;
+        if (side == 0 ? !(next < x) : !(next > x))
+          break; // rounding: no progress
+        x = next;
+        if (side == 0 ? x < lo : x > hi)
+          break; // crossed the other bound: the stage is empty, project() says so
+      }
+      (side == 0 ? hi : lo) = x;
+      if (lo > hi)
+        return;
+    }
+  }
+
   namespace
   {
-    /// u >= slope x + offset (a lower line) or u <= slope x + offset (an upper line).
-    struct Line
-    {
-      double slope, offset;
-    };
+    using Line = StageLine;
 
     class Topp
     {
@@ -311,7 +389,7 @@ namespace rik
           const Line * U = upper.data() + i * static_cast<std::size_t>(rows);
           double lo = xl[i], hi = xh[i];
           if (!empty)
-            range(L, n_lower[i], U, n_upper[i], lo, hi, empty);
+            stage_range(L, n_lower[i], U, n_upper[i], lo, hi, empty);
           if (empty)
             lo = kInf; // the stage is infeasible whatever the reach
           xl[i] = lo;
@@ -320,88 +398,6 @@ namespace rik
         klo.resize(n());
         khi.resize(n());
         x.resize(n());
-      }
-
-      /// The x range [lo, hi] (narrowed) where max_a L_a(x) <= min_b U_b(x). That gap is
-      /// concave in x, so Newton's steps on it from the right (from hi) and from the left
-      /// (from lo) reach its roots monotonically, each step the crossing of the lines active
-      /// at the point (the pair that binds in the pairwise projection); O(lines) per step
-      /// instead of O(lines^2). Pairwise where hi is unbounded.
-      static void range(const Line * L, int nl, const Line * U, int nu, double & lo, double & hi, bool & empty)
-      {
-        if (nl == 0 || nu == 0)
-          return;
-        if (!(hi < kInf))
-        {
-          for (int a = 0; a < nl; ++a)
-            for (int b = 0; b < nu; ++b)
-              bound(L[a], U[b], lo, hi, empty);
-          return;
-        }
-        // the lines active at x (largest lower, smallest upper) and their gap
-        auto active = [&](double x, int & a, int & b, double & gap) {
-          a = 0;
-          b = 0;
-          double la = L[0].slope * x + L[0].offset, ub = U[0].slope * x + U[0].offset;
-          for (int k = 1; k < nl; ++k)
-          {
-            const double v = L[k].slope * x + L[k].offset;
-            if (v > la)
-            {
-              la = v;
-              a = k;
-            }
-          }
-          for (int k = 1; k < nu; ++k)
-          {
-            const double v = U[k].slope * x + U[k].offset;
-            if (v < ub)
-            {
-              ub = v;
-              b = k;
-            }
-          }
-          gap = ub - la;
-          return gap >= -1e-12 * (std::abs(ub) + std::abs(la));
-        };
-        for (int side = 0; side < 2; ++side)
-        {
-          double x = side == 0 ? hi : lo;
-          for (int step = 0; step < 64; ++step)
-          {
-            int a, b;
-            double gap;
-            if (active(x, a, b, gap))
-              break;
-            const double c = L[a].slope - U[b].slope, r = U[b].offset - L[a].offset;
-            if (side == 0 ? !(c > 0) : !(c < 0))
-            { // the gap only falls towards the other side: no x at all
-              empty = true;
-              return;
-            }
-            const double next = r / c;
-            if (side == 0 ? !(next < x) : !(next > x))
-              break; // rounding: no progress
-            x = next;
-            if (side == 0 ? x < lo : x > hi)
-              break; // crossed the other bound: the stage is empty, project() says so
-          }
-          (side == 0 ? hi : lo) = x;
-          if (lo > hi)
-            return;
-        }
-      }
-
-      /// low(x) <= up(x) as a bound on x.
-      static void bound(const Line & low, const Line & up, double & lo, double & hi, bool & empty)
-      {
-        const double c = low.slope - up.slope, r = up.offset - low.offset;
-        if (c > 0)
-          hi = std::min(hi, r / c);
-        else if (c < 0)
-          lo = std::max(lo, r / c);
-        else if (r < -1e-12 * (std::abs(up.offset) + std::abs(low.offset)))
-          empty = true;
       }
 
       /// K_i from K_i+1 (false: empty).
@@ -414,10 +410,10 @@ namespace rik
         const Line * L = lower.data() + i * static_cast<std::size_t>(rows);
         const Line * U = upper.data() + i * static_cast<std::size_t>(rows);
         for (int a = 0; a < n_lower[i]; ++a)
-          bound(L[a], reach_up, lo, hi, empty);
+          stage_bound(L[a], reach_up, lo, hi, empty);
         for (int b = 0; b < n_upper[i]; ++b)
-          bound(reach_low, U[b], lo, hi, empty);
-        bound(reach_low, reach_up, lo, hi, empty);
+          stage_bound(reach_low, U[b], lo, hi, empty);
+        stage_bound(reach_low, reach_up, lo, hi, empty);
         lo = std::max(lo, 0.0);
         if (empty || !(lo <= hi + 1e-12 * std::max(1.0, std::abs(hi))))
           return false;

@@ -92,6 +92,21 @@ namespace rik
     std::vector<ToppActive> active;           // by active length, longest first
   };
 
+  /// A constraint of a stage LP over (u, x): u >= slope x + offset (a lower line) or
+  /// u <= slope x + offset (an upper line).
+  struct StageLine
+  {
+    double slope, offset;
+  };
+
+  /// low(x) <= up(x) as a bound on x: narrows [lo, hi], or sets `empty` (parallel, apart).
+  void stage_bound(const StageLine & low, const StageLine & up, double & lo, double & hi, bool & empty);
+
+  /// The stage LP's projection on x: [lo, hi] narrowed to where max_a L_a(x) <= min_b U_b(x)
+  /// (some u satisfies every line); `empty` (or lo > hi) when no x in [lo, hi] does.
+  void stage_range(
+    const StageLine * L, int nl, const StageLine * U, int nu, double & lo, double & hi, bool & empty);
+
   /// Limits: v_max, a_max (nv); tau (nv) and arm only for torque (tau null: none).
   ToppResult topp(
     const CubicView & spline, const std::vector<double> & grid, const Vector & v_max, const Vector & a_max,
