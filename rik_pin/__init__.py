@@ -4,12 +4,12 @@ Solve closed joint-space loops (Q-loops) for closed task-space paths (X-loops) w
 elastic-band method, and score entry configurations before any loop is solved.
 
 Layers, each importing only from those below it: ``kinematics`` (task maps, limits, the
-arm, loading), ``loops`` (X-loops), ``solver`` (Newton, the band, sweeps, results files),
+arm, loading), ``loops`` (X-loops), ``solver`` (Newton, the band, sweeps, loops as arrays),
 ``collision`` (collision models, obstacle scenes, checks along loops), ``timing`` (periodic
 splines, time-optimal cycles with toppra, trajectory files), ``scores`` (e1 to e4, L_hat,
 variants, selection), ``job`` (the whole solve as one value: SolveJob, run_job,
-JobResult), ``study`` (the paper's study), ``viz`` (meshcat playback) and ``cli``
-(the ``rik-pin`` command).
+JobResult and its results file), ``study`` (the paper's study), ``viz`` (meshcat playback)
+and ``cli`` (the ``rik-pin`` command).
 
 The package imports nothing heavy when it is imported: each public name is loaded from its
 layer on first use (PEP 562), so ``import rik_pin`` and the ``rik-pin`` command start at

@@ -70,3 +70,20 @@ def arm22_fk(q: np.ndarray) -> np.ndarray:
             np.sin(q3) + np.sin(q3 + q4),
         ]
     )
+
+
+def schema_1_record(result) -> dict:
+    """A job result's candidates in the JSON layout rik_pin wrote before the ``.npz`` (schema
+    1), key by key as the old writer put them; no cycle times and no ``timing`` record."""
+    from rik_pin.loops import loop_to_record
+
+    return {
+        "schema_version": 1,
+        "robot": result.robot,
+        "loop": loop_to_record(result.loop),
+        "options": result.job.band.to_dict(),
+        "seed": 1,
+        "candidates": [c.to_dict() for c in result.candidates],
+        "shortest": result.shortest,
+        "longest": result.longest,
+    }

@@ -267,7 +267,7 @@ def write_outputs(args: argparse.Namespace, arm: Arm, result: JobResult) -> int:
     if args.plot is not None:
         from ..timing.plots import plot_cycles  # matplotlib only when plotting
 
-        plot_cycles(args.plot, arm, result.loop, times, result.solve_run())
+        plot_cycles(args.plot, arm, result.loop, times, result.candidates)
         print(f"wrote {args.plot}")
     return 0
 

@@ -5,32 +5,35 @@ A :class:`JobResult` is a typed value (it compares, hashes and pickles) and owns
 statuses, cycle times) in one ``.npz`` that numpy opens directly, with a JSON summary inside
 (the job, the arm, the loop, the pre-check, the collision checks, the timing record);
 :meth:`JobResult.read` gives back an equal value. Results files of earlier rik_pin versions
-(JSON, schema 1) still load.
+(JSON, schema 1) still load: :mod:`rik_pin.job.legacy` reads them, nothing writes them.
+:func:`rank_result` sets a result's order and marks, once, when it is made.
 """
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .._io import _ZIP_MAGIC, read_npz, write_npz_atomic
+from .._io import read_npz, write_npz_atomic
 from .._values import ArrayValue
 from ..collision import EntryPrecheck, LoopCollisions
 from ..errors import ResultsFileError
 from ..kinematics import ArmSpec
 from ..loops import XLoop, loop_from_record, loop_to_record
 from ..scores import EntryScores, OptimizedEntry
-from ..solver import BandOptions, QLoop, ReachReport, SolveRun, pack_loops, unpack_loops
-from ..timing import CandidateTimes, TimedLoop, TimingLimits, TimingOptions
+from ..solver import QLoop, ReachReport, pack_loops, unpack_loops
+from ..timing import CandidateTimes, TimedLoop, TimingLimits
 from ..timing.dynamics import BindingConstraint
-from .records import from_plain, pack_value, unpack_value
-from .spec import GivenEntries, SampledEntries, SolveJob
+from .legacy import LegacyRun, is_legacy_file, read_legacy
+from .ranking import order_candidates
+from .records import pack_value, unpack_value
+from .spec import GivenEntries, SolveJob
 
-#: Version of the results-file layout written by :meth:`JobResult.write` (1: JSON SolveRun).
+#: Version of the results-file layout written by :meth:`JobResult.write` (1 was the JSON layout
+#: of earlier versions, read by :mod:`rik_pin.job.legacy`).
 SCHEMA_VERSION = 2
 
 #: Index of the optimised entry in :attr:`JobResult.entry_index` (it is not one of the entries).
@@ -178,16 +181,6 @@ class JobResult(ArrayValue):
             raise ResultsFileError("no loop of this result converged")
         return self.candidates[int(self.order[0])]
 
-    def solve_run(self) -> SolveRun:
-        """The candidates as a :class:`~rik_pin.solver.SolveRun` (schema 1 view)."""
-        return SolveRun(
-            robot=self.robot,
-            loop=loop_to_record(self.loop),
-            options=self.job.band.to_dict(),
-            candidates=self.candidates,
-            seed=self.job.entries.seed if isinstance(self.job.entries, SampledEntries) else None,
-        )
-
     # --- files -----------------------------------------------------------------------------
     def write(self, path: str | Path) -> Path:
         """Write the result to ``path`` (``.npz``), atomically; :meth:`read` gives it back.
@@ -249,15 +242,18 @@ class JobResult(ArrayValue):
 
     @classmethod
     def read(cls, path: str | Path) -> JobResult:
-        """Read a result written by :meth:`write`, or an earlier JSON results file.
+        """Read a result written by :meth:`write`, or an earlier version's JSON results file.
+
+        A file that is not (the start of) a zip archive is read as schema-1 JSON
+        (:func:`~rik_pin.job.legacy.read_legacy`): candidate i is entry i, given.
 
         Raises:
             ResultsFileError: the file is missing, truncated, of another schema or lacks a
                 key (the message names the file and what is wrong).
         """
         path = Path(path)
-        if _is_json(path):  # by its first bytes: a truncated .npz is still an .npz
-            return cls._from_json(path)
+        if is_legacy_file(path):  # by its first bytes: a truncated .npz is still an .npz
+            return cls._from_legacy(read_legacy(path))
         summary, arrays = read_npz(path)
         version = summary.get("schema_version")
         if version != SCHEMA_VERSION:
@@ -324,77 +320,41 @@ class JobResult(ArrayValue):
         )
 
     @classmethod
-    def _from_json(cls, path: Path) -> JobResult:
-        """A result of a schema-1 results file (JSON), with its cycle times if it has them."""
-        run = SolveRun.read(path)  # names what is wrong with the file
-        data = json.loads(path.read_text())
-        times = [c.get("cycle_time") for c in data.get("candidates", [])]
-        timing = data.get("timing")
-        options = None
-        try:
-            limits = None if timing is None else TimingLimits.from_dict(timing["limits"])
-            if timing is not None and timing.get("options") is not None:
-                options = from_plain(TimingOptions, timing["options"], "timing.options")
-        except (KeyError, TypeError, ValueError) as exc:
-            raise ResultsFileError(f"{path}: malformed timing record ({exc})") from None
-        return cls.from_solve_run(
-            run, np.array([np.nan if t is None else float(t) for t in times]), limits, options
-        )
-
-    @classmethod
-    def from_solve_run(
-        cls,
-        run: SolveRun,
-        cycle_times: np.ndarray | None = None,
-        timing_limits: TimingLimits | None = None,
-        timing: TimingOptions | None = None,
-    ) -> JobResult:
-        """A result of a schema-1 run: its candidates, arm, loop, options and cycle times.
-
-        The job is rebuilt from the run's arm record, band options and timing options (the
-        file's ``timing.options``, so :func:`~rik_pin.job.retime` gives its T), with the
-        candidates' q0 as given entries; candidate i is entry i.
-        """
-        from .ranking import rank_result
-
-        band = from_plain(BandOptions, _band_record(run.options), "options")
-        loops = tuple(run.candidates)
-        count = len(loops)
-        entries = np.array([c.q0 for c in loops]) if count else np.zeros((0, 0))
-        job = SolveJob(
-            arm=ArmSpec.from_record(run.robot),
-            entries=GivenEntries(entries) if count else SampledEntries(),
-            band=band,
-            timing=timing,
-        )
-        times = np.full(count, np.nan) if cycle_times is None else np.asarray(cycle_times, float)
-        if len(times) != count:
-            raise ResultsFileError(f"{count} candidates but {len(times)} cycle times")
+    def _from_legacy(cls, run: LegacyRun) -> JobResult:
+        """A result of a schema-1 file's parts (:mod:`rik_pin.job.legacy`), ranked."""
+        count = len(run.candidates)
         return rank_result(
             cls(
-                job=job,
-                robot=dict(run.robot),
-                loop=loop_from_record(run.loop),
+                job=run.job,
+                robot=run.robot,
+                loop=run.loop,
                 reach=None,
-                entries=entries,
+                entries=run.entries,
                 entry_index=np.arange(count, dtype=np.int64),
-                candidates=loops,
-                cycle_times=times,
+                candidates=run.candidates,
+                cycle_times=run.cycle_times,
                 timing_messages=("",) * count,
-                timing_limits=timing_limits,
+                timing_limits=run.timing_limits,
                 notes=("read from a schema-1 JSON results file",),
             )
         )
 
 
-def _is_json(path: Path) -> bool:
-    """Whether ``path`` is a file that is not (the start of) a zip archive: a JSON file."""
-    try:
-        with path.open("rb") as stream:
-            head = stream.read(len(_ZIP_MAGIC))
-    except OSError:
-        return False  # read_npz names what is wrong
-    return bool(head) and not _ZIP_MAGIC.startswith(head)
+def rank_result(result: JobResult) -> JobResult:
+    """``result`` with :attr:`~JobResult.order` and the four marks set from its candidates.
+
+    The order and the marks are :func:`~rik_pin.job.ranking.order_candidates` of the
+    candidates, their cycle times and the job's ``rank_by``.
+    """
+    ranked = order_candidates(result.candidates, result.cycle_times, result.job.rank_by)
+    return replace(
+        result,
+        order=ranked.order,
+        shortest=ranked.shortest,
+        longest=ranked.longest,
+        fastest=ranked.fastest,
+        slowest=ranked.slowest,
+    )
 
 
 def _check_shapes(candidates: tuple[QLoop, ...], entries: np.ndarray, index: np.ndarray) -> None:
@@ -432,12 +392,4 @@ def _given_from(record: dict[str, Any], arrays: dict[str, np.ndarray]) -> dict[s
     return record
 
 
-def _band_record(options: dict[str, Any]) -> dict[str, Any]:
-    """A schema-1 file's ``options`` as a :class:`BandOptions` record (unknown keys dropped)."""
-    import dataclasses
-
-    names = {f.name for f in dataclasses.fields(BandOptions)}
-    return {k: v for k, v in options.items() if k in names}
-
-
-__all__ = ["OPTIMUM", "SCHEMA_VERSION", "JobResult", "StageSeconds"]
+__all__ = ["OPTIMUM", "SCHEMA_VERSION", "JobResult", "StageSeconds", "rank_result"]

@@ -1,4 +1,4 @@
-"""Solver layer: Newton with null-space optimisation, the elastic band, sweeps and results."""
+"""Solver layer: Newton with null-space optimisation, the elastic band, sweeps, loops as arrays."""
 
 from .band import solve
 from .native import (
@@ -21,7 +21,6 @@ from .options import BandOptions, Criterion, Tracking
 from .problem import Problem, check_entry, check_reach
 from .qloop import QLoop, StopReason
 from .reach import REACH_TOLERANCE, ReachReport, check_loop_reach, shrink_until_reachable
-from .run import SCHEMA_VERSION, SolveRun
 from .sampling import (
     MAX_GRID_HEADS,
     EntrySet,
@@ -46,9 +45,7 @@ __all__ = [
     "QLoop",
     "REACH_TOLERANCE",
     "ReachReport",
-    "SCHEMA_VERSION",
     "SamplingOptions",
-    "SolveRun",
     "StopReason",
     "SweepInterrupted",
     "Tracking",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -15,7 +16,7 @@ import numpy as np  # noqa: E402
 from .._io import write_bytes_atomic  # noqa: E402
 from ..kinematics import Arm  # noqa: E402
 from ..loops import XLoop  # noqa: E402
-from ..solver import SolveRun  # noqa: E402
+from ..solver import QLoop  # noqa: E402
 from .cycle import CandidateTimes  # noqa: E402
 from .trajectory import TimedTrajectory  # noqa: E402
 
@@ -36,9 +37,11 @@ def _tip(arm: Arm, trajectory: TimedTrajectory) -> np.ndarray:
 
 
 def plot_cycles(
-    path: str | Path, arm: Arm, loop: XLoop, times: CandidateTimes, run: SolveRun
+    path: str | Path, arm: Arm, loop: XLoop, times: CandidateTimes, candidates: Sequence[QLoop]
 ) -> Path:
     """Write the figure of the fastest and slowest cycles of ``times`` to ``path`` (PNG).
+
+    ``candidates`` are the loops ``times`` timed, in the same order (their L is in the titles).
 
     Rows: joint positions q(t) [rad], velocities [rad/s] and accelerations [rad/s²] with
     the limits dashed, one column per cycle; last row the tip's path [m] of both cycles
@@ -60,7 +63,7 @@ def plot_cycles(
         assert timed is not None
         trajectory = timed.sample(PLOT_RATE)
         title = (
-            f"{name}: candidate {index}, L = {run.candidates[index].length_deg:.1f} deg, "
+            f"{name}: candidate {index}, L = {candidates[index].length_deg:.1f} deg, "
             f"T = {trajectory.duration:.3f} s"
         )
         rows: list[tuple[np.ndarray, str, np.ndarray | None]] = [

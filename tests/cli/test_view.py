@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from conftest import schema_1_record
 from rik_pin.cli.solve import main as solve
 from rik_pin.cli.view import main as view
 from rik_pin.job import JobResult, rank_result, retime
@@ -212,7 +213,7 @@ def test_an_earlier_json_results_file_plays_in_real_time_with_its_options(tmp_pa
         solve([*argv, "--cycle", "continuous", "--velocity-scale", "0.5", "--out", str(out)]) == 0
     )
     solved = JobResult.read(out)
-    record = solved.solve_run().to_dict()
+    record = schema_1_record(solved)
     for candidate, duration in zip(record["candidates"], solved.cycle_times, strict=True):
         candidate["cycle_time"] = None if np.isnan(duration) else float(duration)
     record["timing"] = {

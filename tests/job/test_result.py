@@ -1,21 +1,23 @@
 """JobResult files: a written result reads back equal (plain, timed, selected, optimised,
 collision, ranked by T); the .npz opens in plain numpy without pickle; bad files are a
-ResultsFileError naming the file; schema-1 JSON files still load, with their cycle times."""
+ResultsFileError naming the file; schema-1 JSON files still load, with their cycle times
+(:mod:`rik_pin.job.legacy` reads them; ``tests/job/test_legacy.py`` tests the reader)."""
 
 import copy
 import json
 import pickle
 import zipfile
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from conftest import schema_1_record
 from rik_pin._io import SUMMARY_KEY, read_npz, write_npz_atomic
 from rik_pin.errors import ResultsFileError
 from rik_pin.job import SCHEMA_VERSION, JobResult, RankBy, rank_result
-from rik_pin.loops import loop_to_record
-from rik_pin.solver import SolveRun, StopReason
+from rik_pin.solver import StopReason
 from rik_pin.timing import TimingOptions
 
 NAMES = ["plain", "untimed", "selected", "optimised", "collision"]
@@ -163,19 +165,14 @@ def test_missing_empty_and_foreign_files(tmp_path):
 
 
 # --- schema-1 JSON files ------------------------------------------------------------------------
-def solve_run(result: JobResult) -> SolveRun:
-    return SolveRun(
-        robot=result.robot,
-        loop=loop_to_record(result.loop),
-        options=result.job.band.to_dict(),
-        candidates=result.candidates,
-        seed=1,
-    )
+def write_schema_1(record: dict, path: Path) -> Path:
+    """``record`` written as the old command line wrote its results file."""
+    path.write_text(json.dumps(record))
+    return path
 
 
 def test_a_schema_1_file_loads(untimed, tmp_path):
-    path = solve_run(untimed).write(tmp_path / "old.json")
-    back = JobResult.read(path)
+    back = JobResult.read(write_schema_1(schema_1_record(untimed), tmp_path / "old.json"))
     assert back.candidates == untimed.candidates
     assert back.entry_index.tolist() == list(range(12))
     np.testing.assert_array_equal(back.entries, [c.q0 for c in untimed.candidates])
@@ -190,7 +187,7 @@ def test_a_schema_1_file_loads(untimed, tmp_path):
 def test_a_schema_1_file_with_cycle_times(plain, tmp_path):
     """The old command line wrote each candidate's ``cycle_time`` and a ``timing`` record."""
     options = TimingOptions(velocity_scale=0.5, acceleration=3.0)
-    record = solve_run(plain).to_dict()
+    record = schema_1_record(plain)
     times = plain.cycle_times.copy()
     times[3] = np.nan  # one untimed candidate: null in the file
     for candidate, t in zip(record["candidates"], times, strict=True):
@@ -213,16 +210,16 @@ def test_a_schema_1_file_with_cycle_times(plain, tmp_path):
 
 
 def test_a_schema_1_file_with_a_rejected_candidate(untimed, tmp_path):
-    run = solve_run(untimed)
+    record = schema_1_record(untimed)
     rejected = replace(untimed.candidates[2], status=StopReason.REJECTED, message="no")
-    run = replace(run, candidates=(*run.candidates[:2], rejected, *run.candidates[3:]))
-    back = JobResult.read(run.write(tmp_path / "old.json"))
+    record["candidates"][2] = rejected.to_dict()
+    back = JobResult.read(write_schema_1(record, tmp_path / "old.json"))
     assert back.candidates[2].status is StopReason.REJECTED
     assert 2 not in back.order.tolist()
 
 
 def test_a_schema_1_file_of_another_version_is_refused(untimed, tmp_path):
-    record = solve_run(untimed).to_dict()
+    record = schema_1_record(untimed)
     record["schema_version"] = 7
     path = tmp_path / "v7.json"
     path.write_text(json.dumps(record))
