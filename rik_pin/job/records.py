@@ -57,32 +57,9 @@ def from_plain(kind: Any, data: Any, where: str = "record") -> Any:
     """
     origin = typing.get_origin(kind)
     if origin in (typing.Union, types.UnionType):
-        options = typing.get_args(kind)
-        if data is None and type(None) in options:
-            return None
-        errors = []
-        for option in options:
-            if option is type(None):
-                continue
-            try:
-                return from_plain(option, data, where)
-            except (ResultsFileError, TypeError, ValueError) as exc:
-                errors.append(str(exc))
-        raise ResultsFileError(f"{where}: {data!r} fits none of {kind} ({'; '.join(errors)})")
-    if origin in (list, collections.abc.Sequence):
-        (item,) = typing.get_args(kind)
-        if not isinstance(data, list | tuple):
-            raise ResultsFileError(f"{where}: expected a list, got {data!r}")
-        return tuple(from_plain(item, v, where) for v in data)
-    if origin is tuple:
-        args = typing.get_args(kind)
-        if not isinstance(data, list | tuple):
-            raise ResultsFileError(f"{where}: expected a list, got {data!r}")
-        if len(args) == 2 and args[1] is Ellipsis:
-            return tuple(from_plain(args[0], v, where) for v in data)
-        if len(args) != len(data):
-            raise ResultsFileError(f"{where}: expected {len(args)} items, got {data!r}")
-        return tuple(from_plain(a, v, where) for a, v in zip(args, data, strict=True))
+        return _from_union(kind, data, where)
+    if origin in (list, collections.abc.Sequence, tuple):
+        return _from_items(kind, data, where)
     if kind is Any:
         return data
     if isinstance(kind, type) and issubclass(kind, tuple) and hasattr(kind, "_fields"):
@@ -99,20 +76,61 @@ def from_plain(kind: Any, data: Any, where: str = "record") -> Any:
             valid = ", ".join(str(m.value) for m in kind)
             raise ResultsFileError(f"{where}: {data!r} is not one of {valid}") from None
     if isinstance(kind, type) and dataclasses.is_dataclass(kind):
-        if not isinstance(data, dict):
-            raise ResultsFileError(f"{where}: expected a {kind.__name__} record, got {data!r}")
-        hints = typing.get_type_hints(kind)
-        values = {}
-        for f in dataclasses.fields(kind):
-            if f.name in data:
-                values[f.name] = from_plain(hints[f.name], data[f.name], f"{where}.{f.name}")
-        unknown = set(data) - {f.name for f in dataclasses.fields(kind)}
-        if unknown:
-            raise ResultsFileError(f"{where}: unknown keys {sorted(unknown)} of {kind.__name__}")
+        return _from_dataclass(kind, data, where)
+    return _from_scalar(kind, data, where)
+
+
+def _from_union(kind: Any, data: Any, where: str) -> Any:
+    """The value of the first type of the union ``kind`` that ``data`` fits (None if allowed)."""
+    options = typing.get_args(kind)
+    if data is None and type(None) in options:
+        return None
+    errors = []
+    for option in options:
+        if option is type(None):
+            continue
         try:
-            return kind(**values)
-        except (RikError, TypeError, ValueError) as exc:  # the value's own checks refuse it
-            raise ResultsFileError(f"{where}: {exc}") from None
+            return from_plain(option, data, where)
+        except (ResultsFileError, TypeError, ValueError) as exc:
+            errors.append(str(exc))
+    raise ResultsFileError(f"{where}: {data!r} fits none of {kind} ({'; '.join(errors)})")
+
+
+def _from_items(kind: Any, data: Any, where: str) -> tuple[Any, ...]:
+    """A tuple from a list: ``list[T]``, ``Sequence[T]``, ``tuple[T, ...]`` or a fixed tuple."""
+    args = typing.get_args(kind)
+    if not isinstance(data, list | tuple):
+        raise ResultsFileError(f"{where}: expected a list, got {data!r}")
+    if typing.get_origin(kind) is not tuple:
+        (item,) = args
+        return tuple(from_plain(item, v, where) for v in data)
+    if len(args) == 2 and args[1] is Ellipsis:
+        return tuple(from_plain(args[0], v, where) for v in data)
+    if len(args) != len(data):
+        raise ResultsFileError(f"{where}: expected {len(args)} items, got {data!r}")
+    return tuple(from_plain(a, v, where) for a, v in zip(args, data, strict=True))
+
+
+def _from_dataclass(kind: Any, data: Any, where: str) -> Any:
+    """A frozen dataclass from its record: every key a field, the value's own checks run."""
+    if not isinstance(data, dict):
+        raise ResultsFileError(f"{where}: expected a {kind.__name__} record, got {data!r}")
+    hints = typing.get_type_hints(kind)
+    values = {}
+    for f in dataclasses.fields(kind):
+        if f.name in data:
+            values[f.name] = from_plain(hints[f.name], data[f.name], f"{where}.{f.name}")
+    unknown = set(data) - {f.name for f in dataclasses.fields(kind)}
+    if unknown:
+        raise ResultsFileError(f"{where}: unknown keys {sorted(unknown)} of {kind.__name__}")
+    try:
+        return kind(**values)
+    except (RikError, TypeError, ValueError) as exc:  # the value's own checks refuse it
+        raise ResultsFileError(f"{where}: {exc}") from None
+
+
+def _from_scalar(kind: Any, data: Any, where: str) -> Any:
+    """A float (``"nan"``, ``"inf"``, ``"-inf"`` included), int, str or bool."""
     if kind is float:
         if isinstance(data, str) and data in NON_FINITE:
             return NON_FINITE[data]

@@ -117,6 +117,41 @@ def prepare_job(
         q_start = configuration(
             arm, np.asarray(job.q_start), name["q_start"], limits, name["ignore_limits"]
         )
+    built = _loop(job, arm, q_start, name)
+    loop, reach, halvings = built.loop, built.reach, built.halvings
+    notes += built.notes
+    timing_limits = None
+    if job.timing is not None:
+        try:
+            timing_limits = TimingLimits.for_arm(arm, job.timing)
+        except MissingLimitError as exc:
+            if job.require_timing:
+                raise
+            notes.append(f"loops not timed: {exc}")
+    entries = _entries(job, arm, loop, progress, name)
+    return JobSetup(job, arm, loop, reach, halvings, entries, timing_limits, tuple(notes))
+
+
+@dataclass(frozen=True, eq=False)
+class _BuiltLoop:
+    """The job's X-loop, its reach report, the default square's halvings and the notes."""
+
+    loop: XLoop
+    reach: ReachReport
+    halvings: int
+    notes: tuple[str, ...]
+
+
+def _loop(
+    job: SolveJob, arm: Arm, q_start: np.ndarray | None, name: Mapping[str, str]
+) -> _BuiltLoop:
+    """The job's loop, built and checked for reach.
+
+    Raises:
+        UnreachableLoopError: a given loop is out of reach and the job does not allow it.
+    """
+    limits = job.band.newton.joint_limits
+    notes: list[str] = []
     if job.loop is None:
         loop, reach, halvings = default_loop_checked(arm, q_start, joint_limits=limits)
         Problem(arm, loop, job.band)
@@ -143,16 +178,7 @@ def prepare_job(
                     "anyway"
                 )
             notes.append(f"{reach.message()}; solving it anyway ({name['allow_unreachable']})")
-    timing_limits = None
-    if job.timing is not None:
-        try:
-            timing_limits = TimingLimits.for_arm(arm, job.timing)
-        except MissingLimitError as exc:
-            if job.require_timing:
-                raise
-            notes.append(f"loops not timed: {exc}")
-    entries = _entries(job, arm, loop, progress, name)
-    return JobSetup(job, arm, loop, reach, halvings, entries, timing_limits, tuple(notes))
+    return _BuiltLoop(loop, reach, halvings, tuple(notes))
 
 
 def _entries(
