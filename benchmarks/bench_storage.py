@@ -1,13 +1,15 @@
-"""Time the binary results container (.npz) against the JSON results file.
+"""Time the binary results container (.npz) against the JSON results file of earlier versions.
 
 The main job's pend5 line ((3.5, 0.1) to (3.5, 1.1) and back) is solved from ``--entries``
 sampled entry configurations (seed 0, default band options, ``solve_all`` on every core;
 best of ``--repeats``); those real loops are then tiled (repeated in order) to N = 10^3,
 10^4 and 10^5 candidates, since solving 10^5 loops here would dominate the run. For each N:
 
-- write: ``pack_loops`` + ``write_npz_atomic`` against ``SolveRun.write`` (JSON);
-- read: ``read_npz`` + ``unpack_loops`` against ``SolveRun.read`` (each read is checked to
-  give back the loops written);
+- write: ``pack_loops`` + ``write_npz_atomic`` against the schema-1 JSON layout (one
+  ``QLoop.to_dict`` record per loop, ``write_json_atomic``, as rik_pin wrote it before the
+  ``.npz``);
+- read: ``read_npz`` + ``unpack_loops`` against ``rik_pin.job.legacy.read_legacy``, the
+  reader of that layout (each read is checked to give back the loops written);
 - file sizes, the peak memory the .npz write and read allocate (tracemalloc, in a separate
   untimed pass), and the write time over the time ``solve_all`` takes for N loops (its
   measured time per loop times N).
@@ -34,6 +36,7 @@ import tempfile  # noqa: E402
 import time  # noqa: E402
 import tracemalloc  # noqa: E402
 from collections.abc import Callable  # noqa: E402
+from dataclasses import dataclass  # noqa: E402
 from pathlib import Path  # noqa: E402
 from typing import Any  # noqa: E402
 
@@ -42,10 +45,22 @@ from machine import machine  # noqa: E402
 
 import rik_pin as rk  # noqa: E402
 from rik_pin._io import read_npz, write_json_atomic, write_npz_atomic  # noqa: E402
-from rik_pin.solver import QLoop, SolveRun, pack_loops, unpack_loops  # noqa: E402
+from rik_pin.job.legacy import LEGACY_SCHEMA_VERSION, read_legacy  # noqa: E402
+from rik_pin.solver import QLoop, pack_loops, unpack_loops  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 SIZES = (10**3, 10**4, 10**5)
+
+
+@dataclass(frozen=True)
+class Loops:
+    """Solved loops and what they were solved for (the records either file holds)."""
+
+    robot: dict[str, Any]
+    loop: dict[str, Any]
+    options: dict[str, Any]
+    candidates: tuple[QLoop, ...]
+    seed: int
 
 
 def best_time(action: Callable[[], Any], repeats: int) -> tuple[float, Any]:
@@ -68,7 +83,7 @@ def peak_mb(action: Callable[[], Any]) -> float:
         tracemalloc.stop()
 
 
-def solve_loops(entries: int, repeats: int) -> tuple[SolveRun, float]:
+def solve_loops(entries: int, repeats: int) -> tuple[Loops, float]:
     """The main job's loops from ``entries`` entries, and ``solve_all``'s time per loop [s]."""
     arm = rk.load_robot("pend5")
     loop = rk.line(start=[3.5, 0.1], delta=[0.0, 1.0])
@@ -77,17 +92,17 @@ def solve_loops(entries: int, repeats: int) -> tuple[SolveRun, float]:
         arm, loop.start, entries, np.random.default_rng(0)
     ).configurations
     seconds, loops = best_time(lambda: rk.solve_all(arm, loop, configurations, options), repeats)
-    run = SolveRun(arm.describe(), loop.describe(), options.to_dict(), tuple(loops), seed=0)
+    run = Loops(arm.describe(), loop.describe(), options.to_dict(), tuple(loops), seed=0)
     return run, seconds / len(loops)
 
 
-def tiled(run: SolveRun, count: int) -> SolveRun:
+def tiled(run: Loops, count: int) -> Loops:
     """``run`` with its candidates repeated in order up to ``count``."""
     reps = -(-count // len(run.candidates))
-    return SolveRun(run.robot, run.loop, run.options, (run.candidates * reps)[:count], run.seed)
+    return Loops(run.robot, run.loop, run.options, (run.candidates * reps)[:count], run.seed)
 
 
-def write_npz(run: SolveRun, path: Path) -> Path:
+def write_npz(run: Loops, path: Path) -> Path:
     """The run as the binary container: its loops packed, the rest as the summary."""
     summary = {"robot": run.robot, "loop": run.loop, "options": run.options, "seed": run.seed}
     return write_npz_atomic(path, pack_loops(run.candidates), summary)
@@ -98,8 +113,21 @@ def read_npz_loops(path: Path) -> tuple[QLoop, ...]:
     return unpack_loops(read_npz(path)[1])
 
 
+def write_json(run: Loops, path: Path) -> Path:
+    """The run in the JSON layout of earlier versions (schema 1), key by key."""
+    record = {
+        "schema_version": LEGACY_SCHEMA_VERSION,
+        "robot": run.robot,
+        "loop": run.loop,
+        "options": run.options,
+        "seed": run.seed,
+        "candidates": [c.to_dict() for c in run.candidates],
+    }
+    return write_json_atomic(path, record)
+
+
 def measure(
-    run: SolveRun, folder: Path, repeats: int, per_loop: float, json_estimate: float, limit: float
+    run: Loops, folder: Path, repeats: int, per_loop: float, json_estimate: float, limit: float
 ) -> dict[str, Any]:
     """Write and read ``run`` both ways; times [s], sizes [MB], peaks [MB], ratios."""
     count = len(run.candidates)
@@ -127,8 +155,8 @@ def measure(
         )
         return row
     json_repeats = repeats if count < 10**4 else 1
-    json_write_s, _ = best_time(lambda: run.write(json_path), json_repeats)
-    json_read_s, back_run = best_time(lambda: SolveRun.read(json_path), json_repeats)
+    json_write_s, _ = best_time(lambda: write_json(run, json_path), json_repeats)
+    json_read_s, back_run = best_time(lambda: read_legacy(json_path), json_repeats)
     if back_run.candidates != run.candidates:
         raise AssertionError(f"the JSON of {count} loops did not read back equal")
     row.update(

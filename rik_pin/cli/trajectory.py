@@ -32,7 +32,8 @@ MAX_RATE = 10_000.0
 def add_trajectory_arguments(parser: argparse.ArgumentParser) -> None:
     """The "timed trajectory" option group of ``rik-pin solve``."""
     group = parser.add_argument_group(
-        "timed trajectory (cycle time T of every converged loop, toppra within the limits)"
+        "timed trajectory (cycle time T of every converged loop: time-optimal within the limits, "
+        "by the native TOPP-RA)"
     )
     group.add_argument(
         "--trajectory",
