@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from .._io import _ZIP_MAGIC
-from ..errors import ResultsFileError
+from ..errors import ResultsFileError, RikError
 from ..kinematics import ArmSpec
 from ..loops import XLoop, loop_from_record
 from ..solver import BandOptions, QLoop
@@ -87,33 +87,41 @@ def read_legacy(path: Path) -> LegacyRun:
         raise ResultsFileError(f"{path}: the results file lacks the key {exc}") from None
     except (TypeError, ValueError) as exc:
         raise ResultsFileError(f"{path}: malformed results file ({exc})") from None
-    times = [c.get("cycle_time") for c in data.get("candidates", [])]
-    timing = data.get("timing")
+    limits, timing = _timing_record(data.get("timing"), path)
     try:
-        limits = None if timing is None else TimingLimits.from_dict(timing["limits"])
-        timing_options = None
-        if timing is not None and timing.get("options") is not None:
-            timing_options = from_plain(TimingOptions, timing["options"], "timing.options")
-    except (KeyError, TypeError, ValueError) as exc:
+        times = [c.get("cycle_time") for c in data["candidates"]]
+        cycle_times = np.array([np.nan if t is None else float(t) for t in times])
+        entries = np.array([c.q0 for c in candidates]) if candidates else np.zeros((0, 0))
+        job = SolveJob(
+            arm=ArmSpec.from_record(robot),
+            entries=GivenEntries(entries) if candidates else SampledEntries(),
+            band=from_plain(BandOptions, _band_record(options), "options"),
+            timing=timing,
+        )
+        xloop = loop_from_record(loop)
+    except KeyError as exc:  # only the arm record is read by key here
+        raise ResultsFileError(f"{path}: the robot record lacks the key {exc}") from None
+    except (RikError, TypeError, ValueError) as exc:  # a record its value refuses
+        raise ResultsFileError(f"{path}: malformed results file ({exc})") from None
+    return LegacyRun(job, robot, xloop, entries, candidates, cycle_times, limits)
+
+
+def _timing_record(timing: Any, path: Path) -> tuple[TimingLimits | None, TimingOptions | None]:
+    """The limits and options of a file's ``timing`` record (None, None without one).
+
+    Raises:
+        ResultsFileError: the record is malformed.
+    """
+    if timing is None:
+        return None, None
+    try:
+        limits = TimingLimits.from_dict(timing["limits"])
+        options = timing.get("options")
+        if options is not None:
+            options = from_plain(TimingOptions, options, "timing.options")
+        return limits, options
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
         raise ResultsFileError(f"{path}: malformed timing record ({exc})") from None
-    cycle_times = np.array([np.nan if t is None else float(t) for t in times])
-    band = from_plain(BandOptions, _band_record(options), "options")
-    entries = np.array([c.q0 for c in candidates]) if candidates else np.zeros((0, 0))
-    job = SolveJob(
-        arm=ArmSpec.from_record(robot),
-        entries=GivenEntries(entries) if candidates else SampledEntries(),
-        band=band,
-        timing=timing_options,
-    )
-    return LegacyRun(
-        job=job,
-        robot=robot,
-        loop=loop_from_record(loop),
-        entries=entries,
-        candidates=candidates,
-        cycle_times=cycle_times,
-        timing_limits=limits,
-    )
 
 
 def _read_object(path: Path) -> dict[str, Any]:

@@ -214,3 +214,24 @@ def test_bad_files_are_results_file_errors(written, make, match):
 def test_a_missing_file_is_a_results_file_error(tmp_path):
     with pytest.raises(ResultsFileError, match="not found"):
         read_legacy(tmp_path / "nothing.json")
+
+
+@pytest.mark.parametrize(
+    "edit, match",
+    [
+        (lambda d: d["robot"].pop("urdf"), "the robot record lacks the key 'urdf'"),
+        (lambda d: d["robot"].update(task_map="xyzzy"), "malformed results file"),
+        (lambda d: d["loop"].update(kind="spiral"), "malformed results file"),
+        (lambda d: d["loop"].pop("parameters"), "malformed results file"),
+        (lambda d: d["options"].update(tolerance=-1.0), r"malformed results file \(options"),
+        (lambda d: d["candidates"][0].update(cycle_time="fast"), "malformed results file"),
+        (lambda d: d.update(timing=[1, 2]), "malformed timing record"),
+    ],
+)
+def test_a_bad_record_is_a_results_file_error_naming_the_file(written, edit, match):
+    """The records the job is rebuilt from (arm, loop, band options, cycle times) too."""
+    rewrite(written, edit)
+    for read in (read_legacy, JobResult.read):
+        with pytest.raises(ResultsFileError, match=match) as info:
+            read(written)
+        assert str(info.value).startswith(str(written))
