@@ -32,7 +32,8 @@ MAX_RATE = 10_000.0
 def add_trajectory_arguments(parser: argparse.ArgumentParser) -> None:
     """The "timed trajectory" option group of ``rik-pin solve``."""
     group = parser.add_argument_group(
-        "timed trajectory (cycle time T of every converged loop, toppra within the limits)"
+        "timed trajectory (cycle time T of every converged loop: time-optimal within the limits, "
+        "by the native TOPP-RA)"
     )
     group.add_argument(
         "--trajectory",
@@ -267,7 +268,7 @@ def write_outputs(args: argparse.Namespace, arm: Arm, result: JobResult) -> int:
     if args.plot is not None:
         from ..timing.plots import plot_cycles  # matplotlib only when plotting
 
-        plot_cycles(args.plot, arm, result.loop, times, result.solve_run())
+        plot_cycles(args.plot, arm, result.loop, times, result.candidates)
         print(f"wrote {args.plot}")
     return 0
 
