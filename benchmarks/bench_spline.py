@@ -1,12 +1,13 @@
 """The periodic spline refinement, Python reference against the native core, and the main job.
 
 Per arm (pend5's out-and-back line, the ur5 and panda tool squares of the timing tests): the
-median per-loop time of ``smooth_loop_reference`` (scipy spline, numpy grid, one native FK
-and Newton batch per round) and of ``smooth_loop`` (the whole refinement in C++), run
-interleaved, and whether their nodes are identical. Then the main job
-(``python scripts/solve.py --urdf urdf/pend5.urdf``: 100 entries, timed) in fresh processes,
-with the native refinement and with it hidden (the Python path), interleaved, ``--repeats``
-each. Results go to ``benchmarks/results/spline.json``.
+median per-loop time of ``rik_pin.reference.smooth_loop_reference`` (scipy spline, numpy
+grid, Pinocchio's Python FK and the Python Newton batch per round) and of ``smooth_loop`` (the
+whole refinement in C++), run interleaved, and whether their nodes are identical. Then the
+main job (``python scripts/solve.py --urdf urdf/pend5.urdf``: 100 entries, timed) in fresh
+processes, with the native refinement and with the Python reference put in its place (the
+timing's ``smooth_loops`` replaced, loop by loop), interleaved, ``--repeats`` each. Results go
+to ``benchmarks/results/spline.json``.
 
 Example:
     python benchmarks/bench_spline.py --repeats 5
@@ -27,14 +28,31 @@ from machine import machine
 
 ROOT = Path(__file__).resolve().parents[1]
 
-JOB = (
-    "import sys\n"
-    "import rik_pin._native as native\n"
-    "if sys.argv[1] == 'python':\n"
-    "    del native.smooth_loop_batch  # smooth_loops falls back to the Python reference\n"
-    "from rik_pin.cli.main import main\n"
-    "sys.exit(main(['solve', '--urdf', 'urdf/pend5.urdf', '--out', sys.argv[2]]))\n"
-)
+JOB = """
+import sys
+import time
+
+if sys.argv[1] == "python":  # every candidate refined by the Python reference instead
+    import rik_pin.timing.cycle as cycle
+    from rik_pin.errors import SplineTrackingError
+    from rik_pin.reference import smooth_loop_reference
+
+    def reference_loops(arm, loop, qloops, options, *rest, **named):
+        out = []
+        for qloop in qloops:
+            start = time.perf_counter()
+            try:
+                item = smooth_loop_reference(arm, loop, qloop, options)
+            except SplineTrackingError as exc:
+                item = exc
+            out.append((item, time.perf_counter() - start))
+        return out
+
+    cycle.smooth_loops = reference_loops
+from rik_pin.cli.main import main
+
+sys.exit(main(["solve", "--urdf", "urdf/pend5.urdf", "--out", sys.argv[2]]))
+"""
 
 
 def cases():
@@ -52,7 +70,8 @@ def cases():
 
 
 def per_loop(repeats: int) -> dict[str, dict[str, object]]:
-    from rik_pin.timing.spline import smooth_loop, smooth_loop_reference
+    from rik_pin.reference import smooth_loop_reference
+    from rik_pin.timing.spline import smooth_loop
 
     out: dict[str, dict[str, object]] = {}
     for name, arm, loop, qloop in cases():

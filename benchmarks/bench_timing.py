@@ -1,12 +1,14 @@
-"""Time the timing of one candidate: its periodic spline and toppra's time-optimal cycle.
+"""Time the timing of one candidate: its periodic spline and the native time-optimal cycle.
 
 Cases: the main job's pend5 line ((3.5, 0.1) to (3.5, 1.1) and back), pend3's Task 1 line
 (R = 0.5), ur5 (xyz) a 10 cm square and panda (pose, fingers locked) a 10 cm square in the
 tool frame at the ready posture, kinova (continuous joints) the same square. Each case solves
 the loop from ``--entries`` sampled entry configurations (seed 0) at a 1e-3 m tolerance, then
 times every converged loop in both cycle modes on one core (best of ``--repeats``), split into
-the spline with its refinement and toppra with the limit check, and reports the medians, the
-90th percentile, the inserted nodes, the grid size and the cycle times.
+the spline with its refinement and the native TOPP-RA with its limit check, and reports the
+medians, the 90th percentile, the inserted nodes, the grid size and the cycle times. First
+(alone with ``--compare-only``) the native TOPP-RA against toppra, the tests' oracle
+(``rik_pin.reference.timing``; needs the test extra), on the same splines.
 
 Example:
     python benchmarks/bench_timing.py --entries 20
@@ -103,7 +105,7 @@ def compare_native(
     """Native TOPP-RA against toppra on the same splines (one cycle mode), interleaved."""
     import time
 
-    from rik_pin.timing.parametrize import time_path_toppra
+    from rik_pin.reference.timing import time_path_toppra
     from rik_pin.timing.topp import time_path_native
 
     rng = np.random.default_rng(0)

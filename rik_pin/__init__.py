@@ -6,7 +6,7 @@ elastic-band method, and score entry configurations before any loop is solved.
 Layers, each importing only from those below it: ``kinematics`` (task maps, limits, the
 arm, loading), ``loops`` (X-loops), ``solver`` (Newton, the band, sweeps, results files),
 ``collision`` (collision models, obstacle scenes, checks along loops), ``timing`` (periodic
-splines, time-optimal cycles with toppra, trajectory files), ``scores`` (e1 to e4, L_hat,
+splines, time-optimal cycles by the native TOPP-RA, trajectory files), ``scores`` (e1 to e4, L_hat,
 variants, selection), ``job`` (the whole solve as one value: SolveJob, run_job,
 JobResult), ``study`` (the paper's study), ``viz`` (meshcat playback) and ``cli``
 (the ``rik-pin`` command).

@@ -165,7 +165,11 @@ class SplineTrackingError(RikError, ValueError):
 
 
 class TimingError(RikError, ValueError):
-    """Toppra finds no time parametrisation of a path within the limits."""
+    """A path has no time parametrisation within the limits, or cannot be timed as asked.
+
+    The native TOPP-RA raises its subclasses where it can say where (the joint and s where
+    gravity alone exceeds a torque limit, the s of an empty controllable set).
+    """
 
 
 class TrajectoryFileError(RikError, ValueError):

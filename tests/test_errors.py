@@ -60,7 +60,7 @@ EXAMPLES = {
         {"joint": "joint1", "kind": "velocity", "value": 0.0},
     ),
     "SplineTrackingError": (errors.SplineTrackingError("strays 2e-3 m at s = 0.4"), {}),
-    "TimingError": (errors.TimingError("toppra found no parametrisation"), {}),
+    "TimingError": (errors.TimingError("no time parametrisation within the limits"), {}),
     "TrajectoryFileError": (errors.TrajectoryFileError("unknown suffix '.txt'"), {}),
 }
 

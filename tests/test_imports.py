@@ -1,9 +1,9 @@
 """``import rik_pin`` stays light: heavy optional modules load where they are used.
 
 Each check runs in a fresh interpreter, since the test process itself has long imported
-toppra, matplotlib and the rest. ``pinocchio`` itself loads coal's bindings, so a module
-counts as rik_pin's doing only when ``import rik_pin`` loads it and ``import pinocchio``
-does not.
+toppra (the tests' oracle), matplotlib and the rest. ``pinocchio`` itself loads coal's
+bindings, so a module counts as rik_pin's doing only when ``import rik_pin`` loads it and
+``import pinocchio`` does not.
 """
 
 import json
@@ -12,6 +12,8 @@ import sys
 import textwrap
 
 import pytest
+
+from conftest import ROOT
 
 #: Modules that ``import rik_pin`` must not load (beyond what ``import pinocchio`` loads).
 HEAVY = (
@@ -69,9 +71,10 @@ def test_import_rik_pin_leaves_heavy_module_out(module, loaded):
 
 
 def test_lazy_paths_work_after_a_plain_import():
-    """After ``import rik_pin`` alone, timing (toppra, scipy.interpolate), sampling
-    (scipy.spatial for a thousand distinct entries) and a collision model with an
-    obstacle (coal's shapes) all work, and load their modules only then."""
+    """After ``import rik_pin`` alone, timing, sampling (scipy.spatial for a thousand
+    distinct entries) and a collision model with an obstacle (coal's shapes) all work, and
+    load their modules only then; timing loads neither toppra (the tests' oracle, not the
+    library's timing) nor scipy.interpolate (the native core builds the spline)."""
     value = run_python(
         f"""
         import json, sys
@@ -85,9 +88,6 @@ def test_lazy_paths_work_after_a_plain_import():
         qloop = rk.solve(pend5, loop, entries.configurations[0])
         timed = rk.time_loop(pend5, loop, qloop)
 
-        import toppra.interpolator
-        from rik_pin.timing.parametrize import SplinePath
-
         ur5 = rk.load_robot("ur5")
         box = {{"name": "table", "shape": "box", "size": [1, 1, 0.05], "position": [0.5, 0, -0.3]}}
         model = rk.collision_model(ur5, rk.Scene.from_dict({{"obstacles": [box]}}))
@@ -96,7 +96,6 @@ def test_lazy_paths_work_after_a_plain_import():
             "after": [m for m in {HEAVY!r} if m in sys.modules],
             "entries": len(entries.configurations),
             "duration": timed.duration,
-            "spline_path": issubclass(SplinePath, toppra.interpolator.AbstractGeometricPath),
             "obstacle_pairs": model.obstacle_pairs,
             "self_pairs": model.self_pairs,
         }}))
@@ -105,8 +104,36 @@ def test_lazy_paths_work_after_a_plain_import():
     assert isinstance(value, dict)
     lazy = {"toppra", "scipy.interpolate", "scipy.spatial", "tqdm"}  # tqdm: only for a bar
     assert not lazy & set(value["before"])
-    assert {"toppra", "scipy.interpolate", "scipy.spatial", "coal"} <= set(value["after"])
+    assert not {"toppra", "scipy.interpolate"} & set(value["after"])
+    assert {"scipy.spatial", "coal"} <= set(value["after"])
     assert value["entries"] == 1000
     assert 0.0 < value["duration"] < float("inf")
-    assert value["spline_path"]
     assert value["obstacle_pairs"] > 0 and value["self_pairs"] > 0
+
+
+def test_the_library_runs_the_timed_main_job_without_toppra(tmp_path):
+    """With toppra made unimportable, ``rik_pin``, its timing and the reference layer import,
+    and the main job (``rik-pin solve --urdf urdf/pend5.urdf``, every loop timed) runs to its
+    cycle times: toppra is only the tests' oracle, ``rik_pin.reference.timing``, which alone
+    then fails to import."""
+    code = f"""
+        import sys
+        sys.modules["toppra"] = None  # import toppra now raises ImportError
+        import rik_pin, rik_pin.reference, rik_pin.timing
+        from rik_pin.cli.main import main
+
+        code = main(["solve", "--urdf", {str(ROOT / "urdf" / "pend5.urdf")!r}])
+        try:
+            import rik_pin.reference.timing
+        except ImportError as error:
+            print("oracle:", error)
+        sys.exit(code)
+    """
+    out = subprocess.run(
+        [sys.executable, "-c", textwrap.dedent(code)],
+        capture_output=True, text=True, check=False, timeout=300, cwd=tmp_path,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    assert "100 of 100 loops converged" in out.stdout
+    assert "cycle time (stop): fastest T = " in out.stdout
+    assert out.stdout.splitlines()[-1].startswith("oracle:") and "toppra" in out.stdout

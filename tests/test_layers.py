@@ -12,6 +12,11 @@ the capabilities it shares (``solver``'s ``Problem``, options, single Newton run
 tracking error; ``scores``' Jacobian formulas) and the library never calls it.
 ``rik_pin/__init__.py`` (which re-exports every layer but ``reference``) and
 ``__main__.py`` are exempt.
+
+The import graph between modules has no cycle: none among the imports that run (at module
+level or inside functions), and none either once the imports under ``if TYPE_CHECKING:``
+count too (a type-only cycle is still two modules that need each other). Only ``reference``
+imports toppra, the tests' oracle of the native timing.
 """
 
 import ast
@@ -239,6 +244,229 @@ def test_every_layer_imports_only_from_below():
         f"{module}:\n  " + "\n  ".join(problems) for module, problems in sorted(found.items())
     )
     assert not found, f"layering violations:\n{report}"
+
+
+# --- import cycles --------------------------------------------------------------------------
+def _is_type_checking(test: ast.expr) -> bool:
+    """``TYPE_CHECKING`` or ``typing.TYPE_CHECKING``."""
+    return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (
+        isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING"
+    )
+
+
+def graph_imports(
+    source: str,
+    module: str,
+    known: set[str],
+    is_package: bool = False,
+    type_checking: bool = True,
+) -> list[tuple[int, str]]:
+    """(line, module) of every rik_pin import in ``source``, imports inside functions included.
+
+    Those under ``if TYPE_CHECKING:`` count only with ``type_checking`` (its ``else`` always
+    counts). ``from package import name`` is an import of ``package.name`` where that is a
+    module in ``known``, else of ``package`` itself.
+    """
+    package = module if is_package else module.rpartition(".")[0]
+    found: list[tuple[int, str]] = []
+
+    def visit(node: ast.AST) -> None:
+        if not type_checking and isinstance(node, ast.If) and _is_type_checking(node.test):
+            for child in node.orelse:
+                visit(child)
+            return
+        if isinstance(node, ast.Import):
+            found.extend((node.lineno, alias.name) for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = package.split(".")[: len(package.split(".")) - node.level + 1]
+            target = ".".join(base + [node.module] if node.module else base)
+            if not node.level:
+                target = node.module or ""
+            for alias in node.names:
+                sub = f"{target}.{alias.name}"
+                found.append((node.lineno, sub if sub in known else target))
+        for child in ast.iter_child_nodes(node):
+            visit(child)
+
+    visit(ast.parse(source))
+    return [(line, name) for line, name in found if name.split(".")[0] == "rik_pin"]
+
+
+def import_graph(type_checking: bool = True) -> dict[str, dict[str, int]]:
+    """Every module of the package -> {module it imports: first line} (:func:`graph_imports`)."""
+    paths = {module_name(path): path for path in modules()}
+    graph: dict[str, dict[str, int]] = {}
+    for module, path in paths.items():
+        edges: dict[str, int] = {}
+        source = path.read_text()
+        package = path.name == "__init__.py"
+        for line, target in graph_imports(source, module, set(paths), package, type_checking):
+            if target in paths and target != module:
+                edges.setdefault(target, line)
+        graph[module] = edges
+    return graph
+
+
+def find_cycles(graph: dict[str, dict[str, int]]) -> list[list[str]]:
+    """One shortest cycle per strongly connected set of modules, each as [a, b, ..., a].
+
+    Tarjan's strongly connected components, then a breadth-first search within each from
+    its first module (in sorted order); cycles sorted by their first module.
+    """
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    components: list[list[str]] = []
+
+    def connect(node: str) -> None:
+        index[node] = low[node] = len(index)
+        stack.append(node)
+        on_stack.add(node)
+        for other in sorted(graph.get(node, {})):
+            if other not in index:
+                connect(other)
+                low[node] = min(low[node], low[other])
+            elif other in on_stack:
+                low[node] = min(low[node], index[other])
+        if low[node] == index[node]:
+            component = []
+            while True:
+                top = stack.pop()
+                on_stack.discard(top)
+                component.append(top)
+                if top == node:
+                    break
+            if len(component) > 1:
+                components.append(sorted(component))
+
+    for node in sorted(graph):
+        if node not in index:
+            connect(node)
+    cycles = []
+    for component in components:
+        start, inside = component[0], set(component)
+        paths = {start: [start]}
+        queue = [start]
+        while queue:
+            node = queue.pop(0)
+            for other in sorted(graph[node]):
+                if other == start:
+                    cycles.append([*paths[node], start])
+                    queue = []
+                    break
+                if other in inside and other not in paths:
+                    paths[other] = [*paths[node], other]
+                    queue.append(other)
+    return sorted(cycles)
+
+
+def describe_cycle(cycle: list[str], graph: dict[str, dict[str, int]]) -> str:
+    """``a -> b (line 12) -> a (line 30)``: each step with the line of its import."""
+    steps = [cycle[0]]
+    steps += [f"{b} (line {graph[a][b]} of {a})" for a, b in zip(cycle, cycle[1:], strict=False)]
+    return " -> ".join(steps)
+
+
+def test_the_cycle_finder_finds_and_names_cycles():
+    """The checks on synthetic sources (a guard against a test that passes vacuously)."""
+    known = {"rik_pin.a", "rik_pin.a.x", "rik_pin.a.y", "rik_pin.b"}
+    source = """
+from typing import TYPE_CHECKING
+from . import x
+from .y import Y
+import rik_pin.b
+if TYPE_CHECKING:
+    from rik_pin.c import C
+else:
+    from rik_pin.d import D
+
+def later():
+    from .. import errors
+"""
+    assert graph_imports(source, "rik_pin.a", known, is_package=True) == [
+        (3, "rik_pin.a.x"),
+        (4, "rik_pin.a.y"),
+        (5, "rik_pin.b"),
+        (7, "rik_pin.c"),
+        (9, "rik_pin.d"),
+        (12, "rik_pin"),
+    ]
+    runtime = graph_imports(source, "rik_pin.a", known, is_package=True, type_checking=False)
+    assert (7, "rik_pin.c") not in runtime and (9, "rik_pin.d") in runtime
+    graph = {
+        "rik_pin.a": {"rik_pin.b": 3},
+        "rik_pin.b": {"rik_pin.c": 4},
+        "rik_pin.c": {"rik_pin.a": 5, "rik_pin.d": 6},
+        "rik_pin.d": {},
+        "rik_pin.e": {"rik_pin.f": 1},
+        "rik_pin.f": {"rik_pin.e": 2},
+    }
+    cycles = find_cycles(graph)
+    assert cycles == [
+        ["rik_pin.a", "rik_pin.b", "rik_pin.c", "rik_pin.a"],
+        ["rik_pin.e", "rik_pin.f", "rik_pin.e"],
+    ]
+    assert describe_cycle(cycles[1], graph) == (
+        "rik_pin.e -> rik_pin.f (line 1 of rik_pin.e) -> rik_pin.e (line 2 of rik_pin.f)"
+    )
+    assert find_cycles({"rik_pin.a": {"rik_pin.b": 1}, "rik_pin.b": {}}) == []
+
+
+def test_the_graph_sees_function_level_imports():
+    graph = import_graph()
+    assert "rik_pin.timing.topp" in graph["rik_pin.timing.cycle"]
+    assert "rik_pin.solver.native" in graph["rik_pin.timing.topp"]
+    # the study's runner imports the CLI's plots inside a function, and the graph sees it
+    inner = [
+        (module, target)
+        for module, path in ((module_name(p), p) for p in modules())
+        for target in graph[module]
+        if _imported_in_a_function(path.read_text(), target, module)
+    ]
+    assert inner, "no function-level import found: the graph would miss them"
+
+
+def _imported_in_a_function(source: str, target: str, module: str) -> bool:
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+            body = ast.Module(body=node.body, type_ignores=[])
+            names = {name for _, name in graph_imports(ast.unparse(body), module, {target})}
+            if target in names:
+                return True
+    return False
+
+
+def test_the_imports_that_run_have_no_cycle():
+    graph = import_graph(type_checking=False)
+    cycles = find_cycles(graph)
+    report = "\n".join(describe_cycle(cycle, graph) for cycle in cycles)
+    assert not cycles, f"import cycles between modules:\n{report}"
+
+
+def test_the_import_graph_has_no_cycle_with_type_checking_imports():
+    graph = import_graph()
+    cycles = find_cycles(graph)
+    report = "\n".join(describe_cycle(cycle, graph) for cycle in cycles)
+    assert not cycles, f"import cycles between modules (TYPE_CHECKING imports count):\n{report}"
+
+
+def test_only_the_reference_imports_toppra():
+    """toppra is the tests' oracle (a test extra): no module outside ``reference`` imports it,
+    at any level, ``TYPE_CHECKING`` included."""
+    found = []
+    for path in modules():
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = []
+            if isinstance(node, ast.Import):
+                names = [alias.name for alias in node.names]
+            elif isinstance(node, ast.ImportFrom) and not node.level:
+                names = [node.module or ""]
+            if any(name.split(".")[0] == "toppra" for name in names):
+                found.append(f"{path.relative_to(PACKAGE.parent)}:{node.lineno}")
+    outside = [where for where in found if not where.startswith("rik_pin/reference/")]
+    assert found and not outside, f"toppra imported outside rik_pin/reference: {outside}"
+    assert not any(where.startswith("rik_pin/reference/__init__.py") for where in found)
 
 
 # --- public names --------------------------------------------------------------------------

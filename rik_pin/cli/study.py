@@ -177,9 +177,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--timing",
         action="store_true",
-        help="time every converged loop's cycle (toppra, URDF velocity limits, default "
-        "acceleration limits; about 12 ms per loop): cycle_time in candidates.csv and T in "
-        "the report",
+        help="time every converged loop's cycle (the native TOPP-RA within the URDF velocity "
+        "limits and the default acceleration limits; a few ms per loop): cycle_time in "
+        "candidates.csv and T in the report",
     )
     add_collision_arguments(parser)
     parser.add_argument("--quiet", action="store_true", help="no progress bar")

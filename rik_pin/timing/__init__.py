@@ -1,9 +1,12 @@
-"""Timing layer: a Q-loop as a C²-periodic spline, timed time-optimally with toppra.
+"""Timing layer: a Q-loop as a C²-periodic spline, timed time-optimally by the native TOPP-RA.
 
 ``spline`` (the periodic spline in joint coordinates and its refinement), ``limits``
-(velocity and acceleration limits, :class:`TimingOptions`, :class:`CycleMode`),
-``parametrize`` (toppra), ``trajectory`` (the sampled :class:`TimedTrajectory`, its CSV and
-JSON files), ``cycle`` (cycle times of candidates), ``plots`` (figures).
+(velocity, acceleration and torque limits, :class:`TimingOptions`, :class:`CycleMode`),
+``profile`` (the timed profile :class:`TimedPath`, its active limits and the binding one),
+``topp`` (the native TOPP-RA in C++: :func:`time_path`), ``dynamics`` (the payload and the
+effort), ``trajectory`` (the sampled :class:`TimedTrajectory`, its CSV and JSON files),
+``cycle`` (cycle times of candidates), ``plots`` (figures). toppra is not used here: it is
+the tests' oracle, in :mod:`rik_pin.reference.timing`.
 """
 
 from .cycle import CandidateTimes, TimedLoop, time_candidates, time_loop
@@ -14,8 +17,9 @@ from .limits import (
     TimingLimits,
     TimingOptions,
 )
-from .parametrize import TimedPath, time_path
+from .profile import TimedPath
 from .spline import PeriodicSpline, SmoothLoop, configurations_of, joint_coordinates, smooth_loop
+from .topp import time_path
 from .trajectory import (
     DEFAULT_RATE,
     TRAJECTORY_SUFFIXES,

@@ -14,9 +14,9 @@ from ..errors import RikError
 from ..kinematics import Arm
 from ..loops import XLoop
 from ..solver import BandOptions, QLoop
-from .dynamics import BindingConstraint, Dynamics, binding_constraint
+from .dynamics import Dynamics
 from .limits import TimingLimits, TimingOptions
-from .parametrize import TimedPath
+from .profile import BindingConstraint, TimedPath, binding_constraint
 from .spline import SmoothLoop, smooth_loop, smooth_loops
 from .topp import time_paths_native
 from .trajectory import DEFAULT_RATE, TimedTrajectory, sample_trajectory
@@ -32,7 +32,7 @@ class TimedLoop(ArrayValue):
         spline_seconds: wall time of the spline and its refinement [s] (not compared).
         timing_seconds: wall time of the native timing [s], a batch's wall time shared
             equally among its loops (not compared).
-        binding: the limit that decides T (:func:`~.dynamics.binding_constraint`; None
+        binding: the limit that decides T (:func:`~.profile.binding_constraint`; None
             where no limit is active).
         dynamics: the (payload) arm's inverse dynamics when timed within torque limits
             (for the effort of :meth:`sample`; not compared).
@@ -72,7 +72,7 @@ def time_loop(
     :meth:`TimingLimits.for_arm` of ``options``), and within the torque limits with the
     inverse dynamics of the arm with its payload (``dynamics``, default
     :meth:`Dynamics.of` ``arm`` and ``limits``) when ``limits.torque`` is set. The binding
-    limit is the native timing's longest active one (:func:`~.dynamics.binding_constraint`).
+    limit is the native timing's longest active one (:func:`~.profile.binding_constraint`).
 
     Raises:
         MissingLimitError: a joint has no usable velocity (or effort) limit and none is given.

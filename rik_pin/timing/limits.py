@@ -84,9 +84,9 @@ class TimingOptions:
             arm's default (:data:`ACCELERATION_DEFAULTS`, else :data:`DEFAULT_ACCELERATION`).
         velocity: velocity limit [rad/s], one value or one per joint; None for the model's.
         velocity_scale: fraction of the velocity limits used, in (0, 1] (default 1).
-        grid_per_segment: toppra grid segments per spline segment (at least 2; default 8).
-        min_grid: toppra grid segments over the loop at least (default 256); finer grids
-            need less of the uniform slow-down after the fine check (about 0.5% here).
+        grid_per_segment: timing grid segments per spline segment (at least 2; default 8).
+        min_grid: timing grid segments over the loop at least (default 256); on a finer
+            grid the check between gridpoints tightens fewer stages.
         seam_tolerance: relative precision of the bisection on the seam speed (continuous).
         torque_limits: time within the joint torque limits too (default False): the URDF's
             effort limits (``model.effortLimit``), a joint's replaced by ``effort``.

@@ -10,8 +10,9 @@ spline of p(s) - 2 pi w s / s_max plus that ramp back, periodic in every derivat
 
 Configurations are q(s) = integrate(neutral, p(s)); on one-dof joints the tangent
 coordinates are exactly the joint angles, so p'(s) and p''(s) are the joint velocities and
-accelerations per unit of s. :func:`smooth_loop` inserts band nodes (by the band's own Newton
-step) where the spline strays from the X-loop by more than the solver's tolerance.
+accelerations per unit of s. :func:`smooth_loop` (in the native core) inserts band nodes (by
+the band's own Newton step) where the spline strays from the X-loop by more than the solver's
+tolerance; :func:`rik_pin.reference.spline.smooth_loop_reference` is its Python form.
 """
 
 from __future__ import annotations
@@ -87,44 +88,6 @@ class PeriodicCubic:
 
         spline = CubicSpline(x, y, axis=0, bc_type="periodic")
         return cls(np.asarray(spline.x, dtype=float), np.asarray(spline.c, dtype=float))
-
-    @classmethod
-    def solved(cls, x: np.ndarray, y: np.ndarray) -> PeriodicCubic:
-        """The periodic spline through x (K,) increasing and y (K, ...) without scipy.
-
-        scipy's slope system solved densely in numpy: scipy's values to ~1e-14, not its rounding.
-        """
-        x = np.asarray(x, dtype=float)
-        y = np.asarray(y, dtype=float)
-        dx = np.diff(x)
-        dxr = dx.reshape((-1,) + (1,) * (y.ndim - 1))
-        slope = np.diff(y, axis=0) / dxr
-        n = len(x)
-        if n == 2:
-            m = np.broadcast_to(slope[0], y.shape)
-        elif n == 3:
-            m = np.broadcast_to((slope / dxr).sum(0) / (1.0 / dxr).sum(0), y.shape)
-        else:
-            # slopes m_0..m_{N-1} (m_N = m_0) of the cyclic system, i = 0..N-1 (indices mod N):
-            # dx_i m_{i-1} + 2 (dx_{i-1} + dx_i) m_i + dx_{i-1} m_{i+1}
-            #   = 3 (dx_i slope_{i-1} + dx_{i-1} slope_i)
-            N = n - 1
-            i = np.arange(N)
-            before = np.roll(dx, 1)
-            A = np.zeros((N, N))
-            A[i, i] = 2.0 * (before + dx)
-            A[i, (i - 1) % N] += dx
-            A[i, (i + 1) % N] += before
-            b = 3.0 * (dxr * np.roll(slope, 1, axis=0) + np.roll(dxr, 1, axis=0) * slope)
-            inner = np.linalg.solve(A, b.reshape(N, -1)).reshape(b.shape)
-            m = np.concatenate([inner, inner[:1]], axis=0)
-        t = (m[:-1] + m[1:] - 2.0 * slope) / dxr
-        c = np.empty((4, n - 1) + y.shape[1:])
-        c[0] = t / dxr
-        c[1] = (slope - m[:-1]) / dxr - t
-        c[2] = m[:-1]
-        c[3] = y[:-1]
-        return cls(x, c)
 
     def local(self, k: np.ndarray, h: np.ndarray, order: int = 0) -> np.ndarray:
         """The derivative ``order`` (0, 1, 2) at h past break k, h and k of one shape."""
@@ -307,20 +270,6 @@ def tracking_errors(arm: Arm, configurations: np.ndarray, targets: np.ndarray) -
     return np.sqrt(np.einsum("ni,ni->n", residuals, residuals))
 
 
-def _newton(
-    arm: Arm,
-    starts: np.ndarray,
-    targets: np.ndarray,
-    options: BandOptions,
-    anchors: tuple[np.ndarray, np.ndarray],
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    out = native_module().newton_batch(
-        native_arm(arm), starts, np.ascontiguousarray(targets), [*anchors],
-        native_newton_options(options.newton), 1,
-    )  # fmt: skip
-    return np.asarray(out[0]), np.asarray(out[1], dtype=bool), np.asarray(out[2])
-
-
 @dataclass(frozen=True, eq=False)
 class SmoothLoop(ArrayValue):
     """A Q-loop's periodic spline, with the nodes that refinement added.
@@ -354,12 +303,17 @@ def smooth_loop(
 ) -> SmoothLoop:
     """The C²-periodic spline of a converged Q-loop, tracking the X-loop within tolerance.
 
-    The refinement of :func:`smooth_loop_reference` run in the native core (the same
-    arithmetic: scipy's slope solve and numpy's evaluation operation by operation, so the
-    same nodes), or that Python reference without the extension.
+    The native core checks the spline at ``points`` per segment and, while the largest
+    error exceeds ``options.tolerance`` [m], inserts a node (the band's Newton step) at the
+    worst s of every segment that is a local peak of the error; scipy's slope solve and
+    numpy's evaluation are repeated operation by operation.
+    :func:`rik_pin.reference.spline.smooth_loop_reference` is the same refinement in Python.
 
     Raises:
-        SplineTrackingError: as :func:`smooth_loop_reference`.
+        SplineTrackingError: Newton fails at an inserted node, or ``max_inserted`` nodes do
+            not bring the error within tolerance (the message gives the error and the s).
+        NativeUnavailableError: the extension cannot be imported, or the loop has no native
+            form.
     """
     result = smooth_loops(arm, loop, [qloop], options, points, max_inserted, threads=1)[0][0]
     if isinstance(result, SplineTrackingError):
@@ -382,22 +336,7 @@ def smooth_loops(
     would raise) and the seconds its refinement took.
     """
     qloops = list(qloops)
-    try:
-        module, twin_arm, twin_loop = native_module(), native_arm(arm), native_loop(loop)
-    except NativeUnavailableError:
-        module = None
-    if module is None or not hasattr(module, "smooth_loop_batch"):  # an older build
-        out: list[tuple[SmoothLoop | SplineTrackingError, float]] = []
-        for qloop in qloops:
-            start = time.perf_counter()
-            try:
-                item: SmoothLoop | SplineTrackingError = smooth_loop_reference(
-                    arm, loop, qloop, options, points, max_inserted
-                )
-            except SplineTrackingError as exc:
-                item = exc
-            out.append((item, time.perf_counter() - start))
-        return out
+    module, twin_arm, twin_loop = native_module(), native_arm(arm), native_loop(loop)
     results = module.smooth_loop_batch(
         twin_arm, twin_loop,
         [np.ascontiguousarray(q.s, dtype=float) for q in qloops],
@@ -406,7 +345,7 @@ def smooth_loops(
         int(max_inserted), int(threads),
     )  # fmt: skip
     names = tuple(arm.joint_names)
-    out = []
+    out: list[tuple[SmoothLoop | SplineTrackingError, float]] = []
     for (
         status,
         s,
@@ -445,89 +384,3 @@ def smooth_loops(
         )  # fmt: skip
         out.append((smooth, secs + time.perf_counter() - start))
     return out
-
-
-def smooth_loop_reference(
-    arm: Arm,
-    loop: XLoop,
-    qloop: QLoop,
-    options: BandOptions = BandOptions(),  # noqa: B008 - frozen, immutable
-    points: int = CHECK_POINTS,
-    max_inserted: int = 200,
-) -> SmoothLoop:
-    """The C²-periodic spline of a converged Q-loop, tracking the X-loop within tolerance.
-
-    The Python reference of the native refinement (:func:`smooth_loop`).
-
-    While the largest error on the fine grid (``points`` per segment) exceeds
-    ``options.tolerance`` [m], every segment whose error does gets a node at its worst s:
-    Newton (eq. 5, the band's step, anchored at the segment's nodes) from the spline's
-    configuration there (only segments whose error is no smaller than their neighbours'
-    are split in one pass: the spline is global, and a node near a corner of the X-loop
-    mends the segments around it too). The native core runs those Newton steps.
-
-    Raises:
-        SplineTrackingError: Newton fails at an inserted node, or ``max_inserted`` nodes do not
-            bring the error within tolerance (the message gives the error and the s).
-    """
-    s = list(np.asarray(qloop.s, dtype=float))
-    q = [np.asarray(row, dtype=float) for row in qloop.q]
-    names = tuple(arm.joint_names)
-    inserted = 0
-    while True:
-        nodes, q_nodes = np.array(s), np.array(q)
-        p = joint_coordinates(arm, q_nodes)
-        winding = p[-1] - p[0]
-        periodic = PeriodicCubic.through(nodes, p - np.outer(nodes / nodes[-1], winding))
-        errors, s_at, p_at = _segment_check(arm, loop, nodes, periodic, winding, points)
-        worst = int(np.argmax(errors))
-        if errors[worst] <= options.tolerance:
-            spline = PeriodicSpline(s=nodes, p=p, winding=winding, joint_names=names)
-            spline.__dict__["_spline"] = periodic  # the cubic just checked
-            return SmoothLoop(
-                spline, q_nodes, float(errors[worst]), float(s_at[worst]), inserted,
-                limit_excess(arm, spline, points),
-            )  # fmt: skip
-        if inserted >= max_inserted:
-            raise SplineTrackingError(
-                f"the periodic spline strays {errors[worst]:.3g} m from the X-loop at "
-                f"s = {s_at[worst]:.6g} after {inserted} inserted nodes "
-                f"(tolerance {options.tolerance:g} m)"
-            )
-        bad = _peaks(errors, options.tolerance)
-        starts = configurations_of(arm, p_at[bad])
-        anchors = (q_nodes[bad], q_nodes[bad + 1])
-        targets = _loop_points(loop, s_at[bad])
-        found, converged, residual = _newton(arm, starts, targets, options, anchors)
-        if not np.all(converged):
-            k = int(np.argmin(converged))
-            raise SplineTrackingError(
-                f"Newton did not reach x(s={s_at[bad][k]:.6g}) while refining the periodic "
-                f"spline (error {residual[k]:.3g} m)"
-            )
-        for j, s_star, q_star in reversed(list(zip(bad, s_at[bad], found, strict=True))):
-            s.insert(int(j) + 1, float(s_star))
-            q.insert(int(j) + 1, np.asarray(q_star))
-            inserted += 1
-
-
-def limit_excess(arm: Arm, spline: PeriodicSpline, points: int = CHECK_POINTS) -> float:
-    """Largest excess [rad or m] of a bounded joint beyond its position limits.
-
-    Evaluated along the spline on ``points`` per segment; 0 if the spline stays inside.
-    """
-    limits = arm.limits
-    if len(limits.q_index) == 0:
-        return 0.0
-    ts = np.linspace(0.0, 1.0, points + 1)[:-1]
-    grid = (spline.s[:-1, None] + ts[None, :] * np.diff(spline.s)[:, None]).ravel()
-    q = spline.configurations(arm, grid)[:, limits.q_index]
-    i = limits.q_index
-    excess = np.maximum(limits.lower[i] - q, q - limits.upper[i])
-    return float(max(0.0, np.max(excess)))
-
-
-def _peaks(errors: np.ndarray, tolerance: float) -> np.ndarray:
-    """Segments above ``tolerance`` whose error is no smaller than either neighbour's (cyclic)."""
-    before, after = np.roll(errors, 1), np.roll(errors, -1)
-    return np.flatnonzero((errors > tolerance) & (errors >= before) & (errors >= after))

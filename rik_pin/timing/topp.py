@@ -1,34 +1,37 @@
 """Time-optimal timing of a periodic joint path in the native core (TOPP-RA, C++).
 
-The same problem as :func:`~.parametrize.time_path_toppra` (toppra, the oracle), solved by
-``native/src/topp.cpp``: the reachability analysis of Pham and Pham (2018) with x = sd², each
-stage a two-variable LP in closed form, in toppra's interpolation form, with joint velocity,
-acceleration and, given an arm and ``tau_max``, torque limits |M(q) qdd + C(q, qd) qd + g(q)|
-<= tau_max from Pinocchio's RNEA on the arm's own model (a payload added to it counts).
+:func:`time_path` is the library's timing of one spline, :func:`time_paths_native` that of
+many in one call. ``native/src/topp.cpp`` runs the reachability analysis of Pham and Pham
+(2018) with x = sd², each stage a two-variable LP in closed form, in toppra's interpolation
+form, with joint velocity, acceleration and, given an arm and ``tau_max``, torque limits
+|M(q) qdd + C(q, qd) qd + g(q)| <= tau_max from Pinocchio's RNEA on the arm's own model (a
+payload added to it counts). toppra itself is only the tests' oracle
+(:mod:`rik_pin.reference.timing`).
 
 The spline crosses the boundary as its piecewise-polynomial coefficients (scipy's
 ``CubicSpline.c`` with the winding ramp folded in), and the core evaluates q'(s), q''(s)
 there itself (and q(s) = integrate(neutral, p(s)) for the torque, so continuous joints work).
 After the forward pass the profile is checked at :data:`CHECK_POINTS` points per grid
-segment against every limit: offending segments are split at their worst point (up to
-:data:`MAX_SPLITS` passes), then the limits of the stages still offending are tightened by
-their excess (up to :data:`MAX_TIGHTENINGS` passes); no uniform slow-down afterwards
-(``stretch`` stays 1). ``continuous`` mode bisects the seam speed, like toppra's path.
+segment against every limit: the limits of the stages still offending are tightened by
+their excess (up to :data:`MAX_TIGHTENINGS` passes; the core could split offending segments
+at their worst point first, :data:`MAX_SPLITS` passes, 0 here); no uniform slow-down
+afterwards (``stretch`` stays 1). ``continuous`` mode finds the largest feasible seam speed
+within ``seam_tolerance`` (a bracket shrunk by secant steps, bisected where a step leaves it).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from .._values import ArrayValue
 from ..errors import TimingError
 from ..kinematics import Arm
 from ..solver.native import default_threads, native_arm, native_module
+from .dynamics import Dynamics
 from .limits import CycleMode, TimingLimits, TimingOptions
+from .profile import ActiveLimit, LimitKind, TimedPath
 from .spline import PeriodicSpline
 
 #: Sub-intervals per grid segment of the check between gridpoints.
@@ -38,8 +41,6 @@ MAX_SPLITS = 0
 MAX_TIGHTENINGS = 24
 #: A constraint is active where it is within this (relative) of its bound.
 ACTIVE_TOLERANCE = 1e-6
-
-KINDS = ("velocity", "acceleration", "torque")
 
 
 class TorqueInfeasibleError(TimingError):
@@ -61,31 +62,6 @@ class ToppInfeasibleError(TimingError):
         super().__init__(message)
 
 
-@dataclass(frozen=True, eq=False)
-class ActiveLimit(ArrayValue):
-    """A limit active on the timed profile (within :data:`ACTIVE_TOLERANCE` of its bound).
-
-    Attributes:
-        kind: "velocity", "acceleration" or "torque".
-        joint: the joint coordinate's name.
-        s_first, s_last: the first and last gridpoint s where it is active [m].
-        length: the s measure of the gridpoints where it is active [m].
-    """
-
-    kind: str
-    joint: str
-    s_first: float
-    s_last: float
-    length: float
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready record."""
-        return {
-            "kind": self.kind, "joint": self.joint, "s_first": self.s_first,
-            "s_last": self.s_last, "length": self.length,
-        }  # fmt: skip
-
-
 def spline_coefficients(spline: PeriodicSpline) -> tuple[np.ndarray, np.ndarray]:
     """Breaks (K,) and coefficients (4, K-1, nv) of p(s), highest power first, ramp included."""
     pp = spline._spline  # the periodic part p(s) - ramp
@@ -97,7 +73,7 @@ def spline_coefficients(spline: PeriodicSpline) -> tuple[np.ndarray, np.ndarray]
 
 
 def grid_parts(spline: PeriodicSpline, options: TimingOptions) -> int:
-    """Parts per spline segment of :func:`~.parametrize.timing_grid` (the core cuts them)."""
+    """Parts per spline segment of the timing grid (the core cuts the grid itself)."""
     segments = len(spline.s) - 1
     return max(options.grid_per_segment, -(-options.min_grid // segments))
 
@@ -135,13 +111,11 @@ def time_paths_native(
 ) -> list[Any]:
     """Time every spline in one native call across threads (GIL released).
 
-    Returns per spline the :class:`~.parametrize.TimedPath`, or the :class:`TimingError`
+    Returns per spline the :class:`~.profile.TimedPath`, or the :class:`TimingError`
     (not raised) where it has none, so one infeasible candidate does not stop the others.
     ``torque`` (default ``limits.torque`` if the limits have one): tau_max per joint [N m],
     needs ``arm``.
     """
-    from .parametrize import TimedPath
-
     tau = _torque_of(limits, torque)
     if tau is not None and arm is None:
         raise TimingError("torque limits need the arm (its model gives the inverse dynamics)")
@@ -193,7 +167,7 @@ def time_paths_native(
             )
             continue
         active_limits = tuple(
-            ActiveLimit(KINDS[k], names[j], float(a), float(b), float(length))
+            ActiveLimit(LimitKind.of_native(k), names[j], float(a), float(b), float(length))
             for k, j, a, b, length in active
         )
         out.append(
@@ -221,7 +195,7 @@ def time_path_native(
 ) -> Any:
     """The time-optimal cycle of ``spline`` within ``limits``, in the native core.
 
-    Returns a :class:`~.parametrize.TimedPath` with ``active`` (the active limits, the
+    Returns a :class:`~.profile.TimedPath` with ``active`` (the active limits, the
     longest first: ``active[0]`` binds) and ``stretch`` 1.
 
     Raises:
@@ -233,3 +207,26 @@ def time_path_native(
     if isinstance(result, Exception):
         raise result
     return result
+
+
+def time_path(
+    spline: PeriodicSpline,
+    limits: TimingLimits,
+    options: TimingOptions = TimingOptions(),  # noqa: B008 - frozen, immutable
+    dynamics: Dynamics | None = None,
+) -> TimedPath:
+    """The time-optimal cycle of ``spline`` within ``limits``, by the native TOPP-RA.
+
+    :func:`time_path_native` with the torque limits of ``dynamics`` (the arm with its payload
+    and torque limits), which is required when ``limits.torque`` is set.
+
+    Raises:
+        TimingError: no parametrisation (its subclasses name the joint and s where gravity
+            alone exceeds a torque limit, or the s of the empty controllable set), or torque
+            limits without ``dynamics``.
+    """
+    if limits.torque is not None and dynamics is None:
+        raise TimingError("torque limits need the arm's dynamics (time_path(..., dynamics=))")
+    if dynamics is None:
+        return time_path_native(spline, limits, options)
+    return time_path_native(spline, limits, options, dynamics.arm, dynamics.torque)

@@ -35,9 +35,9 @@ from .._io import write_json_atomic, write_text_atomic
 from .._values import ArrayValue
 from ..errors import InvalidOptionError, TrajectoryFileError
 from ..kinematics import Arm
-from .dynamics import BindingConstraint, Dynamics
+from .dynamics import Dynamics
 from .limits import CycleMode, TimingLimits
-from .parametrize import TimedPath
+from .profile import BindingConstraint, TimedPath
 from .spline import configurations_of
 
 #: Default sampling rate of an exported trajectory [Hz].

@@ -1,7 +1,8 @@
 """Torque limits, the payload and the binding limit: the payload against a hand calculation,
 the torques of an exported trajectory against an independent ``pin.rnea``, the limit that
 binds in cases built so that one joint must bind, and the native binding limit against a
-Python oracle that recomputes every limit's use from the profile (``pin.rnea`` for torque)."""
+Python oracle that recomputes every limit's use from the profile (``pin.rnea`` for torque, by
+rik_pin.reference.timing.TorqueOracle)."""
 
 import csv
 import json
@@ -12,8 +13,10 @@ import pytest
 
 import rik_pin as rk
 from rik_pin.job.records import from_plain, to_plain
+from rik_pin.reference.timing import TorqueOracle
 from rik_pin.timing import TimingLimits, TimingOptions, read_trajectory, time_candidates, time_loop
-from rik_pin.timing.dynamics import BindingConstraint, Dynamics, with_payload
+from rik_pin.timing.dynamics import Dynamics, with_payload
+from rik_pin.timing.profile import BindingConstraint, LimitKind
 
 G = 9.81
 
@@ -165,9 +168,14 @@ def test_dynamics_pickles_without_its_data(pend5):
     import pickle
 
     dynamics = Dynamics.of(pend5, TimingLimits.for_arm(pend5, TimingOptions(torque_limits=True)))
+    assert dynamics._cached_data is None
+    q = np.full((2, 5), 0.3)
+    first = dynamics.effort(q, q, q)
+    assert dynamics._cached_data is not None  # built by the first use
     again = pickle.loads(pickle.dumps(dynamics))
-    q = np.full(5, 0.3)
-    assert np.array_equal(again.inverse(q, q, q), dynamics.inverse(q, q, q))
+    assert again._cached_data is None  # not pickled: rebuilt on first use
+    assert np.array_equal(again.effort(q, q, q), first)
+    assert np.array_equal(again.torque, dynamics.torque)
 
 
 # --- the binding limit against a Python oracle ------------------------------------------------
@@ -175,13 +183,13 @@ def test_dynamics_pickles_without_its_data(pend5):
 #: The oracle's limit is active where its use is at least this fraction of the largest use.
 ORACLE_ACTIVE = 0.98
 ORACLE_SAMPLES = 2  # points per timing-grid segment
-KINDS = ("velocity", "acceleration", "torque")
+KINDS = tuple(LimitKind)  # the oracle's axis 1: velocity, acceleration, torque
 
 
 def oracle_binding(timed, dynamics=None) -> tuple[str, str, float]:
     """Joint, kind and share of the limit active over the greatest length of the profile,
     recomputed from the profile at ORACLE_SAMPLES points per grid segment (the torque by
-    ``Dynamics.torque_use``, a Python ``pin.rnea`` per point): the library's computation
+    ``TorqueOracle.torque_use``, a Python ``pin.rnea`` per point): the library's computation
     before the native timing reported its active limits."""
     spline, grid, limits, sd = timed.spline, timed.grid, timed.limits, timed.sd
     h = np.diff(grid)
@@ -195,7 +203,7 @@ def oracle_binding(timed, dynamics=None) -> tuple[str, str, float]:
     uses[:, 0] = np.abs(dp) * np.sqrt(x)[:, None] / limits.velocity
     uses[:, 1] = np.abs(ddp * x[:, None] + dp * u[:, None]) / limits.acceleration
     if dynamics is not None:
-        uses[:, 2] = dynamics.torque_use(spline, s, x, u)[0]
+        uses[:, 2] = TorqueOracle(dynamics).torque_use(spline, s, x, u)[0]
     active = uses >= ORACLE_ACTIVE * min(float(np.max(uses)), 1.0)
     length = np.tensordot(np.repeat(h / ORACLE_SAMPLES, ORACLE_SAMPLES), active, axes=(0, 0))
     kind, joint = np.unravel_index(int(np.argmax(length)), length.shape)
@@ -237,7 +245,28 @@ def test_the_native_binding_is_the_oracles(request, case, options, tmp_path):
 def test_a_profile_without_active_limits_has_no_binding(pend5_case):
     from dataclasses import replace
 
-    from rik_pin.timing.dynamics import binding_constraint
+    from rik_pin.timing.profile import binding_constraint
 
     timed = time_loop(*pend5_case).timed
     assert binding_constraint(replace(timed, active=())) is None
+
+
+def test_limit_kinds_are_one_enum_shown_by_their_names():
+    from rik_pin.timing.profile import ActiveLimit
+
+    assert [k.value for k in LimitKind] == ["velocity", "acceleration", "torque"]
+    assert (
+        [f"{k}" for k in LimitKind]
+        == [str(k) for k in LimitKind]
+        == ["velocity", "acceleration", "torque"]
+    )
+    assert [LimitKind.of_native(code) for code in range(3)] == list(LimitKind)
+    binding = BindingConstraint("joint3", 2, "torque", 0.25, 1.5, 0.4)
+    assert binding.kind is LimitKind.TORQUE
+    assert binding.label == "j3 torque"
+    assert binding.describe().startswith("the torque limit of joint 'joint3' (active over 40%")
+    record = binding.to_dict()
+    assert type(record["kind"]) is str and record["kind"] == "torque"
+    assert ActiveLimit("acceleration", "joint1", 0.0, 1.0, 1.0).to_dict()["kind"] == "acceleration"
+    with pytest.raises(rk.errors.UnknownChoiceError, match="jerk"):
+        BindingConstraint("joint3", 2, "jerk", 0.25, 1.5, 0.4)

@@ -9,7 +9,6 @@ from scipy.interpolate import CubicSpline
 import rik_pin as rk
 from rik_pin.solver.native import newton_batch
 from rik_pin.timing import smooth_loop
-from rik_pin.timing.spline import PeriodicCubic
 
 CASES = ["pend5_case", "ur5_case", "panda_case", "kinova_case"]
 
@@ -78,23 +77,6 @@ def test_smooth_loop_gives_the_reference_nodes_and_spline(case, request):
         assert np.max(np.abs(ours - theirs)) <= 1e-12 * max(1.0, np.abs(theirs).max()), order
 
 
-def test_periodic_cubic_matches_scipy_on_random_data():
-    rng = np.random.default_rng(7)
-    for _ in range(200):
-        n = int(rng.integers(2, 60))
-        x = np.concatenate([[0.0], np.cumsum(rng.uniform(0.05, 1.0, n - 1))])
-        y = rng.normal(size=(n, int(rng.integers(1, 8))))
-        y[-1] = y[0]
-        theirs = CubicSpline(x, y, axis=0, bc_type="periodic")
-        ours = PeriodicCubic.solved(x, y)
-        assert np.max(np.abs(ours.c - theirs.c)) <= 1e-12 * max(1.0, np.abs(theirs.c).max())
-        s = np.concatenate([rng.uniform(-2.0, x[-1] + 2.0, 300), x])
-        for order in range(4):
-            assert np.max(np.abs(ours(s, order) - theirs(s, order))) <= 1e-12 * max(
-                1.0, np.abs(theirs(s, order)).max()
-            ), order
-
-
 def test_vectorised_log3_matches_pinocchio():
     import pinocchio as pin
 
@@ -115,24 +97,41 @@ def test_vectorised_log3_matches_pinocchio():
     assert np.max(np.abs(ours[ordinary] - theirs[ordinary])) <= 1e-13
 
 
+#: Native against Python refinement: nodes (the same grid points, so up to rounding of the
+#: grid formula), configurations (Newton stops anywhere within its 1e-10 m: on the redundant
+#: pend5 the two Newtons end up to ~4e-10 rad apart in the null space) [rad], errors [m].
+S_TOL, Q_TOL, ERROR_TOL = 1e-12, 1e-8, 1e-8
+
+
+def assert_same_refinement(native, python):
+    """The native refinement picks the reference's nodes and its spline to within rounding."""
+    assert native.inserted == python.inserted
+    assert native.spline.s.shape == python.spline.s.shape
+    assert np.max(np.abs(native.spline.s - python.spline.s)) <= S_TOL
+    assert np.max(np.abs(native.q - python.q)) <= Q_TOL
+    assert np.max(np.abs(native.spline.p - python.spline.p)) <= Q_TOL
+    s = np.linspace(0.0, python.spline.s_max, 997)
+    for order in range(3):  # one spline of nearby nodes: close values; p'' scales by 1/h²
+        scale = max(1.0, float(np.abs(python.spline(s, order)).max()))
+        assert np.max(np.abs(native.spline(s, order) - python.spline(s, order))) <= Q_TOL * scale
+    assert native.max_error == pytest.approx(python.max_error, abs=ERROR_TOL)
+    assert native.s_at_max == pytest.approx(python.s_at_max, abs=S_TOL)
+    assert native.limit_excess == pytest.approx(python.limit_excess, abs=Q_TOL)
+
+
 @pytest.mark.parametrize("case", CASES)
-def test_native_refinement_gives_the_python_reference_nodes_exactly(case, request):
+def test_native_refinement_gives_the_python_reference_nodes(case, request):
     """The native core repeats scipy's slope solve (LAPACK gtsv's elimination) and numpy's
-    evaluation operation by operation: the same nodes, bit for bit, so no tie can flip
-    (pend5's out-and-back line ties segments 0 and 15 at the seam to rounding)."""
-    from rik_pin.timing.spline import smooth_loop_reference
+    evaluation operation by operation, and the Python reference (Pinocchio's Python FK, the
+    loop's own points, the Python Newton) inserts the same nodes: pend5's out-and-back line
+    ties segments 0 and 15 at the seam to rounding, and that tie does not flip."""
+    from rik_pin.reference import smooth_loop_reference
 
     arm, loop, qloop = request.getfixturevalue(case)
     native = smooth_loop(arm, loop, qloop)
     python = smooth_loop_reference(arm, loop, qloop)
-    assert native.inserted == python.inserted
-    assert np.array_equal(native.spline.s, python.spline.s)
-    assert np.max(np.abs(native.q - python.q)) <= 1e-12
-    assert np.max(np.abs(native.spline.p - python.spline.p)) <= 1e-12
-    scale = max(1.0, float(np.abs(python.spline._spline.c).max()))
-    assert np.max(np.abs(native.spline._spline.c - python.spline._spline.c)) <= 1e-12 * scale
-    assert native.max_error == pytest.approx(python.max_error, rel=1e-9, abs=1e-15)
-    assert native.limit_excess == pytest.approx(python.limit_excess, abs=1e-12)
+    assert native.inserted > 0
+    assert_same_refinement(native, python)
 
 
 def test_batched_refinement_over_threads_is_the_single_one(pend5, pend5_candidates):
@@ -152,10 +151,15 @@ def test_batched_refinement_over_threads_is_the_single_one(pend5, pend5_candidat
 
 def test_native_refinement_reports_exhaustion_as_the_python_one(pend5_case):
     from rik_pin.errors import SplineTrackingError
+    from rik_pin.reference import smooth_loop_reference
 
     arm, loop, qloop = pend5_case
-    with pytest.raises(SplineTrackingError, match="inserted nodes"):
-        smooth_loop(arm, loop, qloop, max_inserted=1)
+    messages = []
+    for refine in (smooth_loop, smooth_loop_reference):
+        with pytest.raises(SplineTrackingError, match="inserted nodes") as error:
+            refine(arm, loop, qloop, max_inserted=1)
+        messages.append(str(error.value))
+    assert messages[0] == messages[1]
 
 
 @pytest.mark.parametrize(
@@ -191,8 +195,8 @@ def test_error_weights_bound_how_far_the_tracking_error_moves(name, task_map):
 def test_certified_segments_leave_the_reference_nodes_on_many_loops(pend5, pend5_candidates):
     """Segments settled by the bound (no kinematics) give the nodes, spline and largest
     error of the reference, which evaluates every segment on every round."""
+    from rik_pin.reference import smooth_loop_reference
     from rik_pin.solver.native import native_arm, native_loop, native_module, native_newton_options
-    from rik_pin.timing.spline import smooth_loop_reference
 
     loop, candidates = pend5_candidates
     converged = [c for c in candidates if c.converged][:12]
@@ -204,7 +208,9 @@ def test_certified_segments_leave_the_reference_nodes_on_many_loops(pend5, pend5
     assert sum(r[13] for r in results) > 0  # the bound settled some segment checks
     for qloop, result in zip(converged, results, strict=True):
         python = smooth_loop_reference(pend5, loop, qloop)
-        assert np.array_equal(np.asarray(result[1]), python.spline.s)
-        assert np.max(np.abs(np.asarray(result[2]) - python.q)) <= 1e-12
-        assert result[5] == pytest.approx(python.max_error, rel=1e-9, abs=1e-15)
-        assert result[6] == pytest.approx(python.s_at_max, rel=1e-12, abs=1e-15)
+        nodes = np.asarray(result[1])
+        assert nodes.shape == python.spline.s.shape
+        assert np.max(np.abs(nodes - python.spline.s)) <= S_TOL
+        assert np.max(np.abs(np.asarray(result[2]) - python.q)) <= Q_TOL
+        assert result[5] == pytest.approx(python.max_error, abs=ERROR_TOL)
+        assert result[6] == pytest.approx(python.s_at_max, abs=S_TOL)

@@ -1,13 +1,15 @@
-"""The native TOPP-RA against toppra (the oracle) on the same splines and grids: the cycle
-time, every sample inside every limit (torque re-checked with an independent pin.rnea),
-monotone in the limits, the continuous seam, and the named error of a path infeasible at rest."""
+"""The native TOPP-RA against toppra (the oracle, rik_pin.reference.timing) on the same
+splines and grids: the cycle time, every sample inside every limit (torque re-checked with an
+independent pin.rnea), monotone in the limits, the continuous seam, the named error of a path
+infeasible at rest, and the oracle's own profile (its uniform slow-down) against the native."""
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
+from rik_pin.reference.timing import SplinePath, parametrize, time_path_toppra, timing_grid
 from rik_pin.timing import CycleMode, TimingLimits, TimingOptions, smooth_loop
-from rik_pin.timing.parametrize import _parametrize, _spline_path_class, timing_grid
+from rik_pin.timing.dynamics import Dynamics
 from rik_pin.timing.spline import configurations_of
 from rik_pin.timing.topp import TorqueInfeasibleError, time_path_native, time_paths_native
 from rik_pin.timing.trajectory import sample_trajectory
@@ -46,10 +48,10 @@ def toppra_duration(arm, spline, limits, options, tau=None, speed=0.0):
         )
     grid = timing_grid(spline, options)
     instance = toppra.algorithm.TOPPRA(
-        constraints, _spline_path_class()(spline), gridpoints=grid, solver_wrapper="seidel",
+        constraints, SplinePath(spline), gridpoints=grid, solver_wrapper="seidel",
         parametrizer="ParametrizeConstAccel",
     )  # fmt: skip
-    sd = _parametrize(instance, speed, options.seam_tolerance)
+    sd = parametrize(instance, speed, options.seam_tolerance)
     assert sd is not None
     return float(np.sum(2.0 * np.diff(grid) / (sd[:-1] + sd[1:])))
 
@@ -150,3 +152,41 @@ def test_a_path_infeasible_at_rest_is_a_named_error(panda_case):
     # in a batch it is that candidate's result, not a raise
     results = time_paths_native([spline, spline], limits, options, arm=arm, torque=tau)
     assert all(isinstance(r, TorqueInfeasibleError) for r in results)
+
+
+@pytest.mark.parametrize("mode", list(CycleMode))
+@pytest.mark.parametrize("case", ["pend5_case", "ur5_case"])
+def test_the_toppra_oracle_slows_down_uniformly_and_agrees_with_the_native(case, mode, request):
+    arm, _, _ = c = request.getfixturevalue(case)
+    spline = spline_of(c)
+    options = TimingOptions(mode=mode)
+    limits = TimingLimits.for_arm(arm, options)
+    oracle = time_path_toppra(spline, limits, options)
+    native = time_path_native(spline, limits, options)
+    assert np.array_equal(oracle.grid, timing_grid(spline, options))
+    assert oracle.active == () and 1.0 <= oracle.stretch < 1.02
+    assert abs(oracle.duration / native.duration - 1) <= 1e-2
+    assert_inside(arm, oracle, limits)
+    if mode is CycleMode.CONTINUOUS:
+        assert oracle.seam_speed > 0 and oracle.sd[0] == oracle.sd[-1]
+    else:
+        assert oracle.sd[0] == 0.0 and oracle.sd[-1] == 0.0
+
+
+def test_the_toppra_oracle_keeps_the_torque_limits(pend5_case):
+    from rik_pin.errors import TimingError
+    from rik_pin.timing import time_path
+
+    arm, _, _ = pend5_case
+    spline = spline_of(pend5_case)
+    options = TimingOptions(torque_limits=True, effort=(("joint3", 0.5),))
+    limits = TimingLimits.for_arm(arm, options)
+    dynamics = Dynamics.of(arm, limits)
+    oracle = time_path_toppra(spline, limits, options, dynamics)
+    native = time_path(spline, limits, options, dynamics)
+    assert native.active[0].kind == "torque"
+    assert abs(oracle.duration / native.duration - 1) <= 1e-2
+    assert_inside(arm, oracle, limits, dynamics.torque)
+    for timing in (time_path_toppra, time_path):
+        with pytest.raises(TimingError, match="torque limits need the arm's dynamics"):
+            timing(spline, limits, options)

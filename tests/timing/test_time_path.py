@@ -1,5 +1,6 @@
-"""Toppra timing: inside the limits at every sample, the seam in continuous mode, monotone in
-the limits, and the cycle's kinematics consistent."""
+"""The library's timing (time_path, the native TOPP-RA): inside the limits at every sample,
+the seam in continuous mode (the largest feasible by toppra's own test), monotone in the
+limits, and the cycle's kinematics consistent."""
 
 import numpy as np
 import pytest
@@ -25,9 +26,9 @@ def test_no_sample_exceeds_a_limit(case, mode, request):
         trajectory = sample_trajectory(path, rate)
         velocity, acceleration = trajectory.limit_ratios()
         assert velocity <= 1 + 1e-6 and acceleration <= 1 + 1e-6
-    # time-optimal: some limit is reached (up to the grid's slow-down)
+    # time-optimal: some limit is reached (up to the tightening between gridpoints)
     assert max(trajectory.limit_ratios()) > 0.97
-    assert 1.0 <= path.stretch < 1.02
+    assert path.stretch == 1.0  # the native timing tightens stages, it does not slow down
 
 
 @pytest.mark.parametrize("case", CASES)
@@ -47,16 +48,15 @@ def test_stop_mode_rests_at_the_seam_and_continuous_mode_carries_its_velocity(ca
 
 
 def test_a_larger_seam_speed_is_infeasible(pend5_case):
-    """The continuous seam speed is the largest feasible one (to the bisection's tolerance)."""
-    from rik_pin.timing.parametrize import SplinePath, _instance, _seam_feasible, timing_grid
+    """The native continuous seam speed is the largest feasible one by toppra's controllable
+    sets on the same grid (to the seam search's tolerance)."""
+    from rik_pin.reference.timing import seam_feasible, timing_grid, toppra_instance
 
-    arm, loop, qloop = pend5_case
     path = timed(pend5_case, CycleMode.CONTINUOUS)
     options = TimingOptions(mode=CycleMode.CONTINUOUS)
-    instance = _instance(SplinePath(path.spline), timing_grid(path.spline, options), path.limits)
-    unstretched = path.seam_speed * path.stretch
-    assert _seam_feasible(instance, unstretched)
-    assert not _seam_feasible(instance, unstretched * (1 + 3 * options.seam_tolerance))
+    instance = toppra_instance(path.spline, timing_grid(path.spline, options), path.limits)
+    assert seam_feasible(instance, path.seam_speed)
+    assert not seam_feasible(instance, path.seam_speed * (1 + 3 * options.seam_tolerance))
 
 
 @pytest.mark.parametrize("case", ["pend5_case", "ur5_case"])
@@ -87,7 +87,7 @@ def test_cycle_time_decreases_when_the_limits_grow(case, request):
 
 
 def test_velocities_and_accelerations_are_the_derivatives_of_the_positions(ur5_case):
-    """Trapezoid integrals of qdd and qd reproduce qd and q (qdd jumps at toppra's grid
+    """Trapezoid integrals of qdd and qd reproduce qd and q (qdd jumps at the timing grid's
     points, so it is checked integrated rather than differentiated)."""
     trajectory = sample_trajectory(timed(ur5_case, CycleMode.CONTINUOUS), 5000.0)
     t, q, qd, qdd = trajectory.t, trajectory.q, trajectory.qd, trajectory.qdd
@@ -95,6 +95,6 @@ def test_velocities_and_accelerations_are_the_derivatives_of_the_positions(ur5_c
     from_qdd = qd[0] + np.vstack([0 * qd[:1], np.cumsum(0.5 * (qdd[1:] + qdd[:-1]) * dt, axis=0)])
     from_qd = q[0] + np.vstack([0 * q[:1], np.cumsum(0.5 * (qd[1:] + qd[:-1]) * dt, axis=0)])
     # the trapezoid errs by up to a jump of qdd times dt at each grid point (the native
-    # profile's tightened stages jump a little more often than toppra's)
+    # profile's tightened stages jump a little more often than an untightened one)
     assert np.max(np.abs(from_qdd - qd)) < 5e-3 * np.abs(qd).max()
     assert np.max(np.abs(from_qd - q)) < 1e-5

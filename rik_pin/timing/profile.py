@@ -1,0 +1,211 @@
+"""A timed cycle's path-speed profile and the limits active on it.
+
+:class:`TimedPath` is a periodic joint path p(s) with its time-optimal path speed sd(s) on a
+grid s_0 < ... < s_N [m]: between grid points the path acceleration sdd = u_i is constant,
+so sd² is linear in s and segment i lasts 2 (s_i+1 - s_i) / (sd_i + sd_i+1) [s].
+:class:`ActiveLimit` is a limit within tolerance of its bound on that profile (of the kind
+:class:`LimitKind`), and :class:`BindingConstraint` (:func:`binding_constraint`) the one
+active over the greatest length of path: the limit that decides the cycle time.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+from typing import Any
+
+import numpy as np
+
+from .._enums import parse_choice
+from .._values import ArrayValue
+from .limits import CycleMode, TimingLimits
+from .spline import PeriodicSpline
+
+
+class LimitKind(str, Enum):
+    """The kind of a joint limit; the values are the names shown to users."""
+
+    VELOCITY = "velocity"
+    ACCELERATION = "acceleration"
+    TORQUE = "torque"
+
+    def __str__(self) -> str:
+        """The value, as a user reads it (``f"{kind}"`` too): ``torque``."""
+        return self.value
+
+    @classmethod
+    def of_native(cls, code: int) -> LimitKind:
+        """The kind of the native core's code: 0 velocity, 1 acceleration, 2 torque."""
+        return list(cls)[code]
+
+
+@dataclass(frozen=True, eq=False)
+class ActiveLimit(ArrayValue):
+    """A limit active on the timed profile (within :data:`~.topp.ACTIVE_TOLERANCE` of its bound).
+
+    Attributes:
+        kind: :class:`LimitKind` (a value string is parsed).
+        joint: the joint coordinate's name.
+        s_first, s_last: the first and last gridpoint s where it is active [m].
+        length: the s measure of the gridpoints where it is active [m].
+    """
+
+    kind: LimitKind
+    joint: str
+    s_first: float
+    s_last: float
+    length: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "kind", parse_choice(LimitKind, self.kind, "limit kind"))
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready record."""
+        return {
+            "kind": self.kind.value, "joint": self.joint, "s_first": self.s_first,
+            "s_last": self.s_last, "length": self.length,
+        }  # fmt: skip
+
+
+@dataclass(frozen=True, eq=False)
+class TimedPath(ArrayValue):
+    """A periodic joint path with its time-optimal path-speed profile.
+
+    Attributes:
+        spline: the path p(s).
+        grid: grid points s_i [m] (N + 1,).
+        sd: path speed ds/dt at the grid points [m/s], already divided by ``stretch``.
+        limits: the limits the cycle is timed within.
+        mode: how cycles join.
+        duration: the cycle time T [s].
+        seam_speed: sd at s = 0 and s = s_max [m/s] (0 in ``stop`` mode).
+        stretch: the uniform slow-down c >= 1 applied to sd after timing (1 for the
+            native timing, which tightens the limits of the stages whose profile exceeds
+            them instead; above 1 only from the toppra oracle of the tests).
+        active: the limits active on the profile, longest first (the native timing's;
+            () from the toppra oracle).
+    """
+
+    spline: PeriodicSpline
+    grid: np.ndarray
+    sd: np.ndarray
+    limits: TimingLimits
+    mode: CycleMode
+    duration: float
+    seam_speed: float
+    stretch: float
+    active: tuple[ActiveLimit, ...] = ()
+
+    @property
+    def times(self) -> np.ndarray:
+        """Time t_i at each grid point [s], from 0 to T."""
+        return grid_times(self.grid, self.sd)
+
+    def path_state(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Path position s [m], speed sd [m/s] and acceleration sdd [m/s²] at times t [s]."""
+        t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)
+        times, grid, sd = self.times, self.grid, self.sd
+        u = path_accelerations(grid, sd)
+        i = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(u) - 1)
+        dt = t - times[i]
+        s = np.minimum(grid[i] + sd[i] * dt + 0.5 * u[i] * dt**2, grid[i + 1])
+        speed = sd[i] + u[i] * dt
+        end = t >= times[-1]  # the seam exactly: s = s_max, sd = sd_N
+        return np.where(end, grid[-1], s), np.where(end, sd[-1], speed), u[i]
+
+    def state(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Joint positions [rad], velocities [rad/s] and accelerations [rad/s²] at times t."""
+        s, sd, sdd = self.path_state(t)
+        dp, ddp = self.spline(s, 1), self.spline(s, 2)
+        return self.spline(s), dp * sd[:, None], ddp * (sd**2)[:, None] + dp * sdd[:, None]
+
+
+def grid_times(grid: np.ndarray, sd: np.ndarray) -> np.ndarray:
+    """Time t_i [s] at grid points s_i [m] with path speeds sd_i [m/s], from t_0 = 0."""
+    return np.concatenate([[0.0], np.cumsum(2.0 * np.diff(grid) / (sd[:-1] + sd[1:]))])
+
+
+def path_accelerations(grid: np.ndarray, sd: np.ndarray) -> np.ndarray:
+    """The constant path acceleration sdd [m/s²] of each grid segment (N,)."""
+    return 0.5 * np.diff(sd**2) / np.diff(grid)
+
+
+@dataclass(frozen=True)
+class BindingConstraint:
+    """The limit that decides a cycle's time: the native timing's longest active limit.
+
+    Attributes:
+        joint: the joint coordinate's name.
+        index: its index (0-based) among the arm's joint coordinates.
+        kind: :class:`LimitKind` (a value string is parsed).
+        s_start: the first gridpoint s where the limit is active [m].
+        s_end: the last one [m] (the limit need not be active all the way between).
+        share: the fraction of the path's length where the limit is active (in [0, 1]).
+    """
+
+    joint: str
+    index: int
+    kind: LimitKind
+    s_start: float
+    s_end: float
+    share: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "kind", parse_choice(LimitKind, self.kind, "limit kind"))
+
+    @property
+    def label(self) -> str:
+        """Short form for a table: ``j3 torque`` (the joint's 1-based index)."""
+        return f"j{self.index + 1} {self.kind.value}"
+
+    def describe(self) -> str:
+        """A sentence part: ``the torque limit of joint 'joint3' (active over 40% ...)``."""
+        return (
+            f"the {self.kind.value} limit of joint {self.joint!r} (active over "
+            f"{100 * self.share:.0f}% of the path, between s = {self.s_start:.3f} and "
+            f"{self.s_end:.3f} m)"
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready record."""
+        return {
+            "joint": self.joint,
+            "index": self.index,
+            "kind": self.kind.value,
+            "s_start": self.s_start,
+            "s_end": self.s_end,
+            "share": self.share,
+        }
+
+    @classmethod
+    def from_dict(cls, record: dict[str, Any]) -> BindingConstraint:
+        """Rebuild from :meth:`to_dict` output (an older record's ``peak`` is ignored)."""
+        return cls(
+            str(record["joint"]), int(record["index"]),
+            parse_choice(LimitKind, str(record["kind"]), "limit kind"),
+            float(record["s_start"]), float(record["s_end"]), float(record["share"]),
+        )  # fmt: skip
+
+
+def binding_constraint(timed: TimedPath) -> BindingConstraint | None:
+    """The limit active over the greatest length of a natively timed cycle.
+
+    Read from the native TOPP-RA's active limits (``timed.active``, longest first: a limit is
+    active at a gridpoint where it is within :data:`~.topp.ACTIVE_TOLERANCE` of its bound):
+    the first one's joint and kind, its first and last active s, and its active length as a
+    share of the path's. No inverse dynamics runs here. None where no limit is active
+    (a profile timed by the toppra oracle, which reports none).
+    """
+    if not timed.active:
+        return None
+    top = timed.active[0]
+    names = list(timed.limits.joint_names)
+    length = float(timed.grid[-1] - timed.grid[0])
+    return BindingConstraint(
+        joint=top.joint,
+        index=names.index(top.joint),
+        kind=top.kind,
+        s_start=float(top.s_first),
+        s_end=float(top.s_last),
+        share=float(min(max(top.length / length, 0.0), 1.0)) if length > 0 else 0.0,
+    )
