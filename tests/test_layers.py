@@ -413,11 +413,11 @@ def later():
     assert find_cycles({"rik_pin.a": {"rik_pin.b": 1}, "rik_pin.b": {}}) == []
 
 
-def test_the_graph_sees_function_level_imports():
+def test_the_graph_covers_the_package_and_its_function_level_imports():
     graph = import_graph()
-    assert "rik_pin.timing.topp" in graph["rik_pin.timing.cycle"]
-    assert "rik_pin.solver.native" in graph["rik_pin.timing.topp"]
-    # the study's runner imports the CLI's plots inside a function, and the graph sees it
+    assert set(graph) == {module_name(path) for path in modules()}
+    assert {"rik_pin.timing.profile", "rik_pin.solver.native"} <= set(graph["rik_pin.timing.topp"])
+    # edges whose import sits inside a function (the CLI's lazy imports of viz, ...) are in it
     inner = [
         (module, target)
         for module, path in ((module_name(p), p) for p in modules())
