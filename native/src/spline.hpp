@@ -1,4 +1,4 @@
-// The periodic cubic spline refinement of a converged Q-loop, as rik_pin.timing.spline.smooth_loop:
+// The periodic cubic spline refinement of a converged Q-loop, as rik_pin.reference.spline.smooth_loop_reference:
 //
 //   p_k = joint coordinates of the nodes (unwrapped by Pinocchio's difference), winding
 //   w = p_K - p_0, the C2-periodic cubic through (s_k, p_k - w s_k / s_max) per coordinate
@@ -45,7 +45,7 @@ namespace rik
 
   /// Largest excess [rad or m] of a bounded joint beyond its position limits along the cubic
   /// c of p - ramp (periodic_cubic's layout) at `points` samples per segment (the nodes and
-  /// the points between them, as rik_pin.timing.spline.limit_excess); 0 inside the limits.
+  /// the points between them, as rik_pin.reference.spline.limit_excess); 0 inside the limits.
   double limit_excess(
     const Arm & arm, const std::vector<double> & s, const std::vector<double> & c,
     const std::vector<double> & winding, int points);

@@ -26,7 +26,7 @@ from ..loops import XLoop, loop_from_record, loop_to_record
 from ..scores import EntryScores, OptimizedEntry
 from ..solver import QLoop, ReachReport, pack_loops, unpack_loops
 from ..timing import CandidateTimes, TimedLoop, TimingLimits
-from ..timing.dynamics import BindingConstraint
+from ..timing.profile import BindingConstraint
 from .legacy import LegacyRun, is_legacy_file, read_legacy
 from .ranking import order_candidates
 from .records import pack_value, unpack_value

@@ -33,7 +33,11 @@ from .options import BandOptions
 from .qloop import QLoop, StopReason
 
 if TYPE_CHECKING:
-    from .. import _native
+    from .._native import Arm as NativeArm
+    from .._native import BandOptions as NativeBandOptions
+    from .._native import BandResult, EntryScores, NewtonBatch, Placements
+    from .._native import Loop as NativeLoop
+    from .._native import NewtonOptions as NativeNewtonOptions
 
 
 class NativeUnavailableError(RikError, ImportError):
@@ -88,7 +92,7 @@ def use_threads(count: int | None) -> Iterator[None]:
         _THREADS.pop()
 
 
-def native_arm(arm: Arm) -> _native.Arm:
+def native_arm(arm: Arm) -> NativeArm:
     """The native twin of ``arm`` (built on first use and cached on it, never pickled)."""
     cached = arm.__dict__.get("_native_arm")
     if cached is None:
@@ -103,7 +107,7 @@ def native_arm(arm: Arm) -> _native.Arm:
     return cached
 
 
-def native_loop(loop: XLoop) -> _native.Loop:
+def native_loop(loop: XLoop) -> NativeLoop:
     """The native twin of a polygon, circle or pose loop (cached on it, never pickled).
 
     Raises:
@@ -115,7 +119,7 @@ def native_loop(loop: XLoop) -> _native.Loop:
     return cached
 
 
-def _build_native_loop(loop: XLoop) -> _native.Loop:
+def _build_native_loop(loop: XLoop) -> NativeLoop:
     native = native_module()
     if isinstance(loop, PoseLoop):
         rotations = np.array(loop.keyframe_rotations, dtype=float).reshape(-1, 9)
@@ -156,18 +160,18 @@ def to_native(options: Any, target: Any) -> Any:
 
 
 @functools.lru_cache(maxsize=64)
-def native_newton_options(options: NewtonOptions) -> _native.NewtonOptions:
+def native_newton_options(options: NewtonOptions) -> NativeNewtonOptions:
     """The Newton options as the extension's struct (one per options value, not edited)."""
     return to_native(options, native_module().NewtonOptions())
 
 
 @functools.lru_cache(maxsize=64)
-def native_options(options: BandOptions) -> _native.BandOptions:
+def native_options(options: BandOptions) -> NativeBandOptions:
     """The band options as the extension's struct (the one object that crosses)."""
     return to_native(options, native_module().BandOptions())
 
 
-def _qloop(record: _native.BandResult) -> QLoop:
+def _qloop(record: BandResult) -> QLoop:
     return QLoop(
         s=record.s, q=record.q, x=np.array(record.x), length_rad=record.length_rad,
         max_error=record.max_error, integral_error=record.integral_error,
@@ -195,7 +199,7 @@ def solve_native(
     """
     Q0 = np.atleast_2d(np.asarray(entries, dtype=float))
     count = default_threads(len(Q0)) if threads is None else threads
-    records: list[_native.BandResult] = native_module().solve_band(
+    records: list[BandResult] = native_module().solve_band(
         native_arm(arm), native_loop(loop), Q0, native_options(options), count
     )
     if fk_calls is not None:
@@ -220,7 +224,7 @@ def newton_batch(
     """
     Q = np.atleast_2d(np.asarray(starts, dtype=float))
     count = default_threads(len(Q)) if threads is None else threads
-    out: _native.NewtonBatch = native_module().newton_batch(
+    out: NewtonBatch = native_module().newton_batch(
         native_arm(arm),
         Q,
         np.broadcast_to(np.asarray(targets, dtype=float), (len(Q), arm.target_size)).copy(),
@@ -233,7 +237,7 @@ def newton_batch(
 
 def fk_native(arm: Arm, configurations: np.ndarray, threads: int = 1) -> np.ndarray:
     """k(q) of stacked configurations in C++, (N, target_size)."""
-    placements: _native.Placements = native_module().fk_batch(
+    placements: Placements = native_module().fk_batch(
         native_arm(arm), np.atleast_2d(np.asarray(configurations, dtype=float)), threads
     )
     return arm.task_map.targets(np.array(placements.translations), placements.rotations)
@@ -286,7 +290,7 @@ class NativeEntryScores(NamedTuple):
     phase_seconds: np.ndarray
 
     @classmethod
-    def of(cls, out: _native.EntryScores) -> NativeEntryScores:
+    def of(cls, out: EntryScores) -> NativeEntryScores:
         """Arrays of their own (not views of the native struct) from its fields."""
 
         def own(value: np.ndarray | None) -> np.ndarray | None:
@@ -321,7 +325,7 @@ def entry_scores_native(
     count = default_threads(len(Q)) if threads is None else threads
     given = None if q_m is None else np.ascontiguousarray(np.atleast_2d(q_m), dtype=float)
     module = native_module()
-    out: _native.EntryScores = module.entry_scores(
+    out: EntryScores = module.entry_scores(
         native_arm(arm),
         Q,
         *_score_inputs(arm, loop),

@@ -160,3 +160,16 @@ def plot_table1(
     ax.legend(fontsize=7, ncol=2)
     ax.set_title("Table 1: pend5, line of length 2")
     return _save(fig, path, TABLE1_MARGINS)
+
+
+def draw(name: str, args: tuple[Any, ...], kwargs: dict[str, Any]) -> Path:
+    """Draw the figure of the plot function ``name`` of this module with its arguments.
+
+    Raises:
+        ValueError: ``name`` is not a plot function of this module.
+    """
+    function = globals().get(name)
+    if name.startswith("_") or name == "draw" or not callable(function):
+        raise ValueError(f"no plot function {name!r} in rik_pin.study.plots")
+    path: Path = function(*args, **kwargs)
+    return path

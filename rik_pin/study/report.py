@@ -232,11 +232,9 @@ def _write_rest(
 
 def _draw(drawing: tuple[str, tuple[Any, ...], dict[str, Any]]) -> Path:
     """Draw one figure: ``(name of the plots function, its arguments, its keywords)``."""
-    from . import plots
+    from .plots import draw  # matplotlib is imported by the workers that draw, only
 
-    name, args, kwargs = drawing
-    path: Path = getattr(plots, name)(*args, **kwargs)
-    return path
+    return draw(*drawing)
 
 
 class _Figures:
