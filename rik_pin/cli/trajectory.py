@@ -120,6 +120,14 @@ def add_trajectory_arguments(parser: argparse.ArgumentParser) -> None:
         help="a point mass [kg] at the tool frame for the torques (needs --torque-limits)",
     )
     group.add_argument(
+        "--torque-margin",
+        type=float,
+        default=None,
+        metavar="F",
+        help="fraction in [0, 1) of each effort limit kept free for the controller's feedback "
+        "(the cycle is timed within (1 - F) of the effort; needs --torque-limits)",
+    )
+    group.add_argument(
         "--rank-by",
         choices=[r.value for r in RankBy],
         default=RankBy.LENGTH.value,
@@ -163,10 +171,10 @@ def timing_options(args: argparse.Namespace) -> TimingOptions | None:
         refuse_unused(args, ["rate", "trajectory_candidate"], "without --trajectory")
     if args.no_timing:
         unused = ["cycle", "accel_limit", "velocity_limit", "velocity_scale"]
-        unused += ["torque_limits", "effort_limit", "payload"]
+        unused += ["torque_limits", "effort_limit", "payload", "torque_margin"]
         refuse_unused(args, unused, "with --no-timing")
     if not args.torque_limits:
-        refuse_unused(args, ["effort_limit", "payload"], "without --torque-limits")
+        refuse_unused(args, ["effort_limit", "payload", "torque_margin"], "without --torque-limits")
     if args.trajectory is not None:
         check_trajectory_suffix(args.trajectory)
     if args.plot is not None:
@@ -188,6 +196,7 @@ def timing_options(args: argparse.Namespace) -> TimingOptions | None:
         torque_limits=bool(args.torque_limits),
         effort=None if args.effort_limit is None else tuple(args.effort_limit),
         payload=0.0 if args.payload is None else args.payload,
+        torque_margin=0.0 if args.torque_margin is None else args.torque_margin,
     )
 
 

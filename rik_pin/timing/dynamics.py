@@ -59,14 +59,16 @@ class Dynamics:
 
     Attributes:
         arm: the arm the torques are computed with (its payload added).
-        torque: tau_max per joint coordinate [N m or N].
+        torque: the torque limits the cycle is timed within, per joint coordinate [N m or N]:
+            the effort limits less the limits' ``torque_margin``
+            (:attr:`~.limits.TimingLimits.timed_torque`).
     """
 
     def __init__(self, arm: Arm, limits: TimingLimits):
         if limits.torque is None:
             raise InvalidOptionError("the limits have no torque limits (torque_limits=False)")
         self.arm = arm
-        self.torque = np.asarray(limits.torque, dtype=float)
+        self.torque = np.asarray(limits.timed_torque, dtype=float)
         self._cached_data: Any = None
 
     @classmethod

@@ -95,6 +95,9 @@ class TimingOptions:
             ``torque_limits``).
         payload: a point mass [kg] at the tool frame, added to the model before the torques
             are computed (default 0; only with ``torque_limits``).
+        torque_margin: the fraction of each effort limit kept free for the controller, in
+            [0, 1) (default 0; only with ``torque_limits``): the cycle is timed within
+            (1 - torque_margin) tau_max, so feedback has that much torque left.
     """
 
     mode: CycleMode = CycleMode.STOP
@@ -107,6 +110,7 @@ class TimingOptions:
     torque_limits: bool = False
     effort: tuple[tuple[str, float], ...] | None = None
     payload: float = 0.0
+    torque_margin: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mode", parse_choice(CycleMode, self.mode, "cycle mode"))
@@ -139,8 +143,16 @@ class TimingOptions:
         ):
             raise InvalidOptionError(f"payload must be a finite mass >= 0 [kg], got {payload!r}")
         object.__setattr__(self, "payload", float(payload))
+        margin = self.torque_margin
+        if isinstance(margin, bool) or not (
+            isinstance(margin, int | float) and np.isfinite(margin) and 0 <= margin < 1
+        ):
+            raise InvalidOptionError(
+                f"torque_margin must be a fraction in [0, 1) of the effort limits, got {margin!r}"
+            )
+        object.__setattr__(self, "torque_margin", float(margin))
         if not self.torque_limits:
-            unused = [n for n in ("effort", "payload") if getattr(self, n)]
+            unused = [n for n in ("effort", "payload", "torque_margin") if getattr(self, n)]
             if unused:
                 raise InvalidOptionError(
                     f"{' and '.join(unused)} have no effect without torque_limits=True "
@@ -160,6 +172,7 @@ class TimingOptions:
             "torque_limits": self.torque_limits,
             "effort": None if self.effort is None else [list(p) for p in self.effort],
             "payload": self.payload,
+            "torque_margin": self.torque_margin,
         }
 
 
@@ -197,6 +210,8 @@ class TimingLimits(ArrayValue):
         torque: torque limits tau_max [N m or N] per joint coordinate; None when the cycle
             is not timed within torque limits.
         payload: the point mass at the tool frame the torques are computed with [kg].
+        torque_margin: the fraction of ``torque`` kept free for the controller: the cycle is
+            timed within :attr:`timed_torque` = (1 - torque_margin) ``torque``.
     """
 
     joint_names: tuple[str, ...]
@@ -205,6 +220,12 @@ class TimingLimits(ArrayValue):
     velocity_scale: float
     torque: np.ndarray | None = None
     payload: float = 0.0
+    torque_margin: float = 0.0
+
+    @property
+    def timed_torque(self) -> np.ndarray | None:
+        """The torque limits the cycle is timed within [N m]: (1 - torque_margin) tau_max."""
+        return None if self.torque is None else (1.0 - self.torque_margin) * self.torque
 
     @classmethod
     def for_arm(cls, arm: Arm, options: TimingOptions = TimingOptions()) -> TimingLimits:  # noqa: B008
@@ -238,13 +259,14 @@ class TimingLimits(ArrayValue):
             velocity_scale=float(options.velocity_scale),
             torque=torque,
             payload=float(options.payload) if options.torque_limits else 0.0,
+            torque_margin=float(options.torque_margin) if options.torque_limits else 0.0,
         )
 
     def scaled(self, factor: float) -> TimingLimits:
         """These limits with velocity times ``factor`` and acceleration times ``factor``²."""
         return TimingLimits(
             self.joint_names, self.velocity * factor, self.acceleration * factor**2,
-            self.velocity_scale, self.torque, self.payload,
+            self.velocity_scale, self.torque, self.payload, self.torque_margin,
         )  # fmt: skip
 
     def to_dict(self) -> dict[str, Any]:
@@ -256,11 +278,12 @@ class TimingLimits(ArrayValue):
             "velocity_scale": self.velocity_scale,
             "torque": None if self.torque is None else self.torque.tolist(),
             "payload": self.payload,
+            "torque_margin": self.torque_margin,
         }
 
     @classmethod
     def from_dict(cls, record: dict[str, Any]) -> TimingLimits:
-        """Rebuild from :meth:`to_dict` output (a record without ``torque``: None)."""
+        """Rebuild from :meth:`to_dict` output (without ``torque``: None; without a margin: 0)."""
         torque = record.get("torque")
         return cls(
             tuple(str(n) for n in record["joint_names"]),
@@ -269,6 +292,7 @@ class TimingLimits(ArrayValue):
             float(record["velocity_scale"]),
             None if torque is None else np.array(torque, dtype=float),
             float(record.get("payload", 0.0)),
+            float(record.get("torque_margin", 0.0)),
         )
 
 

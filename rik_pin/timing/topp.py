@@ -91,7 +91,7 @@ def _options(options: TimingOptions) -> Any:
 
 def _torque_of(limits: TimingLimits, torque: np.ndarray | None) -> np.ndarray | None:
     if torque is None:
-        torque = getattr(limits, "torque", None)
+        torque = limits.timed_torque
     if torque is None:
         return None
     tau = np.ascontiguousarray(torque, dtype=float)
@@ -113,7 +113,8 @@ def time_paths_native(
 
     Returns per spline the :class:`~.profile.TimedPath`, or the :class:`TimingError`
     (not raised) where it has none, so one infeasible candidate does not stop the others.
-    ``torque`` (default ``limits.torque`` if the limits have one): tau_max per joint [N m],
+    ``torque`` (default ``limits.timed_torque``, the effort less its margin, if the limits
+    have torque limits): tau_max per joint [N m],
     needs ``arm``.
     """
     tau = _torque_of(limits, torque)

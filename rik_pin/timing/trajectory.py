@@ -93,6 +93,16 @@ class TimedTrajectory(ArrayValue):
         acceleration = float(np.max(np.abs(self.qdd) / self.limits.acceleration))
         return velocity, acceleration
 
+    def torque_ratio(self) -> float | None:
+        """Largest |effort| / tau_max over the samples, against the full effort limits.
+
+        At most 1 - ``limits.torque_margin`` for a cycle timed with a margin; None without
+        torque limits.
+        """
+        if self.effort is None or self.limits.torque is None:
+            return None
+        return float(np.max(np.abs(self.effort) / self.limits.torque))
+
     def metadata(self) -> dict[str, Any]:
         """Mode, cycle time [s], limits (with torque and payload) and binding limit."""
         return {

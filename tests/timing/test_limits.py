@@ -7,6 +7,7 @@ import pinocchio as pin
 import pytest
 
 import rik_pin as rk
+from rik_pin.errors import InvalidOptionError
 from rik_pin.timing import ACCELERATION_DEFAULTS, DEFAULT_ACCELERATION, TimingLimits, TimingOptions
 from rik_pin.timing.limits import ACCELERATION_OPTION, VELOCITY_OPTION
 
@@ -96,3 +97,36 @@ def test_limits_compare_hash_and_round_trip(ur5):
     assert TimingLimits.from_dict(a.to_dict()) == a
     assert a.scaled(2.0).acceleration[0] == 4 * a.acceleration[0]
     assert isinstance(pin.Model, type)
+
+
+# --- the torque margin -------------------------------------------------------------------
+@pytest.mark.parametrize("margin", [-0.1, 1.0, 1.5, float("nan"), float("inf"), True, "0.1"])
+def test_a_torque_margin_outside_0_1_is_refused(margin):
+    with pytest.raises(InvalidOptionError, match="torque_margin"):
+        rk.TimingOptions(torque_limits=True, torque_margin=margin)
+
+
+def test_a_torque_margin_needs_torque_limits():
+    with pytest.raises(InvalidOptionError, match="torque_margin have no effect"):
+        rk.TimingOptions(torque_margin=0.1)
+
+
+def test_the_margin_keeps_every_sample_s_torque_below_its_share_of_the_effort():
+    """Panda with 8 kg at the tool: timed with a 10 % margin, every 1 kHz sample's RNEA
+    torque stays within 0.9 of the URDF effort, and the cycle is slower than without."""
+    times, ratios = {}, {}
+    for margin in (0.0, 0.1):
+        job = rk.SolveJob(
+            arm=rk.ArmSpec(robot="panda"),
+            loop=rk.LoopSpec("rectangle", "tool", width=0.1, height=0.1),
+            entries=rk.SampledEntries(4, seed=0),
+            timing=rk.TimingOptions(torque_limits=True, payload=8.0, torque_margin=margin),
+        )
+        result = rk.run_job(job)
+        cycle = result.cycles[result.fastest]
+        trajectory = cycle.sample(rate=1000)
+        assert trajectory.limits.torque_margin == margin
+        times[margin], ratios[margin] = cycle.duration, trajectory.torque_ratio()
+    assert ratios[0.1] <= 0.9 * (1 + 1e-3)
+    assert ratios[0.0] > 0.9  # without the margin the cycle rides the effort limit
+    assert times[0.1] > times[0.0]
