@@ -168,6 +168,20 @@ class MissingLimitError(RikError, ValueError):
         )
 
 
+class MissingJerkLimitError(MissingLimitError):
+    """Jerk limits are asked for an arm without defaults, and none are given."""
+
+    def __init__(self, arm: str, joint: str, valid: Iterable[str], option: str):
+        self.arm, self.joint, self.option = arm, joint, option
+        self.kind, self.value = "jerk", float("nan")
+        self.valid = sorted(valid)
+        ValueError.__init__(
+            self,
+            f"arm {arm!r} has no default jerk limit for joint {joint!r} (arms with "
+            f"defaults: {_choices(self.valid)}); give the limits with {option}",
+        )
+
+
 class SplineTrackingError(RikError, ValueError):
     """The periodic spline of a Q-loop cannot be brought within the tracking tolerance."""
 

@@ -59,6 +59,12 @@ EXAMPLES = {
         errors.MissingLimitError("joint1", "velocity", 0.0, "velocity_limit= (--velocity-limit)"),
         {"joint": "joint1", "kind": "velocity", "value": 0.0},
     ),
+    "MissingJerkLimitError": (
+        errors.MissingJerkLimitError("ur5", "elbow_joint", ["panda"], "--jerk-limit"),
+        {"arm": "ur5", "joint": "elbow_joint", "kind": "jerk", "valid": ["panda"]},
+    ),
+    "NativeError": (errors.NativeError("Pinocchio could not read the model archive"), {}),
+    "NativeInputError": (errors.NativeInputError("Q0 must have shape (N, nq) with nq = 5"), {}),
     "SplineTrackingError": (errors.SplineTrackingError("strays 2e-3 m at s = 0.4"), {}),
     "TimingError": (errors.TimingError("no time parametrisation within the limits"), {}),
     "TrajectoryFileError": (errors.TrajectoryFileError("unknown suffix '.txt'"), {}),

@@ -98,6 +98,20 @@ def add_trajectory_arguments(parser: argparse.ArgumentParser) -> None:
         help="fraction of the velocity limits used, in (0, 1] (default: 1)",
     )
     group.add_argument(
+        "--jerk-limits",
+        action="store_true",
+        help="time within joint jerk limits too: the arm's defaults (panda: Franka's "
+        "datasheet), or --jerk-limit",
+    )
+    group.add_argument(
+        "--jerk-limit",
+        type=POSITIVE,
+        nargs="+",
+        default=None,
+        metavar="J",
+        help="joint jerk limit [rad/s^3], one value or one per joint (implies --jerk-limits)",
+    )
+    group.add_argument(
         "--torque-limits",
         action="store_true",
         help="time within the joint torque limits too (the URDF's effort limits; inverse "
@@ -172,6 +186,7 @@ def timing_options(args: argparse.Namespace) -> TimingOptions | None:
     if args.no_timing:
         unused = ["cycle", "accel_limit", "velocity_limit", "velocity_scale"]
         unused += ["torque_limits", "effort_limit", "payload", "torque_margin"]
+        unused += ["jerk_limits", "jerk_limit"]
         refuse_unused(args, unused, "with --no-timing")
     if not args.torque_limits:
         refuse_unused(args, ["effort_limit", "payload", "torque_margin"], "without --torque-limits")
@@ -197,6 +212,8 @@ def timing_options(args: argparse.Namespace) -> TimingOptions | None:
         effort=None if args.effort_limit is None else tuple(args.effort_limit),
         payload=0.0 if args.payload is None else args.payload,
         torque_margin=0.0 if args.torque_margin is None else args.torque_margin,
+        jerk_limits=bool(args.jerk_limits),
+        jerk=None if args.jerk_limit is None else tuple(args.jerk_limit),
     )
 
 

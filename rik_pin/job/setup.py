@@ -12,7 +12,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import JointValueError, MissingLimitError, RikError, UnreachableLoopError
+from ..errors import (
+    JointValueError,
+    MissingJerkLimitError,
+    MissingLimitError,
+    RikError,
+    UnreachableLoopError,
+)
 from ..kinematics import Arm
 from ..loops import XLoop
 from ..solver import (
@@ -125,7 +131,8 @@ def prepare_job(
         try:
             timing_limits = TimingLimits.for_arm(arm, job.timing)
         except MissingLimitError as exc:
-            if job.require_timing:
+            # jerk limits are only ever asked for: their absence is the user's error
+            if job.require_timing or isinstance(exc, MissingJerkLimitError):
                 raise
             notes.append(f"loops not timed: {exc}")
     entries = _entries(job, arm, loop, progress, name)

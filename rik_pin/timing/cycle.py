@@ -15,6 +15,7 @@ from ..kinematics import Arm
 from ..loops import XLoop
 from ..solver import BandOptions, QLoop
 from .dynamics import Dynamics
+from .jerk import jerk_timed
 from .limits import TimingLimits, TimingOptions
 from .profile import BindingConstraint, TimedPath, binding_constraint
 from .spline import SmoothLoop, smooth_loop, smooth_loops
@@ -112,6 +113,8 @@ def _time_smooth(
         results = time_paths_native(splines, limits, options)
     else:
         results = time_paths_native(splines, limits, options, dynamics.arm, dynamics.torque)
+    if limits.jerk is not None:
+        results = [_jerk_limited(timed, limits.jerk) for timed in results]
     each = (time.perf_counter() - start) / len(smooths)
     out: list[TimedLoop | RikError] = []
     for smooth, seconds, timed in zip(smooths, spline_seconds, results, strict=True):
@@ -121,6 +124,16 @@ def _time_smooth(
             binding = binding_constraint(timed)
             out.append(TimedLoop(smooth, timed, seconds, each, binding, dynamics))
     return out
+
+
+def _jerk_limited(timed: TimedPath | RikError, jerk: np.ndarray) -> TimedPath | RikError:
+    """The jerk-limited cycle of a timed path, or its error (not raised); errors pass."""
+    if isinstance(timed, RikError):
+        return timed
+    try:
+        return jerk_timed(timed, jerk)
+    except RikError as exc:
+        return exc
 
 
 @dataclass(frozen=True)

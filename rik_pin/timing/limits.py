@@ -19,7 +19,7 @@ import numpy as np
 
 from .._enums import parse_choice
 from .._values import ArrayValue
-from ..errors import DimensionError, InvalidOptionError, MissingLimitError
+from ..errors import DimensionError, InvalidOptionError, MissingJerkLimitError, MissingLimitError
 from ..kinematics import Arm
 
 #: Acceleration limit [rad/s²] of every joint of an arm without its own default.
@@ -45,6 +45,22 @@ ACCELERATION_DEFAULTS: dict[str, float | dict[str, float]] = {
 }
 
 
+#: Jerk limits [rad/s³] per arm (the model's name), one per joint name: panda's are the
+#: maxima of Franka's datasheet. An arm without an entry needs them given
+#: (:attr:`TimingOptions.jerk`, ``--jerk-limit``).
+JERK_DEFAULTS: dict[str, dict[str, float]] = {
+    "panda": {
+        "panda_joint1": 7500.0,
+        "panda_joint2": 3750.0,
+        "panda_joint3": 5000.0,
+        "panda_joint4": 6250.0,
+        "panda_joint5": 7500.0,
+        "panda_joint6": 10000.0,
+        "panda_joint7": 10000.0,
+    },
+}
+
+
 def default_acceleration(arm: Arm, names: tuple[str, ...]) -> np.ndarray:
     """The default acceleration limit [rad/s²] of each joint (:data:`ACCELERATION_DEFAULTS`)."""
     entry = ACCELERATION_DEFAULTS.get(str(arm.model.name), DEFAULT_ACCELERATION)
@@ -57,6 +73,7 @@ def default_acceleration(arm: Arm, names: tuple[str, ...]) -> np.ndarray:
 VELOCITY_OPTION = "TimingOptions(velocity=...) / --velocity-limit [rad/s]"
 ACCELERATION_OPTION = "TimingOptions(acceleration=...) / --accel-limit [rad/s²]"
 EFFORT_OPTION = "TimingOptions(effort=((joint, value), ...)) / --effort-limit J=V [N m or N]"
+JERK_OPTION = "TimingOptions(jerk=...) / --jerk-limit J [J ...] [rad/s³]"
 
 
 class CycleMode(str, Enum):
@@ -98,6 +115,11 @@ class TimingOptions:
         torque_margin: the fraction of each effort limit kept free for the controller, in
             [0, 1) (default 0; only with ``torque_limits``): the cycle is timed within
             (1 - torque_margin) tau_max, so feedback has that much torque left.
+        jerk_limits: time within joint jerk limits too (default False): the arm's
+            (:data:`JERK_DEFAULTS`) unless ``jerk`` gives them; the cycle is then the
+            jerk-limited time law of :mod:`~.jerk`.
+        jerk: jerk limits [rad/s³], one value or one per joint (implies ``jerk_limits``);
+            None for the arm's defaults.
     """
 
     mode: CycleMode = CycleMode.STOP
@@ -111,10 +133,12 @@ class TimingOptions:
     effort: tuple[tuple[str, float], ...] | None = None
     payload: float = 0.0
     torque_margin: float = 0.0
+    jerk_limits: bool = False
+    jerk: Limit = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mode", parse_choice(CycleMode, self.mode, "cycle mode"))
-        for name in ("acceleration", "velocity"):
+        for name in ("acceleration", "velocity", "jerk"):
             value = getattr(self, name)
             if value is None:
                 continue
@@ -135,6 +159,7 @@ class TimingOptions:
                     f"{name} must be at least {least}, got {getattr(self, name)}"
                 )
         object.__setattr__(self, "torque_limits", bool(self.torque_limits))
+        object.__setattr__(self, "jerk_limits", bool(self.jerk_limits) or self.jerk is not None)
         if self.effort is not None:
             object.__setattr__(self, "effort", _effort_pairs(self.effort))
         payload = self.payload
@@ -173,6 +198,8 @@ class TimingOptions:
             "effort": None if self.effort is None else [list(p) for p in self.effort],
             "payload": self.payload,
             "torque_margin": self.torque_margin,
+            "jerk_limits": self.jerk_limits,
+            "jerk": self.jerk,
         }
 
 
@@ -212,6 +239,8 @@ class TimingLimits(ArrayValue):
         payload: the point mass at the tool frame the torques are computed with [kg].
         torque_margin: the fraction of ``torque`` kept free for the controller: the cycle is
             timed within :attr:`timed_torque` = (1 - torque_margin) ``torque``.
+        jerk: jerk limits [rad/s³] per joint coordinate; None when the cycle is not
+            jerk-limited.
     """
 
     joint_names: tuple[str, ...]
@@ -221,6 +250,7 @@ class TimingLimits(ArrayValue):
     torque: np.ndarray | None = None
     payload: float = 0.0
     torque_margin: float = 0.0
+    jerk: np.ndarray | None = None
 
     @property
     def timed_torque(self) -> np.ndarray | None:
@@ -260,13 +290,14 @@ class TimingLimits(ArrayValue):
             torque=torque,
             payload=float(options.payload) if options.torque_limits else 0.0,
             torque_margin=float(options.torque_margin) if options.torque_limits else 0.0,
+            jerk=_jerk_limits(arm, names, options) if options.jerk_limits else None,
         )
 
     def scaled(self, factor: float) -> TimingLimits:
         """These limits with velocity times ``factor`` and acceleration times ``factor``²."""
         return TimingLimits(
             self.joint_names, self.velocity * factor, self.acceleration * factor**2,
-            self.velocity_scale, self.torque, self.payload, self.torque_margin,
+            self.velocity_scale, self.torque, self.payload, self.torque_margin, self.jerk,
         )  # fmt: skip
 
     def to_dict(self) -> dict[str, Any]:
@@ -279,6 +310,7 @@ class TimingLimits(ArrayValue):
             "torque": None if self.torque is None else self.torque.tolist(),
             "payload": self.payload,
             "torque_margin": self.torque_margin,
+            "jerk": None if self.jerk is None else self.jerk.tolist(),
         }
 
     @classmethod
@@ -293,7 +325,23 @@ class TimingLimits(ArrayValue):
             None if torque is None else np.array(torque, dtype=float),
             float(record.get("payload", 0.0)),
             float(record.get("torque_margin", 0.0)),
+            None if record.get("jerk") is None else np.array(record["jerk"], dtype=float),
         )
+
+
+def _jerk_limits(arm: Arm, names: tuple[str, ...], options: TimingOptions) -> np.ndarray:
+    """j_max per coordinate: ``options.jerk``, else the arm's :data:`JERK_DEFAULTS`.
+
+    Raises:
+        MissingLimitError: the arm has no default for a joint and none is given.
+    """
+    if options.jerk is not None:
+        return _per_joint(options.jerk, names, "jerk")
+    defaults = JERK_DEFAULTS.get(str(arm.model.name), {})
+    for name in names:
+        if name not in defaults:
+            raise MissingJerkLimitError(str(arm.model.name), name, JERK_DEFAULTS, JERK_OPTION)
+    return np.array([defaults[name] for name in names])
 
 
 def _torque_limits(arm: Arm, names: tuple[str, ...], options: TimingOptions) -> np.ndarray:

@@ -28,6 +28,7 @@ class LimitKind(str, Enum):
     VELOCITY = "velocity"
     ACCELERATION = "acceleration"
     TORQUE = "torque"
+    JERK = "jerk"
 
     def __str__(self) -> str:
         """The value, as a user reads it (``f"{kind}"`` too): ``torque``."""
@@ -63,6 +64,57 @@ class ActiveLimit(ArrayValue):
 
 
 @dataclass(frozen=True, eq=False)
+class TimeLaw(ArrayValue):
+    """s(t) as a C² piecewise quintic through states at knots t_0 = 0 < ... < t_K = T.
+
+    Attributes:
+        t: knot times [s] (K + 1,).
+        s: path positions at the knots [m].
+        sd: path speeds [m/s].
+        sdd: path accelerations [m/s²].
+    """
+
+    t: np.ndarray
+    s: np.ndarray
+    sd: np.ndarray
+    sdd: np.ndarray
+
+    @property
+    def duration(self) -> float:
+        """T [s]."""
+        return float(self.t[-1])
+
+    def stretched(self, factor: float) -> TimeLaw:
+        """The same path run ``factor`` times slower (t * c, sd / c, sdd / c²)."""
+        return TimeLaw(self.t * factor, self.s, self.sd / factor, self.sdd / factor**2)
+
+    def path_state(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """S [m], sd [m/s], sdd [m/s²] and sddd [m/s³] at times t [s] (clipped to [0, T])."""
+        t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)
+        i = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, len(self.t) - 2)
+        h = self.t[i + 1] - self.t[i]
+        c = _quintic(self, i)
+        tau = (t - self.t[i]) / h
+        s = ((((c[5] * tau + c[4]) * tau + c[3]) * tau + c[2]) * tau + c[1]) * tau + c[0]
+        ds = (((5 * c[5] * tau + 4 * c[4]) * tau + 3 * c[3]) * tau + 2 * c[2]) * tau + c[1]
+        dds = ((20 * c[5] * tau + 12 * c[4]) * tau + 6 * c[3]) * tau + 2 * c[2]
+        ddds = (60 * c[5] * tau + 24 * c[4]) * tau + 6 * c[3]
+        return s, ds / h, dds / h**2, ddds / h**3
+
+
+def _quintic(law: TimeLaw, i: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Coefficients c_0..c_5 in tau = (t - t_i) / h of the quintic Hermite piece i."""
+    h = law.t[i + 1] - law.t[i]
+    p0, v0, a0 = law.s[i], law.sd[i] * h, law.sdd[i] * h * h
+    p1, v1, a1 = law.s[i + 1], law.sd[i + 1] * h, law.sdd[i + 1] * h * h
+    d = p1 - p0
+    c3 = 10 * d - 6 * v0 - 4 * v1 - 1.5 * a0 + 0.5 * a1
+    c4 = -15 * d + 8 * v0 + 7 * v1 + 1.5 * a0 - a1
+    c5 = 6 * d - 3 * v0 - 3 * v1 - 0.5 * a0 + 0.5 * a1
+    return p0, v0, 0.5 * a0, c3, c4, c5
+
+
+@dataclass(frozen=True, eq=False)
 class TimedPath(ArrayValue):
     """A periodic joint path with its time-optimal path-speed profile.
 
@@ -79,6 +131,10 @@ class TimedPath(ArrayValue):
             them instead; above 1 only from the toppra oracle of the tests).
         active: the limits active on the profile, longest first (the native timing's;
             () from the toppra oracle).
+        law: under jerk limits, the jerk-limited time law s(t) that replaces the profile
+            (:mod:`~.jerk`; ``duration`` is its T); None otherwise.
+        jerk_free_duration: under jerk limits, T of the velocity/acceleration(/torque)
+            profile (``grid``, ``sd``) the law was found from [s]; None otherwise.
     """
 
     spline: PeriodicSpline
@@ -90,6 +146,8 @@ class TimedPath(ArrayValue):
     seam_speed: float
     stretch: float
     active: tuple[ActiveLimit, ...] = ()
+    law: TimeLaw | None = None
+    jerk_free_duration: float | None = None
 
     @property
     def times(self) -> np.ndarray:
@@ -98,6 +156,8 @@ class TimedPath(ArrayValue):
 
     def path_state(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Path position s [m], speed sd [m/s] and acceleration sdd [m/s²] at times t [s]."""
+        if self.law is not None:
+            return self.law.path_state(t)[:3]
         t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)
         times, grid, sd = self.times, self.grid, self.sd
         u = path_accelerations(grid, sd)
@@ -113,6 +173,20 @@ class TimedPath(ArrayValue):
         s, sd, sdd = self.path_state(t)
         dp, ddp = self.spline(s, 1), self.spline(s, 2)
         return self.spline(s), dp * sd[:, None], ddp * (sd**2)[:, None] + dp * sdd[:, None]
+
+    def jerk(self, t: np.ndarray) -> np.ndarray:
+        """Joint jerks [rad/s³] at times t: p''' sd³ + 3 p'' sd sdd + p' sddd.
+
+        Without a time law the path acceleration is constant on each grid segment: sddd = 0
+        between grid points and its jumps at them are left out.
+        """
+        if self.law is None:
+            s, sd, sdd = self.path_state(t)
+            sddd = np.zeros_like(s)
+        else:
+            s, sd, sdd, sddd = self.law.path_state(t)
+        dp, ddp, dddp = self.spline(s, 1), self.spline(s, 2), self.spline(s, 3)
+        return dddp * (sd**3)[:, None] + 3 * ddp * (sd * sdd)[:, None] + dp * sddd[:, None]
 
 
 def grid_times(grid: np.ndarray, sd: np.ndarray) -> np.ndarray:

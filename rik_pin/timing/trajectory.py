@@ -25,7 +25,7 @@ from __future__ import annotations
 import csv
 import io
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -202,6 +202,8 @@ def sample_trajectory(
         InvalidOptionError: ``rate`` is not a positive finite number.
     """
     check_rate(rate)
+    if timed.law is not None:
+        timed = on_the_clock(timed, rate)
     end = int(np.rint(timed.duration * _NS))
     ticks = np.rint(np.arange(0, int(np.ceil(timed.duration * rate)) + 1) * (_NS / rate))
     ticks = ticks[ticks < end].astype(np.int64)
@@ -217,6 +219,22 @@ def sample_trajectory(
         duration=end / _NS, mode=timed.mode, limits=timed.limits, effort=effort,
         binding=binding,
     )  # fmt: skip
+
+
+def on_the_clock(timed: TimedPath, rate: float) -> TimedPath:
+    """A jerk-limited cycle slowed so that T is a whole number of samples.
+
+    Cycles that follow each other then keep every sample on the controller's clock, and the
+    file's last sample (t = T) is the next cycle's first (continuous) or the arm at rest on
+    the clock (stop): finite differences across the seam see the same step as anywhere.
+    The slow-down is below one sample period over T
+    (at 1 kHz and T = 0.9 s, 0.1 %) and only lowers speeds, accelerations and jerks.
+    """
+    assert timed.law is not None
+    steps = np.ceil(timed.duration * rate - 1e-9)
+    factor = steps / (timed.duration * rate)
+    law = timed.law.stretched(float(factor))
+    return replace(timed, law=law, duration=law.duration, seam_speed=float(law.sd[0]))
 
 
 def check_rate(rate: float) -> float:

@@ -255,14 +255,15 @@ def test_a_profile_without_active_limits_has_no_binding(pend5_case):
 def test_limit_kinds_are_one_enum_shown_by_their_names():
     from rik_pin.timing.profile import ActiveLimit
 
-    assert [k.value for k in LimitKind] == ["velocity", "acceleration", "torque"]
+    assert [k.value for k in LimitKind] == ["velocity", "acceleration", "torque", "jerk"]
     assert (
         [f"{k}" for k in LimitKind]
         == [str(k) for k in LimitKind]
-        == ["velocity", "acceleration", "torque"]
+        == ["velocity", "acceleration", "torque", "jerk"]
     )
-    # the native core's kinds cross by member name: one Python kind for each
-    assert [k.name for k in _native.LimitKind] == [k.name for k in LimitKind]
+    # the native TOPP-RA's kinds cross by member name: a Python kind for each (jerk is the
+    # jerk-limited law's, in Python)
+    assert {k.name for k in _native.LimitKind} == {k.name for k in LimitKind} - {"JERK"}
     binding = BindingConstraint("joint3", 2, "torque", 0.25, 1.5, 0.4)
     assert binding.kind is LimitKind.TORQUE
     assert binding.label == "j3 torque"
