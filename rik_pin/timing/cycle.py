@@ -114,7 +114,7 @@ def _time_smooth(
     else:
         results = time_paths_native(splines, limits, options, dynamics.arm, dynamics.torque)
     if limits.jerk is not None:
-        results = [_jerk_limited(timed, limits.jerk) for timed in results]
+        results = [_jerk_limited(timed, limits.jerk, dynamics) for timed in results]
     each = (time.perf_counter() - start) / len(smooths)
     out: list[TimedLoop | RikError] = []
     for smooth, seconds, timed in zip(smooths, spline_seconds, results, strict=True):
@@ -126,12 +126,14 @@ def _time_smooth(
     return out
 
 
-def _jerk_limited(timed: TimedPath | RikError, jerk: np.ndarray) -> TimedPath | RikError:
+def _jerk_limited(
+    timed: TimedPath | RikError, jerk: np.ndarray, dynamics: Dynamics | None
+) -> TimedPath | RikError:
     """The jerk-limited cycle of a timed path, or its error (not raised); errors pass."""
     if isinstance(timed, RikError):
         return timed
     try:
-        return jerk_timed(timed, jerk)
+        return jerk_timed(timed, jerk, dynamics)
     except RikError as exc:
         return exc
 

@@ -33,13 +33,16 @@ import time
 from dataclasses import dataclass, replace
 
 import numpy as np
+import pinocchio as pin
 import scipy.sparse as sparse
 from scipy.optimize import linprog
 
 from .._values import ArrayValue
 from ..errors import TimingError
+from .dynamics import Dynamics
 from .limits import CycleMode
 from .profile import ActiveLimit, LimitKind, TimedPath, TimeLaw
+from .spline import PeriodicSpline, configurations_of
 
 #: Where in each grid segment the LP checks the limits (both ends, for the path's knots).
 CHECK_THETA = np.array([0.0, 0.5, 1.0])
@@ -52,6 +55,8 @@ TOLERANCE = 1e-3
 MAX_PASSES = 16
 #: The first trust factor on x (halved every pass).
 TRUST = 0.5
+#: Slow-down steps of the torque certification at most.
+TORQUE_PASSES = 40
 #: A law more than this many times slower than the jerk-free profile is a failure.
 MAX_SLOWDOWN = 100.0
 #: Fine samples per time-law piece for the final certification.
@@ -134,12 +139,19 @@ def _lp(
     x_max: np.ndarray,
     weights: np.ndarray,
     skip: np.ndarray,
+    torque: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None,
 ) -> np.ndarray:
     """One LP: the variables (x, M) at the knots; x at the check points, or an error."""
     dp, ddp, dddp = derivatives
     _, a_max, j_max = limits
     blocks, bounds = [], []
     keep = ~skip
+    if torque is not None:  # |A x' / 2 + B x + g| <= tau per joint
+        A_t, B_t, g, tau = torque
+        for j in range(dp.shape[1]):
+            row = sparse.diags(B_t[:, j]) @ spline.X + sparse.diags(0.5 * A_t[:, j]) @ spline.X1
+            blocks += [row, -row]
+            bounds += [tau[j] - g[:, j], tau[j] + g[:, j]]
     for j in range(dp.shape[1]):
         acc = sparse.diags(ddp[:, j]) @ spline.X + sparse.diags(0.5 * dp[:, j]) @ spline.X1
         blocks += [acc, -acc]
@@ -172,6 +184,23 @@ def _lp(
     return scale * np.asarray(result.x)
 
 
+def _torque_rows(
+    dynamics: Dynamics, path: PeriodicSpline, probe: np.ndarray, derivatives: tuple[np.ndarray, ...]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """A = M p', B = M p'' + C(q, p') p' and g at the check points (RNEA), and tau_max."""
+    model, data = dynamics.arm.model, dynamics.arm.model.createData()
+    configs = np.asarray(configurations_of(dynamics.arm, path(probe)))
+    dp, ddp = derivatives[0], derivatives[1]
+    zero = np.zeros(model.nv)
+    g = np.array([pin.rnea(model, data, q, zero, zero) for q in configs])
+    A = np.array([pin.rnea(model, data, q, zero, v) for q, v in zip(configs, dp, strict=True)]) - g
+    B = (
+        np.array([pin.rnea(model, data, q, v, a) for q, v, a in zip(configs, dp, ddp, strict=True)])
+        - g
+    )
+    return A, B, g, np.asarray(dynamics.torque, dtype=float)
+
+
 def _duration(spline: _Spline, z: np.ndarray) -> float:
     """T = sum over segments of the integral of ds / sqrt(x(s)) (Gauss-Legendre)."""
     nodes, w = np.polynomial.legendre.leggauss(QUADRATURE)
@@ -181,8 +210,14 @@ def _duration(spline: _Spline, z: np.ndarray) -> float:
     return float(np.sum(0.5 * np.tile(w, len(spline.grid) - 1) * h / np.sqrt(x)))
 
 
-def jerk_limited(timed: TimedPath, jerk: np.ndarray) -> JerkTiming:
+def jerk_limited(
+    timed: TimedPath, jerk: np.ndarray, dynamics: Dynamics | None = None
+) -> JerkTiming:
     """The jerk-limited cycle of ``timed`` (its path, grid, limits and mode), |q'''| <= jerk.
+
+    With ``dynamics`` (torque limits) the LP keeps |A(s) sdd + B(s) sd² + g(s)| <= tau_max
+    too, its coefficients from Pinocchio's RNEA at the check points (exact: linear in x, x'),
+    and the certification checks the torque of the fine samples.
 
     Raises:
         TimingError: an LP fails, or no time law within the limits is found.
@@ -208,19 +243,20 @@ def jerk_limited(timed: TimedPath, jerk: np.ndarray) -> JerkTiming:
     if not periodic:  # the end segments are the quintics from and to rest
         skip[(spline.segment == 0) | (spline.segment == N - 1)] = True
     ds = np.diff(grid)[spline.segment] / len(CHECK_THETA)
+    torque = None if dynamics is None else _torque_rows(dynamics, path, probe, derivatives)
     T_prev, delta, passes = np.inf, TRUST, 0
     z = np.zeros(2 * spline.n)
     for passes in range(1, MAX_PASSES + 1):  # noqa: B007 - the count is reported
         x_max = np.minimum(x_velocity, (1 + delta) * x_bar if passes > 1 else x_topp)
         weights = ds / np.maximum(x_bar, 1e-3 * np.max(x_bar)) ** 1.5
-        z = _lp(spline, derivatives, limits, x_max, weights, skip)
+        z = _lp(spline, derivatives, limits, x_max, weights, skip, torque)
         x_bar = np.maximum(spline.X @ z, 0.0)
         T = _duration(spline, z)
         if abs(T_prev - T) <= TOLERANCE * T and delta < 0.05:
             break
         T_prev, delta = T, delta / 2
     law = _time_law(spline, z, timed, limits)
-    law, stretch, ratios = _certify(law, timed, limits)
+    law, stretch, ratios = _certify(law, timed, limits, dynamics)
     return JerkTiming(law, timed.duration, passes, stretch, ratios, time.perf_counter() - start)
 
 
@@ -288,6 +324,12 @@ def _piece_ratio(
     return max(_ratios(law, tq, timed, limits))
 
 
+def _torque_ratio(law: TimeLaw, tq: np.ndarray, timed: TimedPath, dynamics: Dynamics) -> float:
+    """The largest |RNEA torque| / tau_max at times tq."""
+    q, qd, qdd = replace(timed, law=law, duration=law.duration).state(tq)
+    return float(np.max(np.abs(dynamics.effort(q, qd, qdd)) / dynamics.torque))
+
+
 def _ratios(
     law: TimeLaw, tq: np.ndarray, timed: TimedPath, limits: tuple[np.ndarray, ...]
 ) -> tuple[float, float, float]:
@@ -307,7 +349,10 @@ def _ratios(
 
 
 def _certify(
-    law: TimeLaw, timed: TimedPath, limits: tuple[np.ndarray, ...]
+    law: TimeLaw,
+    timed: TimedPath,
+    limits: tuple[np.ndarray, ...],
+    dynamics: Dynamics | None = None,
 ) -> tuple[TimeLaw, float, tuple[float, float, float]]:
     """The law, slowed uniformly where its fine samples exceed a limit, and the ratios."""
     fine = np.linspace(0.0, 1.0, CERTIFY_POINTS + 1)
@@ -315,6 +360,15 @@ def _certify(
     rv, ra, rj = _ratios(law, tq, timed, limits)
     target = CERTIFY_TARGET
     stretch = max(1.0, rv / target, np.sqrt(ra / target), np.cbrt(rj / target))
+    if dynamics is not None:  # torque: gravity does not scale, so slow down until it fits
+        coarse = tq[:: max(1, CERTIFY_POINTS // 4)]
+        for _ in range(TORQUE_PASSES):
+            ratio = _torque_ratio(law.stretched(stretch), coarse * stretch, timed, dynamics)
+            if ratio <= target:
+                break
+            stretch *= min(np.sqrt(ratio / target), 1.5) * (1 + 1e-4)
+        else:
+            raise TimingError("no jerk-limited time law within the torque limits was found")
     if stretch > 1.0:
         law = law.stretched(stretch)
         rv, ra, rj = _ratios(law, tq * stretch, timed, limits)
@@ -331,7 +385,7 @@ def _certify(
 ACTIVE_SHARE = 1e-2
 
 
-def jerk_timed(timed: TimedPath, jerk: np.ndarray) -> TimedPath:
+def jerk_timed(timed: TimedPath, jerk: np.ndarray, dynamics: Dynamics | None = None) -> TimedPath:
     """``timed`` with its jerk-limited time law: T, the law and the limits active on it.
 
     The active limits are read off the law on its fine check (within :data:`ACTIVE_SHARE` of
@@ -340,29 +394,34 @@ def jerk_timed(timed: TimedPath, jerk: np.ndarray) -> TimedPath:
     Raises:
         TimingError: as :func:`jerk_limited`.
     """
-    found = jerk_limited(timed, jerk)
+    found = jerk_limited(timed, jerk, dynamics)
     law = found.law
     fine = np.linspace(0.0, 1.0, CERTIFY_POINTS + 1)[:-1]
     tq = np.append((law.t[:-1, None] + fine[None, :] * np.diff(law.t)[:, None]).ravel(), law.t[-1])
-    active = _active(replace(timed, law=law, duration=law.duration), tq, np.asarray(jerk))
+    active = _active(replace(timed, law=law, duration=law.duration), tq, np.asarray(jerk), dynamics)
     return replace(
         timed, duration=law.duration, law=law, jerk_free_duration=timed.duration,
         active=active, seam_speed=float(law.sd[0]), stretch=found.stretch,
     )  # fmt: skip
 
 
-def _active(timed: TimedPath, tq: np.ndarray, jerk: np.ndarray) -> tuple[ActiveLimit, ...]:
+def _active(
+    timed: TimedPath, tq: np.ndarray, jerk: np.ndarray, dynamics: Dynamics | None
+) -> tuple[ActiveLimit, ...]:
+    """The limits within :data:`ACTIVE_SHARE` of their bound at times tq, longest first."""
     s = timed.law.path_state(tq)[0] if timed.law is not None else tq
-    _, qd, qdd = timed.state(tq)
-    qddd = timed.jerk(tq)
+    q, qd, qdd = timed.state(tq)
     limits = timed.limits
     weight = np.gradient(s)
-    out = []
-    for kind, values, bound in (
+    kinds = [
         (LimitKind.VELOCITY, qd, limits.velocity),
         (LimitKind.ACCELERATION, qdd, limits.acceleration),
-        (LimitKind.JERK, qddd, jerk),
-    ):
+        (LimitKind.JERK, timed.jerk(tq), jerk),
+    ]
+    if dynamics is not None:
+        kinds.append((LimitKind.TORQUE, dynamics.effort(q, qd, qdd), dynamics.torque))
+    out = []
+    for kind, values, bound in kinds:
         near = np.abs(values) >= (1 - ACTIVE_SHARE) * bound
         for j, name in enumerate(limits.joint_names):
             where = np.flatnonzero(near[:, j])

@@ -123,3 +123,21 @@ def test_a_job_asking_jerk_limits_of_such_an_arm_fails_before_any_work():
     )
     with pytest.raises(MissingJerkLimitError):
         rk.run_job(job)
+
+
+def test_jerk_and_torque_limits_with_a_margin_hold_together(tmp_path):
+    """Panda, 8 kg at the tool, 10 % torque margin and Franka's jerk limits: every 1 kHz
+    sample of the file keeps both (RNEA torque at most 0.9 of the effort)."""
+    job = rk.SolveJob(
+        arm=rk.ArmSpec(robot="panda"),
+        loop=rk.LoopSpec("rectangle", "tool", width=0.1, height=0.1),
+        entries=rk.SampledEntries(3, seed=0),
+        timing=TimingOptions(torque_limits=True, payload=8.0, torque_margin=0.1, jerk_limits=True),
+    )
+    result = rk.run_job(job)
+    cycle = result.cycles[result.fastest]
+    trajectory = cycle.sample(rate=RATE)
+    ratio = trajectory.torque_ratio()
+    assert ratio is not None and ratio <= 0.9 * (1 + 1e-3)
+    _, _, jerk = _differences(_positions_around("stop", trajectory.q), 1 / RATE)
+    assert np.max(np.abs(jerk) / trajectory.limits.jerk) <= 1.02
