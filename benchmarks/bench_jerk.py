@@ -22,6 +22,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import time  # noqa: E402
+from dataclasses import replace  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
@@ -29,7 +30,7 @@ from machine import machine  # noqa: E402
 
 import rik_pin as rk  # noqa: E402
 from rik_pin._io import write_json_atomic  # noqa: E402
-from rik_pin.timing.jerk import jerk_timed  # noqa: E402
+from rik_pin.timing.jerk import jerk_limited  # noqa: E402
 from rik_pin.timing.limits import JERK_DEFAULTS  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -69,13 +70,15 @@ def run_case(robot: str, mode: str, entries: int) -> dict[str, object]:
     for cycle in cycles:
         begin = time.process_time()
         try:
-            timed = jerk_timed(cycle.timed, jerk)
+            found = jerk_limited(cycle.timed, jerk)
         except rk.RikError:
             failed += 1
             continue
         seconds.append(time.process_time() - begin)
+        timed = replace(cycle.timed, law=found.law, duration=found.duration)
         ratios.append(timed.duration / cycle.duration)
-        stretches.append(timed.stretch)
+        stretches.append(found.stretch)
+        passes.append(found.passes)
         limited = rk.TimedLoop(cycle.smooth, timed, 0.0, 0.0, None, None)
         fd.append(_fd_jerk(limited.sample(rate=1000.0), jerk))
     free = [c.timing_seconds for c in cycles]
@@ -83,6 +86,7 @@ def run_case(robot: str, mode: str, entries: int) -> dict[str, object]:
         "robot": robot, "mode": mode, "jerk_limit": jerk.tolist(), "timed": len(cycles),
         "failed": failed, "ratio_median": float(np.median(ratios)), "ratio_max": max(ratios),
         "ratio_min": min(ratios), "stretch_max": max(stretches), "fd_jerk_max": max(fd),
+        "lp_passes_median": float(np.median(passes)), "lp_passes_max": max(passes),
         "jerk_ms_median": 1e3 * float(np.median(seconds)),
         "topp_ms_median": 1e3 * float(np.median(free)),
         "total_s": time.perf_counter() - start,
@@ -90,7 +94,8 @@ def run_case(robot: str, mode: str, entries: int) -> dict[str, object]:
     print(
         f"{robot:6s} {mode:10s} timed {len(cycles):3d}  T_jerk/T median {row['ratio_median']:.3f}"
         f" [{row['ratio_min']:.3f}, {row['ratio_max']:.3f}]  stretch <= {row['stretch_max']:.3f}"
-        f"  FD jerk <= {row['fd_jerk_max']:.3f}  jerk {row['jerk_ms_median']:.0f} ms"
+        f"  FD jerk <= {row['fd_jerk_max']:.3f}  LP passes {row['lp_passes_median']:.0f}"
+        f" (<= {row['lp_passes_max']})  jerk {row['jerk_ms_median']:.0f} ms"
         f"  TOPP-RA {row['topp_ms_median']:.2f} ms per candidate"
     )
     return row
