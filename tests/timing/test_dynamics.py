@@ -271,5 +271,6 @@ def test_limit_kinds_are_one_enum_shown_by_their_names():
     record = binding.to_dict()
     assert type(record["kind"]) is str and record["kind"] == "torque"
     assert ActiveLimit("acceleration", "joint1", 0.0, 1.0, 1.0).to_dict()["kind"] == "acceleration"
-    with pytest.raises(rk.errors.UnknownChoiceError, match="jerk"):
-        BindingConstraint("joint3", 2, "jerk", 0.25, 1.5, 0.4)
+    with pytest.raises(rk.errors.UnknownChoiceError, match="snap"):
+        BindingConstraint("joint3", 2, "snap", 0.25, 1.5, 0.4)
+    assert BindingConstraint("joint3", 2, "jerk", 0.25, 1.5, 0.4).kind is LimitKind.JERK
