@@ -31,11 +31,10 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
-import scipy.sparse as sparse
-from scipy.optimize import linprog
 
 from .._values import ArrayValue
 from ..errors import TimingError
@@ -43,6 +42,17 @@ from .dynamics import Dynamics
 from .limits import CycleMode
 from .profile import ActiveLimit, LimitKind, TimedPath, TimeLaw
 from .spline import PeriodicSpline, configurations_of
+
+if TYPE_CHECKING:
+    import scipy.sparse
+
+
+def _sparse() -> Any:
+    """scipy.sparse, imported on first use (0.2 s: not for a job without jerk limits)."""
+    import scipy.sparse
+
+    return scipy.sparse
+
 
 #: Where in each grid segment the LP checks the limits (both ends, for the path's knots).
 CHECK_THETA = np.array([0.0, 0.5, 1.0])
@@ -109,7 +119,9 @@ class _Spline:
         cols = np.concatenate([a, b, self.n + a, self.n + b])
         size = (len(segment), 2 * self.n)
 
-        def build(values: list[np.ndarray]) -> sparse.csr_matrix:
+        sparse = _sparse()
+
+        def build(values: list[np.ndarray]) -> scipy.sparse.csr_matrix:
             return sparse.csr_matrix((np.concatenate(values), (np.tile(rows, 4), cols)), shape=size)
 
         self.X = build([u, th, h**2 / 6 * (u**3 - u), h**2 / 6 * (th**3 - th)])
@@ -117,7 +129,7 @@ class _Spline:
         self.X2 = build([0 * h, 0 * h, u, th])
         self.C1 = self._continuity()
 
-    def _continuity(self) -> sparse.csr_matrix:
+    def _continuity(self) -> scipy.sparse.csr_matrix:
         """The spline's C¹ equations at the inner knots (every knot when periodic)."""
         grid, N, n = self.grid, len(self.grid) - 1, self.n
         knots = np.arange(N) if self.periodic else np.arange(1, N)
@@ -129,7 +141,7 @@ class _Spline:
         values = np.concatenate(
             [hm, 2 * (hm + hp), hp, -6 / hp, 6 / hp + 6 / hm, -6 / hm]
         )  # fmt: skip
-        return sparse.csr_matrix((values, (rows, cols)), shape=(len(knots), 2 * n))
+        return _sparse().csr_matrix((values, (rows, cols)), shape=(len(knots), 2 * n))
 
 
 def _lp(
@@ -142,6 +154,9 @@ def _lp(
     torque: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None,
 ) -> np.ndarray:
     """One LP: the variables (x, M) at the knots; x at the check points, or an error."""
+    from scipy.optimize import linprog  # on first use, as scipy.sparse
+
+    sparse = _sparse()
     dp, ddp, dddp = derivatives
     _, a_max, j_max = limits
     blocks, bounds = [], []
