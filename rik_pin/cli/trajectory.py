@@ -251,6 +251,13 @@ def print_timing_summary(result: JobResult) -> None:
         f"{fast}), slowest T = {T[slow]:.3f} s (candidate {slow}), "
         f"{100 * (1 - T[fast] / T[slow]):.1f}% faster"
     )
+    cycle = result.cycles[fast] if len(result.cycles) > fast else None
+    free = None if cycle is None else cycle.timed.jerk_free_duration
+    if free is not None:
+        print(
+            f"the fastest cycle is jerk-limited: T = {T[fast]:.3f} s against {free:.3f} s "
+            f"without jerk limits ({T[fast] / free:.3f}x)"
+        )
     if len(result.bindings) == len(T):
         for name, index in (("fastest", fast), ("slowest", slow)):
             binding = result.bindings[index]

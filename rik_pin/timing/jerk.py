@@ -397,7 +397,7 @@ def _certify(
 
 
 #: A limit counts as active on the jerk-limited law where it is within this of its bound.
-ACTIVE_SHARE = 1e-2
+ACTIVE_SHARE = 2e-2
 
 
 def jerk_timed(timed: TimedPath, jerk: np.ndarray, dynamics: Dynamics | None = None) -> TimedPath:
