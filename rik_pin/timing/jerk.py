@@ -216,13 +216,27 @@ def _torque_rows(
     return A, B, g, np.asarray(dynamics.torque, dtype=float)
 
 
-def _duration(spline: _Spline, z: np.ndarray) -> float:
-    """T = sum over segments of the integral of ds / sqrt(x(s)) (Gauss-Legendre)."""
+def _piece_times(spline: _Spline, z: np.ndarray, pieces: int) -> np.ndarray:
+    """Durations [s] of ``pieces`` equal parts of every segment, in path order.
+
+    Each is the integral of ds / sqrt(x(s)) over its part, by Gauss-Legendre.
+    """
     nodes, w = np.polynomial.legendre.leggauss(QUADRATURE)
-    probe = _Spline(spline.grid, spline.periodic, 0.5 * (nodes + 1))
-    x = np.maximum(probe.X @ z, 1e-300)
-    h = np.diff(spline.grid)[probe.segment]
-    return float(np.sum(0.5 * np.tile(w, len(spline.grid) - 1) * h / np.sqrt(x)))
+    theta = (np.arange(pieces)[:, None] + 0.5 * (nodes[None, :] + 1)) / pieces
+    probe = _Spline(spline.grid, spline.periodic, theta.ravel())
+    x = np.maximum(probe.X @ z, 1e-300).reshape(-1, QUADRATURE)
+    grid = spline.grid
+    segment = np.repeat(np.arange(len(grid) - 1), pieces)
+    starts = (
+        grid[segment] + np.tile(np.arange(pieces) / pieces, len(grid) - 1) * np.diff(grid)[segment]
+    )
+    h = np.diff(np.append(starts, grid[-1]))  # the parts as the time law's knots cut them
+    return 0.5 * h * np.sum(w[None, :] / np.sqrt(x), axis=1)
+
+
+def _duration(spline: _Spline, z: np.ndarray) -> float:
+    """T [s] of the x-spline: the sum of its segments' durations."""
+    return float(np.sum(_piece_times(spline, z, 1)))
 
 
 def jerk_limited(
@@ -287,13 +301,8 @@ def _time_law(
     x = np.append(x, 0.0 if not spline.periodic else x[0])
     dx = np.append(knots.X1 @ z, (knots.X1 @ z)[0] if spline.periodic else 0.0)
     sd, sdd = np.sqrt(x), 0.5 * dx
-    nodes, w = np.polynomial.legendre.leggauss(QUADRATURE)
     pieces = len(s) - 1
-    probe_theta = (np.arange(SUBDIVISIONS)[:, None] + 0.5 * (nodes[None, :] + 1)) / SUBDIVISIONS
-    probe = _Spline(spline.grid, spline.periodic, probe_theta.ravel())
-    xq = np.maximum(probe.X @ z, 1e-300).reshape(pieces, QUADRATURE)
-    h = np.diff(s)
-    dt = 0.5 * h * np.sum(w[None, :] / np.sqrt(xq), axis=1)
+    dt = _piece_times(spline, z, SUBDIVISIONS)
     if not spline.periodic:
         sdd[0] = sdd[-1] = 0.0
         first, last = SUBDIVISIONS, pieces - SUBDIVISIONS  # the end segments' knots
@@ -339,9 +348,21 @@ def _piece_ratio(
     return max(_ratios(law, tq, timed, limits))
 
 
+def _with_law(timed: TimedPath, law: TimeLaw) -> TimedPath:
+    """``timed`` moving by ``law``."""
+    return replace(timed, law=law, duration=law.duration)
+
+
+def _fine_times(law: TimeLaw) -> np.ndarray:
+    """:data:`CERTIFY_POINTS` equal steps of every piece of ``law``, its end included."""
+    fine = np.linspace(0.0, 1.0, CERTIFY_POINTS + 1)[:-1]
+    inner = law.t[:-1, None] + fine[None, :] * np.diff(law.t)[:, None]
+    return np.append(inner.ravel(), law.t[-1])
+
+
 def _torque_ratio(law: TimeLaw, tq: np.ndarray, timed: TimedPath, dynamics: Dynamics) -> float:
     """The largest |RNEA torque| / tau_max at times tq."""
-    q, qd, qdd = replace(timed, law=law, duration=law.duration).state(tq)
+    q, qd, qdd = _with_law(timed, law).state(tq)
     return float(np.max(np.abs(dynamics.effort(q, qd, qdd)) / dynamics.torque))
 
 
@@ -349,12 +370,7 @@ def _ratios(
     law: TimeLaw, tq: np.ndarray, timed: TimedPath, limits: tuple[np.ndarray, ...]
 ) -> tuple[float, float, float]:
     """The largest |q'| / v, |q''| / a and |q'''| / j at times tq."""
-    s, sd, sdd, sddd = law.path_state(tq)
-    path = timed.spline
-    dp, ddp, dddp = path(s, 1), path(s, 2), path(s, 3)
-    qd = dp * sd[:, None]
-    qdd = ddp * (sd**2)[:, None] + dp * sdd[:, None]
-    qddd = dddp * (sd**3)[:, None] + 3 * ddp * (sd * sdd)[:, None] + dp * sddd[:, None]
+    _, qd, qdd, qddd = _with_law(timed, law).motion(tq)
     v, a, j = limits
     return (
         float(np.max(np.abs(qd) / v)),
@@ -370,8 +386,7 @@ def _certify(
     dynamics: Dynamics | None = None,
 ) -> tuple[TimeLaw, float, tuple[float, float, float]]:
     """The law, slowed uniformly where its fine samples exceed a limit, and the ratios."""
-    fine = np.linspace(0.0, 1.0, CERTIFY_POINTS + 1)
-    tq = (law.t[:-1, None] + fine[None, :] * np.diff(law.t)[:, None]).ravel()
+    tq = _fine_times(law)
     rv, ra, rj = _ratios(law, tq, timed, limits)
     target = CERTIFY_TARGET
     stretch = max(1.0, rv / target, np.sqrt(ra / target), np.cbrt(rj / target))
@@ -411,9 +426,7 @@ def jerk_timed(timed: TimedPath, jerk: np.ndarray, dynamics: Dynamics | None = N
     """
     found = jerk_limited(timed, jerk, dynamics)
     law = found.law
-    fine = np.linspace(0.0, 1.0, CERTIFY_POINTS + 1)[:-1]
-    tq = np.append((law.t[:-1, None] + fine[None, :] * np.diff(law.t)[:, None]).ravel(), law.t[-1])
-    active = _active(replace(timed, law=law, duration=law.duration), tq, np.asarray(jerk), dynamics)
+    active = _active(_with_law(timed, law), _fine_times(law), np.asarray(jerk), dynamics)
     return replace(
         timed, duration=law.duration, law=law, jerk_free_duration=timed.duration,
         active=active, seam_speed=float(law.sd[0]), stretch=found.stretch,
@@ -424,14 +437,14 @@ def _active(
     timed: TimedPath, tq: np.ndarray, jerk: np.ndarray, dynamics: Dynamics | None
 ) -> tuple[ActiveLimit, ...]:
     """The limits within :data:`ACTIVE_SHARE` of their bound at times tq, longest first."""
-    s = timed.law.path_state(tq)[0] if timed.law is not None else tq
-    q, qd, qdd = timed.state(tq)
+    s = timed.path_state(tq)[0]
+    q, qd, qdd, qddd = timed.motion(tq)
     limits = timed.limits
     weight = np.gradient(s)
     kinds = [
         (LimitKind.VELOCITY, qd, limits.velocity),
         (LimitKind.ACCELERATION, qdd, limits.acceleration),
-        (LimitKind.JERK, timed.jerk(tq), jerk),
+        (LimitKind.JERK, qddd, jerk),
     ]
     if dynamics is not None:
         kinds.append((LimitKind.TORQUE, dynamics.effort(q, qd, qdd), dynamics.torque))

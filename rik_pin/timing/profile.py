@@ -170,15 +170,19 @@ class TimedPath(ArrayValue):
 
     def state(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Joint positions [rad], velocities [rad/s] and accelerations [rad/s²] at times t."""
-        s, sd, sdd = self.path_state(t)
-        dp, ddp = self.spline(s, 1), self.spline(s, 2)
-        return self.spline(s), dp * sd[:, None], ddp * (sd**2)[:, None] + dp * sdd[:, None]
+        q, qd, qdd, _ = self.motion(t)
+        return q, qd, qdd
 
     def jerk(self, t: np.ndarray) -> np.ndarray:
-        """Joint jerks [rad/s³] at times t: p''' sd³ + 3 p'' sd sdd + p' sddd.
+        """Joint jerks [rad/s³] at times t (see :meth:`motion`)."""
+        return self.motion(t)[3]
 
-        Without a time law the path acceleration is constant on each grid segment: sddd = 0
-        between grid points and its jumps at them are left out.
+    def motion(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Q [rad], q' [rad/s], q'' [rad/s²] and q''' [rad/s³] at times t, from the path's.
+
+        q' = p' sd, q'' = p'' sd² + p' sdd, q''' = p''' sd³ + 3 p'' sd sdd + p' sddd. Without a
+        time law the path acceleration is constant on each grid segment: sddd = 0 between
+        grid points and its jumps at them are left out.
         """
         if self.law is None:
             s, sd, sdd = self.path_state(t)
@@ -186,7 +190,10 @@ class TimedPath(ArrayValue):
         else:
             s, sd, sdd, sddd = self.law.path_state(t)
         dp, ddp, dddp = self.spline(s, 1), self.spline(s, 2), self.spline(s, 3)
-        return dddp * (sd**3)[:, None] + 3 * ddp * (sd * sdd)[:, None] + dp * sddd[:, None]
+        qd = dp * sd[:, None]
+        qdd = ddp * (sd**2)[:, None] + dp * sdd[:, None]
+        qddd = dddp * (sd**3)[:, None] + 3 * ddp * (sd * sdd)[:, None] + dp * sddd[:, None]
+        return self.spline(s), qd, qdd, qddd
 
 
 def grid_times(grid: np.ndarray, sd: np.ndarray) -> np.ndarray:
