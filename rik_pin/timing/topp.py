@@ -29,6 +29,7 @@ from ..errors import TimingError
 from ..kinematics import Arm
 from ..solver.native import default_threads, native_arm, native_module
 from .dynamics import Dynamics
+from .jerk import jerk_timed
 from .limits import CycleMode, TimingLimits, TimingOptions
 from .profile import ActiveLimit, LimitKind, TimedPath
 from .spline import PeriodicSpline
@@ -205,7 +206,8 @@ def time_path(
     """The time-optimal cycle of ``spline`` within ``limits``, by the native TOPP-RA.
 
     :func:`time_path_native` with the torque limits of ``dynamics`` (the arm with its payload
-    and torque limits), which is required when ``limits.torque`` is set.
+    and torque limits), which is required when ``limits.torque`` is set; under jerk limits
+    (``limits.jerk``) the jerk-limited time law of that profile (:func:`~.jerk.jerk_timed`).
 
     Raises:
         TimingError: no parametrisation (its subclasses name the joint and s where gravity
@@ -215,5 +217,7 @@ def time_path(
     if limits.torque is not None and dynamics is None:
         raise TimingError("torque limits need the arm's dynamics (time_path(..., dynamics=))")
     if dynamics is None:
-        return time_path_native(spline, limits, options)
-    return time_path_native(spline, limits, options, dynamics.arm, dynamics.torque)
+        timed = time_path_native(spline, limits, options)
+    else:
+        timed = time_path_native(spline, limits, options, dynamics.arm, dynamics.torque)
+    return timed if limits.jerk is None else jerk_timed(timed, limits.jerk, dynamics)

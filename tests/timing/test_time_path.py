@@ -98,3 +98,15 @@ def test_velocities_and_accelerations_are_the_derivatives_of_the_positions(ur5_c
     # profile's tightened stages jump a little more often than an untightened one)
     assert np.max(np.abs(from_qdd - qd)) < 5e-3 * np.abs(qd).max()
     assert np.max(np.abs(from_qd - q)) < 1e-5
+
+
+@pytest.mark.parametrize("mode", list(CycleMode))
+def test_time_path_keeps_jerk_limits_given_in_the_limits(panda_case, mode):
+    """time_path under jerk limits returns the jerk-limited law of its own jerk-free profile,
+    whose samples keep the jerk limits (the law's analytic jerk at 1 kHz)."""
+    free = timed(panda_case, mode)
+    limited = timed(panda_case, mode, jerk_limits=True)
+    assert limited.law is not None and free.law is None
+    assert limited.jerk_free_duration == free.duration
+    t = np.linspace(0.0, limited.duration, int(limited.duration * 1000) + 1)
+    assert np.max(np.abs(limited.jerk(t)) / limited.limits.jerk) <= 1.0
